@@ -1,0 +1,124 @@
+# SPDX-License-Identifier: MIT
+"""The ``fdcoupling`` command line: a thin layer over the Python API.
+
+Exit codes: 0 done (and, for ``verify``, passed), 1 failed (a case that did not pass, or a
+simulation that blew up), 2 bad input. Only rank 0 prints under MPI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from fdcoupling import __version__
+from fdcoupling.errors import FdcError
+
+__all__ = ["main"]
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="fdcoupling", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"fdcoupling {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    for name, helptext in (("verify", "run a published reference case"),
+                           ("bench", "run a cost study")):
+        s = sub.add_parser(name, help=helptext)
+        s.add_argument("name", nargs="?", help="case name (see --list)")
+        s.add_argument("--list", action="store_true", help="list the cases")
+        s.add_argument("--level", choices=("quick", "full"), default="quick")
+        s.add_argument("--json", action="store_true",
+                       help="print the result as one JSON object on the last line")
+        s.add_argument("--out", type=Path, default=None,
+                       help="folder for plots and fields (default: results/NAME)")
+        if name == "verify":
+            s.add_argument("--all", action="store_true", help="run every case")
+    return p
+
+
+def _say(comm, *args) -> None:
+    if comm.rank == 0:
+        print(*args, flush=True)
+
+
+def _run_case(comm, registry: dict, name: str, args) -> dict:
+    from fdcoupling.verify import get
+
+    entry = get(name, registry)
+    out = args.out if args.out is not None else Path("results") / name
+    start = time.perf_counter()
+    result = entry.load()(comm, level=args.level, out=out)
+    wall = comm.allreduce(time.perf_counter() - start, op=_max_op())
+    record = {
+        "case": name,
+        "level": args.level,
+        "passed": bool(result.passed),
+        "wall_s": round(wall, 3),
+        "ranks": comm.size,
+        "dofs": int(result.dofs),
+        "metrics": {k: m.as_dict() for k, m in result.metrics.items()},
+    }
+    if result.notes:
+        record["notes"] = result.notes
+    if not args.json:
+        _say(comm, f"{name} ({args.level}, {comm.size} rank(s), {result.dofs} dofs, "
+                   f"{wall:.1f} s): {'PASSED' if result.passed else 'FAILED'}")
+        for key, m in result.metrics.items():
+            flag = {True: "ok", False: "FAIL", None: ""}[m.passed]
+            ref = "" if m.reference is None else f"  reference {m.reference}"
+            err = "" if m.rel_error is None else f"  rel. error {m.rel_error:.3%}"
+            tol = "" if m.tolerance is None else f"  tolerance {m.tolerance:g}"
+            _say(comm, f"  {key:>14s} = {m.value:.6g} {m.unit}{ref}{err}{tol}  {flag}")
+    return record
+
+
+def _max_op():
+    from mpi4py import MPI
+
+    return MPI.MAX
+
+
+def _cases(args, comm) -> int:
+    from fdcoupling.verify import BENCHES, CASES
+
+    registry = CASES if args.command == "verify" else BENCHES
+    if args.list:
+        for name, entry in registry.items():
+            _say(comm, f"{name:16s} {entry.summary}")
+        return 0
+    names = list(registry) if getattr(args, "all", False) else [args.name]
+    if names == [None]:
+        raise _usage(f"{args.command}: give a case name or --list")
+    records = [_run_case(comm, registry, name, args) for name in names]
+    if args.json:
+        _say(comm, json.dumps(records[0] if len(records) == 1 else records))
+    passed = all(r["passed"] for r in records)
+    return 0 if passed or args.command == "bench" else 1
+
+
+class _UsageError(FdcError):
+    exit_code = 2
+
+
+def _usage(msg: str) -> _UsageError:
+    return _UsageError(msg)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``fdcoupling`` command."""
+    args = _parser().parse_args(argv)
+    from mpi4py import MPI  # after argument parsing: --help needs no MPI
+
+    comm = MPI.COMM_WORLD
+    try:
+        return _cases(args, comm)
+    except FdcError as exc:
+        if comm.rank == 0:
+            print(f"fdcoupling: error: {exc}", file=sys.stderr, flush=True)
+        return exc.exit_code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,50 @@
+# SPDX-License-Identifier: MIT
+"""Boundary conditions of the fluid, set by boundary name.
+
+- :class:`NoSlip`: u = 0.
+- :class:`Velocity`: u = g(x, t), a prescribed (possibly time-dependent) profile.
+- :class:`MovingWall`: u = U, a constant wall velocity (a lid, a moving belt).
+- :class:`Outflow`: do-nothing, (mu grad u - p I) n = 0, so p = 0 for the pressure.
+"""
+
+from __future__ import annotations
+
+import typing
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+__all__ = ["BoundaryCondition", "MovingWall", "NoSlip", "Outflow", "Velocity"]
+
+#: A velocity profile: ``g(x, t)`` with ``x`` of shape (3, n) returns shape (gdim, n).
+Profile = Callable[[np.ndarray, float], np.ndarray]
+
+
+class NoSlip(typing.NamedTuple):
+    """u = 0 on the boundary called ``boundary``."""
+
+    boundary: str
+
+
+class Velocity(typing.NamedTuple):
+    """u = profile(x, t) on ``boundary``; ``time_dependent=False`` interpolates it once."""
+
+    boundary: str
+    profile: Profile
+    time_dependent: bool = True
+
+
+class MovingWall(typing.NamedTuple):
+    """u = velocity (a constant vector) on ``boundary``."""
+
+    boundary: str
+    velocity: Sequence[float]
+
+
+class Outflow(typing.NamedTuple):
+    """Do-nothing outflow on ``boundary``: natural for velocity, p = 0 for pressure."""
+
+    boundary: str
+
+
+BoundaryCondition = NoSlip | Velocity | MovingWall | Outflow

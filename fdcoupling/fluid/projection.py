@@ -1,0 +1,439 @@
+# SPDX-License-Identifier: MIT
+"""Incompressible Navier–Stokes by incremental pressure correction (DESIGN.md §1).
+
+Per time step, with BDF2 coefficients (a0, a1, a2) = (3/2, -2, 1/2) (BDF1 on a first step
+without history) and the extrapolated velocity u_e = 2 u^n - u^{n-1}:
+
+1. tentative velocity u* (semi-implicit, skew-symmetric convection, old pressure):
+   rho (a0 u* + a1 u^n + a2 u^{n-1}) / dt + rho (u_e . grad) u* + rho/2 (div u_e) u*
+   - mu lap u* = -grad p^n + f, with the velocity boundary conditions;
+2. the *pre-projection hooks* run: this is where a fictitious-domain correction of u*
+   (forcing by particles) plugs in; the solver itself knows nothing about particles;
+3. pressure increment: lap phi = (a0 rho / dt) div u*, phi = 0 on outflow boundaries
+   (a constant null space when there is none);
+4. velocity correction u^{n+1} = u* - dt / (a0 rho) grad phi (an L2 projection with the
+   mass matrix) and p^{n+1} = p^n + phi.
+
+The mass, viscous and Poisson matrices are assembled once (again only when dt or the BDF
+order changes); only the convection matrix is assembled every step. The Poisson solver
+(CG + GAMG) keeps its preconditioner for the whole run.
+"""
+
+from __future__ import annotations
+
+import typing
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
+from fdcoupling.errors import InputError, SimulationError
+from fdcoupling.fluid.boundary import BoundaryCondition, MovingWall, NoSlip, Outflow, Velocity
+from fdcoupling.meshing import TaggedMesh
+
+__all__ = ["ELEMENT_PAIRS", "ProjectionSolver", "SolverOptions"]
+
+#: Velocity/pressure Lagrange degrees of the supported element pairs.
+ELEMENT_PAIRS = {"P2/P1": (2, 1), "P1/P1": (1, 1)}
+
+_fem = dolfinx.fem
+_petsc = dolfinx.fem.petsc
+
+
+class SolverOptions(typing.NamedTuple):
+    """PETSc options of the three linear solves (keys without the solver's prefix).
+
+    The defaults: BiCGStab + block-Jacobi/ILU for the momentum step (its matrix changes
+    every step), CG + GAMG for the pressure Poisson problem (matrix and preconditioner
+    built once), and for the constant mass matrix of the velocity correction a Cholesky
+    factorisation computed once (MUMPS) in 2D, CG + Jacobi in 3D.
+    """
+
+    momentum: dict
+    pressure: dict
+    correction: dict
+
+    @classmethod
+    def default(cls, gdim: int) -> SolverOptions:
+        """The default options for a mesh of geometric dimension ``gdim``."""
+        if gdim == 2:
+            correction = {"ksp_type": "preonly", "pc_type": "cholesky",
+                          "pc_factor_mat_solver_type": "mumps"}
+        else:
+            correction = {"ksp_type": "cg", "pc_type": "jacobi", "ksp_rtol": 1e-9,
+                          "ksp_atol": 1e-14}
+        return cls(
+            momentum={"ksp_type": "bcgs", "pc_type": "bjacobi", "sub_pc_type": "ilu",
+                      "ksp_rtol": 1e-8, "ksp_atol": 1e-12},
+            pressure={"ksp_type": "cg", "pc_type": "gamg", "ksp_rtol": 1e-8, "ksp_atol": 1e-12,
+                      "mg_levels_ksp_type": "chebyshev", "mg_levels_pc_type": "jacobi"},
+            correction=correction,
+        )
+
+
+def _ksp(comm: MPI.Comm, A: PETSc.Mat, prefix: str, options: dict) -> PETSc.KSP:
+    ksp = PETSc.KSP().create(comm)
+    ksp.setOperators(A)
+    ksp.setOptionsPrefix(prefix)
+    opts = PETSc.Options()
+    for key, value in options.items():
+        opts[f"{prefix}{key}"] = value
+    ksp.setFromOptions()
+    for key in options:
+        del opts[f"{prefix}{key}"]
+    return ksp
+
+
+#: A pre-projection hook: called with the solver after u* is computed, may change u*.
+Hook = Callable[["ProjectionSolver"], None]
+#: Extra momentum terms: ``extra(u, v) -> (a, L)`` with UFL forms (either may be None).
+ExtraTerms = Callable[[ufl.Argument, ufl.Argument], tuple[typing.Any, typing.Any]]
+
+
+class ProjectionSolver:
+    """Incremental pressure-correction Navier–Stokes solver on a tagged mesh.
+
+    Args:
+        domain: mesh with named boundaries.
+        bcs: boundary conditions by boundary name.
+        density: fluid density rho (> 0).
+        viscosity: dynamic viscosity mu (> 0).
+        dt: time step (> 0).
+        elements: ``"P2/P1"`` (Taylor–Hood, default) or ``"P1/P1"``.
+        body_force: a constant force density (per volume) or a UFL expression.
+        extra_terms: optional additional momentum terms (e.g. an implicit penalty).
+        options: PETSc options of the three solves (default: :meth:`SolverOptions.default`).
+        petsc_options_prefix: unique prefix of this solver's PETSc objects.
+        max_velocity: stop with an error when |u| exceeds this (blow-up detection).
+    """
+
+    def __init__(
+        self,
+        domain: TaggedMesh,
+        bcs: Sequence[BoundaryCondition],
+        *,
+        density: float,
+        viscosity: float,
+        dt: float,
+        elements: str = "P2/P1",
+        body_force: Sequence[float] | typing.Any | None = None,
+        extra_terms: ExtraTerms | None = None,
+        options: SolverOptions | None = None,
+        petsc_options_prefix: str = "fdc_ns_",
+        max_velocity: float | None = None,
+    ) -> None:
+        for name, value in (("density", density), ("viscosity", viscosity), ("dt", dt)):
+            if not (np.isfinite(value) and value > 0):
+                raise InputError(f"fluid: {name} must be a positive number, got {value}")
+        if elements not in ELEMENT_PAIRS:
+            raise InputError(f"fluid: elements must be one of {list(ELEMENT_PAIRS)}, got {elements!r}")
+        self.domain = domain
+        mesh = self.mesh = domain.mesh
+        self.comm = mesh.comm
+        gdim = self.gdim = mesh.geometry.dim
+        fdim = mesh.topology.dim - 1
+        mesh.topology.create_connectivity(fdim, mesh.topology.dim)
+        domain.require([bc.boundary for bc in bcs])
+        self.elements = elements
+        k_u, k_p = ELEMENT_PAIRS[elements]
+        self.V = _fem.functionspace(mesh, ("Lagrange", k_u, (gdim,)))
+        self.Q = _fem.functionspace(mesh, ("Lagrange", k_p))
+        self.density, self.viscosity = float(density), float(viscosity)
+        self.max_velocity = max_velocity
+        self.t = 0.0
+        self.step_count = 0
+        self.pre_projection_hooks: list[Hook] = []
+        self._history = False  # True once u^{n-1} is meaningful (BDF2 possible)
+
+        V, Q = self.V, self.Q
+        self.u = _fem.Function(V, name="velocity")  # u^{n+1} after a step
+        self.u_n = _fem.Function(V)
+        self.u_nm1 = _fem.Function(V)
+        self.u_star = _fem.Function(V, name="tentative_velocity")
+        self.u_ext = _fem.Function(V)
+        self.p = _fem.Function(Q, name="pressure")
+        self.phi = _fem.Function(Q)
+
+        self._dt = _fem.Constant(mesh, PETSc.ScalarType(dt))
+        self._a = [_fem.Constant(mesh, PETSc.ScalarType(c)) for c in (1.0, -1.0, 0.0)]
+        rho = _fem.Constant(mesh, PETSc.ScalarType(density))
+        mu = _fem.Constant(mesh, PETSc.ScalarType(viscosity))
+        if body_force is None:
+            f = _fem.Constant(mesh, np.zeros(gdim, dtype=PETSc.ScalarType))
+        elif isinstance(body_force, (list, tuple, np.ndarray)):
+            f = _fem.Constant(mesh, np.asarray(body_force, dtype=PETSc.ScalarType))
+        else:
+            f = body_force
+        self.body_force = f
+
+        # Boundary conditions
+        self._velocity_bcs: list = []
+        self._profiles: list[tuple[_fem.Function, Callable]] = []
+        pressure_bcs = []
+        for bc in bcs:
+            facets = domain.facets(bc.boundary)
+            if isinstance(bc, Outflow):
+                dofs = _fem.locate_dofs_topological(Q, fdim, facets)
+                pressure_bcs.append(_fem.dirichletbc(PETSc.ScalarType(0), dofs, Q))
+                continue
+            dofs = _fem.locate_dofs_topological(V, fdim, facets)
+            g = _fem.Function(V)
+            if isinstance(bc, MovingWall):
+                value = np.asarray(bc.velocity, dtype=float)
+                if value.shape != (gdim,):
+                    raise InputError(f"fluid: MovingWall {bc.boundary!r} needs {gdim} components")
+                g.interpolate(lambda x, v=value: np.tile(v[:, None], (1, x.shape[1])))
+            elif isinstance(bc, Velocity):
+                g.interpolate(lambda x, prof=bc.profile: prof(x, 0.0))
+                if bc.time_dependent:
+                    self._profiles.append((g, bc.profile))
+            elif not isinstance(bc, NoSlip):
+                raise InputError(f"fluid: unknown boundary condition {bc!r}")
+            self._velocity_bcs.append(_fem.dirichletbc(g, dofs))
+        self._pressure_bcs = pressure_bcs
+
+        # Forms
+        u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
+        phi, q = ufl.TrialFunction(Q), ufl.TestFunction(Q)
+        a0, a1, a2 = self._a
+        dt_ = self._dt
+        dx = ufl.dx
+        extra_a, extra_L = extra_terms(u, v) if extra_terms is not None else (None, None)
+        a_const = a0 * rho / dt_ * ufl.inner(u, v) * dx + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx
+        if extra_a is not None:
+            a_const += extra_a
+        ue = self.u_ext
+        a_conv = rho * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx + 0.5 * rho * ufl.div(ue) * ufl.inner(u, v) * dx
+        L_mom = (rho / dt_ * ufl.inner(-a1 * self.u_n - a2 * self.u_nm1, v) * dx
+                 + self.p * ufl.div(v) * dx + ufl.inner(f, v) * dx)
+        if extra_L is not None:
+            L_mom += extra_L
+        self._a_const = _fem.form(a_const)
+        self._a_conv = _fem.form(a_conv)
+        self._a_full = _fem.form(a_const + a_conv)
+        self._L_mom = _fem.form(L_mom)
+        self._a_p = _fem.form(ufl.inner(ufl.grad(phi), ufl.grad(q)) * dx)
+        self._L_p = _fem.form(-a0 * rho / dt_ * ufl.div(self.u_star) * q * dx)
+        self._a_m = _fem.form(ufl.inner(u, v) * dx)
+        self._L_c = _fem.form(ufl.inner(self.u_star, v) * dx
+                              - dt_ / (a0 * rho) * ufl.inner(ufl.grad(self.phi), v) * dx)
+
+        # Matrices and solvers (constant ones assembled once)
+        bcu = self._velocity_bcs
+        self.A = _petsc.create_matrix(self._a_full)
+        self.A_const = _petsc.create_matrix(self._a_const)
+        self._assemble_constant_part()
+        self.b_mom = _petsc.create_vector(V)
+        self.b_p = _petsc.create_vector(Q)
+        self.b_c = _petsc.create_vector(V)
+        A_p = self.A_p = _petsc.assemble_matrix(self._a_p, bcs=pressure_bcs)
+        A_p.assemble()
+        self._nullspace = None
+        if not pressure_bcs:
+            self._nullspace = PETSc.NullSpace().create(constant=True, comm=self.comm)
+            A_p.setNullSpace(self._nullspace)
+        M = self.M = _petsc.assemble_matrix(self._a_m, bcs=bcu)
+        M.assemble()
+        prefix = petsc_options_prefix
+        options = options or SolverOptions.default(gdim)
+        self.ksp_momentum = _ksp(self.comm, self.A, f"{prefix}momentum_", options.momentum)
+        self.ksp_pressure = _ksp(self.comm, A_p, f"{prefix}pressure_", options.pressure)
+        self.ksp_correction = _ksp(self.comm, M, f"{prefix}correction_", options.correction)
+        self.iterations = {"momentum": 0, "pressure": 0, "correction": 0}
+        self._force_forms: dict = {}
+
+    # -- set-up -------------------------------------------------------------------------
+    @property
+    def dt(self) -> float:
+        """The time step."""
+        return float(self._dt.value)
+
+    @dt.setter
+    def dt(self, value: float) -> None:
+        if not (np.isfinite(value) and value > 0):
+            raise InputError(f"fluid: dt must be a positive number, got {value}")
+        self._dt.value = value
+        self._assemble_constant_part()
+
+    @property
+    def num_dofs(self) -> int:
+        """Global number of velocity plus pressure degrees of freedom."""
+        return sum(S.dofmap.index_map.size_global * S.dofmap.index_map_bs for S in (self.V, self.Q))
+
+    def _assemble_constant_part(self) -> None:
+        self.A_const.zeroEntries()
+        _petsc.assemble_matrix(self.A_const, self._a_const, bcs=self._velocity_bcs, diag=1.0)
+        self.A_const.assemble()
+
+    def set_initial(self, u0=None, p0=None, u_prev=None) -> None:
+        """Set the initial velocity/pressure (callables of x, or Functions).
+
+        With ``u_prev`` (the velocity one step before t = 0) the first step is BDF2 as well.
+        """
+        for func, value in ((self.u, u0), (self.p, p0), (self.u_n, u_prev)):
+            if value is None:
+                continue
+            if isinstance(value, _fem.Function):
+                func.x.array[:] = value.x.array
+            else:
+                func.interpolate(value)
+            func.x.scatter_forward()
+        if u_prev is None:
+            self.u_n.x.array[:] = self.u.x.array
+        self._history = u_prev is not None
+
+    # -- the time step ------------------------------------------------------------------
+    def _set_bdf(self, order: int) -> None:
+        coeffs = (1.5, -2.0, 0.5) if order == 2 else (1.0, -1.0, 0.0)
+        if float(self._a[0].value) != coeffs[0]:
+            for c, value in zip(self._a, coeffs, strict=True):
+                c.value = value
+            self._assemble_constant_part()
+
+    def _solve(self, ksp: PETSc.KSP, b: PETSc.Vec, x: _fem.Function, name: str) -> None:
+        ksp.solve(b, x.x.petsc_vec)
+        reason = ksp.getConvergedReason()
+        if reason < 0:
+            raise SimulationError(
+                f"fluid: the {name} solve diverged (PETSc reason {reason}) at step "
+                f"{self.step_count}, t = {self.t:.6g}; reduce dt or refine the mesh"
+            )
+        self.iterations[name] += ksp.getIterationNumber()
+        x.x.scatter_forward()
+
+    def step(self) -> None:
+        """Advance the flow by one time step (u, p at t + dt)."""
+        # history: u^{n-1} <- u^n, u^n <- u^{n+1} (skipped on a first step set by set_initial)
+        if self.step_count > 0:
+            self.u_nm1.x.array[:] = self.u_n.x.array
+            self.u_n.x.array[:] = self.u.x.array
+            self._history = True
+        elif not self._history:
+            self.u_nm1.x.array[:] = self.u.x.array
+        else:
+            self.u_nm1.x.array[:] = self.u_n.x.array
+            self.u_n.x.array[:] = self.u.x.array
+        order = 2 if self._history else 1
+        self._set_bdf(order)
+        self.t += self.dt
+        for g, profile in self._profiles:
+            g.interpolate(lambda x, prof=profile: prof(x, self.t))
+        if order == 2:
+            self.u_ext.x.array[:] = 2.0 * self.u_n.x.array - self.u_nm1.x.array
+        else:
+            self.u_ext.x.array[:] = self.u_n.x.array
+
+        # 1. tentative velocity
+        A, bcu = self.A, self._velocity_bcs
+        A.zeroEntries()
+        _petsc.assemble_matrix(A, self._a_conv, bcs=bcu, diag=0.0)
+        A.assemble()
+        A.axpy(1.0, self.A_const, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        b = self.b_mom
+        with b.localForm() as loc:
+            loc.set(0.0)
+        _petsc.assemble_vector(b, self._L_mom)
+        _petsc.apply_lifting(b, [self._a_full], [bcu])
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        _petsc.set_bc(b, bcu)
+        self._solve(self.ksp_momentum, b, self.u_star, "momentum")
+
+        # 2. hooks (fictitious-domain forcing plugs in here)
+        for hook in self.pre_projection_hooks:
+            hook(self)
+
+        # 3. pressure increment
+        b = self.b_p
+        with b.localForm() as loc:
+            loc.set(0.0)
+        _petsc.assemble_vector(b, self._L_p)
+        if self._pressure_bcs:
+            _petsc.apply_lifting(b, [self._a_p], [self._pressure_bcs])
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        if self._pressure_bcs:
+            _petsc.set_bc(b, self._pressure_bcs)
+        else:
+            self._nullspace.remove(b)
+        self._solve(self.ksp_pressure, b, self.phi, "pressure")
+
+        # 4. velocity correction and pressure update
+        b = self.b_c
+        with b.localForm() as loc:
+            loc.set(0.0)
+        _petsc.assemble_vector(b, self._L_c)
+        _petsc.apply_lifting(b, [self._a_m], [bcu])
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        _petsc.set_bc(b, bcu)
+        self._solve(self.ksp_correction, b, self.u, "correction")
+        self.p.x.array[:] += self.phi.x.array
+        if self._nullspace is not None:  # keep the pressure mean at zero
+            self._remove_mean(self.p)
+        self.step_count += 1
+        self._check()
+
+    def _remove_mean(self, func: _fem.Function) -> None:
+        dx = ufl.dx(domain=self.mesh)
+        if not hasattr(self, "_mean_forms"):
+            one = _fem.Constant(self.mesh, PETSc.ScalarType(1.0))
+            self._mean_forms = (_fem.form(func * dx), _fem.form(one * dx))
+        total, vol = (self.comm.allreduce(_fem.assemble_scalar(f), op=MPI.SUM)
+                      for f in self._mean_forms)
+        func.x.array[:] -= total / vol
+
+    def _check(self) -> None:
+        umax = self.comm.allreduce(float(np.max(np.abs(self.u.x.array), initial=0.0)), op=MPI.MAX)
+        if not np.isfinite(umax) or (self.max_velocity is not None and umax > self.max_velocity):
+            raise SimulationError(
+                f"fluid: the solution blew up at step {self.step_count}, t = {self.t:.6g} "
+                f"(max |u| = {umax:.3g}); reduce dt (CFL) or refine the mesh"
+            )
+
+    # -- outputs ------------------------------------------------------------------------
+    def cfl(self) -> float:
+        """The largest cell CFL number dt |u| / h_cell of the current velocity (vertex values)."""
+        mesh = self.mesh
+        tdim = mesh.topology.dim
+        if not hasattr(self, "_h_cells"):
+            ncells = mesh.topology.index_map(tdim).size_local
+            self._h_cells = mesh.h(tdim, np.arange(ncells, dtype=np.int32))
+            self._c2dof = self.V.dofmap.list[:ncells]
+        bs = self.gdim
+        vals = self.u.x.array.reshape(-1, bs)
+        speed = np.linalg.norm(vals, axis=1)[self._c2dof].max(axis=1)
+        local = float(np.max(speed / self._h_cells, initial=0.0)) * self.dt
+        return self.comm.allreduce(local, op=MPI.MAX)
+
+    def boundary_force(self, boundary: str) -> np.ndarray:
+        """Force of the fluid on the boundary called ``boundary`` (e.g. an obstacle).
+
+        Computed by the consistent (variational, reaction-force) method: the momentum
+        residual tested with a function w that is the unit vector e_k on that boundary and
+        vanishes at every other degree of freedom. Exact for the discrete equations, and
+        more accurate than integrating the traction over the boundary.
+        """
+        if boundary not in self._force_forms:
+            fdim = self.mesh.topology.dim - 1
+            facets = self.domain.facets(boundary)
+            forms = []
+            for k in range(self.gdim):
+                w = _fem.Function(self.V)
+                dofs = _fem.locate_dofs_topological(self.V.sub(k), fdim, facets)
+                bc = _fem.dirichletbc(PETSc.ScalarType(1.0), dofs, self.V.sub(k))
+                bc.set(w.x.array)
+                w.x.scatter_forward()
+                forms.append((_fem.form(self._residual(w)), w))
+            self._force_forms[boundary] = forms
+        return np.array([
+            -self.comm.allreduce(_fem.assemble_scalar(form), op=MPI.SUM)
+            for form, _ in self._force_forms[boundary]
+        ])
+
+    def _residual(self, w):
+        """Momentum residual of the current (u, p) tested with w (a UFL form)."""
+        a0, a1, a2 = self._a
+        rho = self.density
+        u, p = self.u, self.p
+        dudt = (a0 * u + a1 * self.u_n + a2 * self.u_nm1) / self._dt
+        return (rho * ufl.inner(dudt + ufl.dot(ufl.grad(u), u), w)
+                + self.viscosity * ufl.inner(ufl.grad(u), ufl.grad(w))
+                - p * ufl.div(w) - ufl.inner(self.body_force, w)) * ufl.dx

@@ -1,0 +1,408 @@
+# SPDX-License-Identifier: MIT
+"""gmsh mesh builders and ``.msh`` loading, with named boundary tags.
+
+Every builder creates the gmsh model on rank 0 only and distributes it with
+:func:`dolfinx.io.gmsh.model_to_mesh`. Every boundary carries a named physical group, so
+boundary conditions are set by name (``"inlet"``, ``"cylinder"``, ...), never by number.
+Local refinement near a region (where a particle will be) is a :class:`Refinement`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import typing
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from fdcoupling._dolfinx import MPI, dolfinx
+from fdcoupling.errors import InputError
+
+__all__ = [
+    "Refinement",
+    "TaggedMesh",
+    "box",
+    "dfg_channel_2d",
+    "dfg_channel_3d",
+    "load_msh",
+    "tube",
+]
+
+
+class Refinement(typing.NamedTuple):
+    """A ball in which the mesh size is ``size``, growing to the far size over ``transition``.
+
+    Args:
+        center: centre of the region (2 or 3 coordinates).
+        radius: radius of the ball where the fine size holds.
+        size: mesh size inside the ball.
+        transition: distance over which the size grows to the background size.
+    """
+
+    center: Sequence[float]
+    radius: float
+    size: float
+    transition: float = 0.0
+
+
+class TaggedMesh(typing.NamedTuple):
+    """A DOLFINx mesh with its cell and facet tags and the names of its physical groups.
+
+    Args:
+        mesh: the distributed mesh.
+        cell_tags: cell markers (physical groups of the top dimension).
+        facet_tags: facet markers (physical groups of dimension tdim - 1).
+        names: physical group name -> (dim, tag), identical on every rank.
+        source: where the mesh came from (a builder name or a file path), for messages.
+    """
+
+    mesh: dolfinx.mesh.Mesh
+    cell_tags: dolfinx.mesh.MeshTags | None
+    facet_tags: dolfinx.mesh.MeshTags | None
+    names: dict[str, tuple[int, int]]
+    source: str
+
+    @property
+    def boundary_names(self) -> list[str]:
+        """Names of the facet (boundary) physical groups."""
+        fdim = self.mesh.topology.dim - 1
+        return sorted(n for n, (d, _) in self.names.items() if d == fdim)
+
+    def facet_tag(self, name: str) -> int:
+        """The integer tag of the boundary called ``name``.
+
+        Raises:
+            InputError: if the mesh has no boundary of that name; the message lists those it has.
+        """
+        fdim = self.mesh.topology.dim - 1
+        entry = self.names.get(name)
+        if entry is None or entry[0] != fdim:
+            raise InputError(
+                f"{self.source}: no boundary tag named {name!r}; "
+                f"the mesh has: {', '.join(self.boundary_names) or '(none)'}"
+            )
+        return entry[1]
+
+    def facets(self, name: str) -> np.ndarray:
+        """Local indices of the facets on the boundary called ``name``."""
+        tag = self.facet_tag(name)
+        if self.facet_tags is None:
+            raise InputError(f"{self.source}: the mesh carries no facet tags")
+        return self.facet_tags.find(tag)
+
+    def require(self, names: Sequence[str]) -> None:
+        """Check that every boundary in ``names`` exists (one message for all that are missing)."""
+        missing = [n for n in names if n not in self.boundary_names]
+        if missing:
+            raise InputError(
+                f"{self.source}: no boundary tag named {', '.join(map(repr, missing))}; "
+                f"the mesh has: {', '.join(self.boundary_names) or '(none)'}"
+            )
+
+
+@contextlib.contextmanager
+def _gmsh_model(comm: MPI.Comm, name: str, rank: int = 0) -> Iterator[typing.Any]:
+    """Yield a fresh gmsh model on ``rank`` (``None`` elsewhere) and finalize gmsh afterwards."""
+    import gmsh
+
+    model = None
+    if comm.rank == rank:
+        if not gmsh.isInitialized():
+            gmsh.initialize(interruptible=False)
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.add(name)
+        model = gmsh.model
+    try:
+        yield model
+    finally:
+        if comm.rank == rank:
+            gmsh.model.remove()
+            gmsh.finalize()
+
+
+def _to_mesh(comm: MPI.Comm, model, gdim: int, source: str, rank: int = 0) -> TaggedMesh:
+    data = dolfinx.io.gmsh.model_to_mesh(model, comm, rank, gdim=gdim)
+    names = {k: (int(v.dim), int(v.tag)) for k, v in data.physical_groups.items()}
+    return TaggedMesh(data.mesh, data.cell_tags, data.facet_tags, names, source)
+
+
+def _size_field(model, h: float, refinements: Sequence[Refinement], distance_to=None) -> None:
+    """Background size ``h``; finer balls from ``refinements``; optional fine curves/surfaces.
+
+    ``distance_to`` is ``(dim, tags, h_min, d_min, d_max)``: size ``h_min`` within ``d_min`` of
+    those entities, growing linearly to ``h`` at ``d_max``.
+    """
+    fields = []
+    if distance_to is not None:
+        dim, tags, h_min, d_min, d_max = distance_to
+        dist = model.mesh.field.add("Distance")
+        key = {1: "CurvesList", 2: "SurfacesList"}[dim]
+        model.mesh.field.setNumbers(dist, key, list(tags))
+        model.mesh.field.setNumber(dist, "Sampling", 200)
+        thr = model.mesh.field.add("Threshold")
+        model.mesh.field.setNumber(thr, "InField", dist)
+        model.mesh.field.setNumber(thr, "SizeMin", h_min)
+        model.mesh.field.setNumber(thr, "SizeMax", h)
+        model.mesh.field.setNumber(thr, "DistMin", d_min)
+        model.mesh.field.setNumber(thr, "DistMax", d_max)
+        fields.append(thr)
+    for r in refinements:
+        c = list(r.center) + [0.0] * (3 - len(r.center))
+        ball = model.mesh.field.add("Ball")
+        model.mesh.field.setNumber(ball, "Radius", r.radius)
+        model.mesh.field.setNumber(ball, "Thickness", r.transition)
+        model.mesh.field.setNumber(ball, "VIn", r.size)
+        model.mesh.field.setNumber(ball, "VOut", h)
+        for axis, value in zip("XYZ", c, strict=True):
+            model.mesh.field.setNumber(ball, f"{axis}Center", value)
+        fields.append(ball)
+    import gmsh
+
+    gmsh.option.setNumber("Mesh.MeshSizeMax", h)
+    if fields:
+        fmin = model.mesh.field.add("Min")
+        model.mesh.field.setNumbers(fmin, "FieldsList", fields)
+        model.mesh.field.setAsBackgroundMesh(fmin)
+    gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+    gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+
+
+def _classify(model, dim: int, rules: dict[str, typing.Callable[[np.ndarray], bool]]) -> dict:
+    """Group the boundary entities of dimension ``dim`` by the first rule their centre satisfies."""
+    groups: dict[str, list[int]] = {name: [] for name in rules}
+    for _, tag in model.getEntities(dim):
+        com = np.asarray(model.occ.getCenterOfMass(dim, tag))
+        for name, rule in rules.items():
+            if rule(com):
+                groups[name].append(tag)
+                break
+    return groups
+
+
+def _add_groups(model, dim: int, groups: dict[str, list[int]]) -> None:
+    for i, (name, tags) in enumerate(groups.items(), start=1):
+        if tags:
+            model.addPhysicalGroup(dim, tags, i, name=name)
+
+
+def box(
+    comm: MPI.Comm,
+    lower: Sequence[float],
+    upper: Sequence[float],
+    n: Sequence[int] | None = None,
+    *,
+    h: float | None = None,
+    refinements: Sequence[Refinement] = (),
+    order: int = 1,
+) -> TaggedMesh:
+    """A 2D rectangle or 3D box of triangles/tetrahedra.
+
+    With ``n`` (cells per direction) the mesh is structured (transfinite); with ``h`` it is
+    unstructured with background size ``h`` and optional :class:`Refinement` balls.
+
+    Boundary names: ``left``/``right`` (x), ``bottom``/``top`` (y) in 2D;
+    ``left``/``right`` (x), ``front``/``back`` (y), ``bottom``/``top`` (z) in 3D. The domain is
+    ``fluid``.
+    """
+    gdim = len(lower)
+    if gdim not in (2, 3) or len(upper) != gdim:
+        raise InputError(f"box: lower and upper need 2 or 3 coordinates each, got {lower}, {upper}")
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    if np.any(hi <= lo):
+        raise InputError(f"box: upper {list(hi)} must exceed lower {list(lo)} in every direction")
+    if (n is None) == (h is None):
+        raise InputError("box: give exactly one of n (structured) or h (unstructured)")
+    with _gmsh_model(comm, "box") as model:
+        if model is not None:
+            ext = hi - lo
+            if gdim == 2:
+                model.occ.addRectangle(lo[0], lo[1], 0.0, ext[0], ext[1])
+            else:
+                model.occ.addBox(*lo, *ext)
+            model.occ.synchronize()
+            tol = 1e-8 * float(ext.max())
+            if gdim == 2:
+                names = {"left": (0, lo[0]), "right": (0, hi[0]), "bottom": (1, lo[1]),
+                         "top": (1, hi[1])}
+            else:
+                names = {"left": (0, lo[0]), "right": (0, hi[0]), "front": (1, lo[1]),
+                         "back": (1, hi[1]), "bottom": (2, lo[2]), "top": (2, hi[2])}
+            rules = {k: (lambda c, a=a, v=v: abs(c[a] - v) < tol) for k, (a, v) in names.items()}
+            groups = _classify(model, gdim - 1, rules)
+            _add_groups(model, gdim - 1, groups)
+            model.addPhysicalGroup(gdim, [t for _, t in model.getEntities(gdim)], 1, name="fluid")
+            if n is not None:
+                if len(n) != gdim:
+                    raise InputError(f"box: n needs {gdim} entries, got {list(n)}")
+                for _, tag in model.getEntities(1):
+                    xmin, ymin, zmin, xmax, ymax, zmax = model.getBoundingBox(1, tag)
+                    span = np.array([xmax - xmin, ymax - ymin, zmax - zmin])
+                    axis = int(np.argmax(span))
+                    model.mesh.setTransfiniteCurve(tag, int(n[axis]) + 1)
+                for _, tag in model.getEntities(2):
+                    model.mesh.setTransfiniteSurface(tag)
+                if gdim == 3:
+                    for _, tag in model.getEntities(3):
+                        model.mesh.setTransfiniteVolume(tag)
+            else:
+                _size_field(model, float(h), refinements)
+            model.mesh.generate(gdim)
+            model.mesh.setOrder(order)
+        return _to_mesh(comm, model, gdim, "box")
+
+
+def dfg_channel_2d(
+    comm: MPI.Comm,
+    h: float = 0.02,
+    h_cylinder: float | None = None,
+    *,
+    length: float = 2.2,
+    height: float = 0.41,
+    center: Sequence[float] = (0.2, 0.2),
+    radius: float = 0.05,
+    order: int = 1,
+) -> TaggedMesh:
+    """The DFG 2D benchmark channel with a cylinder (Schäfer & Turek 1996).
+
+    Boundary names: ``inlet`` (x = 0), ``outlet`` (x = length), ``walls`` (y = 0 and
+    y = height), ``cylinder``. The mesh size is ``h_cylinder`` on the cylinder (default
+    ``h / 4``), growing to ``h`` four radii away.
+    """
+    h_cyl = h / 4 if h_cylinder is None else h_cylinder
+    with _gmsh_model(comm, "dfg2d") as model:
+        if model is not None:
+            rect = model.occ.addRectangle(0.0, 0.0, 0.0, length, height)
+            disk = model.occ.addDisk(center[0], center[1], 0.0, radius, radius)
+            model.occ.cut([(2, rect)], [(2, disk)])
+            model.occ.synchronize()
+            tol = 1e-6
+            rules = {
+                "inlet": lambda c: abs(c[0]) < tol,
+                "outlet": lambda c: abs(c[0] - length) < tol,
+                "walls": lambda c: abs(c[1]) < tol or abs(c[1] - height) < tol,
+                "cylinder": lambda c: True,
+            }
+            groups = _classify(model, 1, rules)
+            _add_groups(model, 1, groups)
+            model.addPhysicalGroup(2, [t for _, t in model.getEntities(2)], 1, name="fluid")
+            _size_field(model, h, (), distance_to=(1, groups["cylinder"], h_cyl, 0.0, 4 * radius))
+            model.mesh.generate(2)
+            model.mesh.setOrder(order)
+        return _to_mesh(comm, model, 2, "dfg_channel_2d")
+
+
+def dfg_channel_3d(
+    comm: MPI.Comm,
+    h: float = 0.05,
+    h_cylinder: float | None = None,
+    *,
+    length: float = 2.5,
+    height: float = 0.41,
+    center: Sequence[float] = (0.5, 0.2),
+    radius: float = 0.05,
+    order: int = 1,
+) -> TaggedMesh:
+    """The DFG 3D benchmark channel (3D-1Z) with a cylinder along z.
+
+    Boundary names: ``inlet`` (x = 0), ``outlet`` (x = length), ``walls`` (the four channel
+    walls), ``cylinder``.
+    """
+    h_cyl = h / 3 if h_cylinder is None else h_cylinder
+    with _gmsh_model(comm, "dfg3d") as model:
+        if model is not None:
+            channel = model.occ.addBox(0.0, 0.0, 0.0, length, height, height)
+            cyl = model.occ.addCylinder(center[0], center[1], 0.0, 0.0, 0.0, height, radius)
+            model.occ.cut([(3, channel)], [(3, cyl)])
+            model.occ.synchronize()
+            tol = 1e-6
+            rules = {
+                "inlet": lambda c: abs(c[0]) < tol,
+                "outlet": lambda c: abs(c[0] - length) < tol,
+                "cylinder": lambda c: np.hypot(c[0] - center[0], c[1] - center[1]) < radius + tol
+                and abs(c[2] - height / 2) < tol,
+                "walls": lambda c: True,
+            }
+            groups = _classify(model, 2, rules)
+            _add_groups(model, 2, groups)
+            model.addPhysicalGroup(3, [t for _, t in model.getEntities(3)], 1, name="fluid")
+            _size_field(model, h, (), distance_to=(2, groups["cylinder"], h_cyl, 0.0, 4 * radius))
+            model.mesh.generate(3)
+            model.mesh.setOrder(order)
+        return _to_mesh(comm, model, 3, "dfg_channel_3d")
+
+
+def tube(
+    comm: MPI.Comm,
+    radius: float,
+    length: float,
+    h: float,
+    *,
+    refinements: Sequence[Refinement] = (),
+    order: int = 1,
+) -> TaggedMesh:
+    """A circular tube along z from 0 to ``length``.
+
+    Boundary names: ``inlet`` (z = 0), ``outlet`` (z = length), ``wall``.
+    """
+    with _gmsh_model(comm, "tube") as model:
+        if model is not None:
+            model.occ.addCylinder(0.0, 0.0, 0.0, 0.0, 0.0, length, radius)
+            model.occ.synchronize()
+            tol = 1e-6 * length
+            rules = {
+                "inlet": lambda c: abs(c[2]) < tol and np.hypot(c[0], c[1]) < tol,
+                "outlet": lambda c: abs(c[2] - length) < tol and np.hypot(c[0], c[1]) < tol,
+                "wall": lambda c: True,
+            }
+            groups = _classify(model, 2, rules)
+            _add_groups(model, 2, groups)
+            model.addPhysicalGroup(3, [t for _, t in model.getEntities(3)], 1, name="fluid")
+            _size_field(model, h, refinements)
+            model.mesh.generate(3)
+            model.mesh.setOrder(order)
+        return _to_mesh(comm, model, 3, "tube")
+
+
+def load_msh(
+    comm: MPI.Comm,
+    path: str | Path,
+    *,
+    gdim: int | None = None,
+    required: Sequence[str] = (),
+) -> TaggedMesh:
+    """Read a gmsh ``.msh`` file (on rank 0) with its physical groups.
+
+    Args:
+        comm: communicator to distribute the mesh over.
+        path: the ``.msh`` file.
+        gdim: geometric dimension; default: the model's dimension.
+        required: boundary names the caller needs; all missing ones are reported at once.
+
+    Raises:
+        InputError: the file does not exist, cannot be read, or lacks a required tag.
+    """
+    import gmsh
+
+    path = Path(path)
+    error = None
+    if comm.rank == 0 and not path.is_file():
+        error = f"{path}: mesh file not found"
+    error = comm.bcast(error, root=0)
+    if error:
+        raise InputError(error)
+    with _gmsh_model(comm, "loaded") as model:
+        dim = None
+        if model is not None:
+            try:
+                gmsh.merge(str(path))
+                dim = model.getDimension()
+            except Exception as exc:  # gmsh raises bare Exceptions
+                error = f"{path}: gmsh cannot read it ({exc})"
+        error, dim = comm.bcast((error, dim), root=0)
+        if error:
+            raise InputError(error)
+        mesh = _to_mesh(comm, model, gdim or dim, str(path))
+    mesh.require(required)
+    return mesh

@@ -1,0 +1,61 @@
+# SPDX-License-Identifier: MIT
+"""Published reference cases (``fdcoupling verify``) and cost studies (``fdcoupling bench``).
+
+A case is a function ``case(comm, level, out) -> CaseResult`` registered here by name and
+imported only when it runs, so listing the cases imports no solver.
+"""
+
+from __future__ import annotations
+
+import importlib
+import tomllib
+import typing
+from functools import cache
+from importlib.resources import files
+
+from fdcoupling.verify.report import CaseResult, Metric
+
+__all__ = ["BENCHES", "CASES", "CaseResult", "Metric", "get", "references"]
+
+
+class Entry(typing.NamedTuple):
+    target: str  # "module:function"
+    summary: str
+
+    def load(self) -> typing.Callable[..., CaseResult]:
+        module, func = self.target.split(":")
+        return getattr(importlib.import_module(module), func)
+
+
+CASES: dict[str, Entry] = {
+    "dfg-2d-1": Entry("fdcoupling.verify.dfg:dfg_2d_1",
+                      "DFG cylinder, steady Re = 20: C_D, C_L, Delta p (Schäfer & Turek 1996)"),
+    "dfg-2d-2": Entry("fdcoupling.verify.dfg:dfg_2d_2",
+                      "DFG cylinder, periodic Re = 100: C_D,max, C_L,max, Strouhal number"),
+    "cavity": Entry("fdcoupling.verify.cavity:cavity",
+                    "lid-driven cavity, Re = 100 and 1000, against Ghia et al. (1982)"),
+    "taylor-green": Entry("fdcoupling.verify.taylor_green:taylor_green",
+                          "2D Taylor-Green vortex: convergence orders in space and time"),
+}
+
+BENCHES: dict[str, Entry] = {
+    "cavity": Entry("fdcoupling.verify.cavity:bench_cavity",
+                    "lid-driven cavity Re = 1000: dofs, wall time and error vs resolution"),
+    "dem-settle": Entry("fdcoupling.dem.bench:bench_dem_settle",
+                        "5000 spheres settling in a box (Hertz-Mindlin): particle-steps per second"),
+}
+
+
+def get(name: str, registry: dict[str, Entry]) -> Entry:
+    """The entry called ``name``, or an error that lists the known names."""
+    from fdcoupling.errors import InputError
+
+    if name not in registry:
+        raise InputError(f"unknown case {name!r}; known: {', '.join(sorted(registry))}")
+    return registry[name]
+
+
+@cache
+def references() -> dict:
+    """The reference values of ``fdcoupling/data/references.toml``."""
+    return tomllib.loads(files("fdcoupling.data").joinpath("references.toml").read_text())

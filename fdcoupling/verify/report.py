@@ -1,0 +1,83 @@
+# SPDX-License-Identifier: MIT
+"""Metrics of a verification or benchmark case and their JSON form."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+
+__all__ = ["CaseResult", "Metric", "read_csv"]
+
+Mode = typing.Literal["rel", "abs", "max", "range", "info"]
+
+
+@dataclasses.dataclass
+class Metric:
+    """One measured number against its reference.
+
+    Modes: ``rel`` passes when |value - reference| / |reference| <= tolerance; ``abs`` when
+    |value - reference| <= tolerance; ``max`` when value <= tolerance (an error measure);
+    ``range`` when reference[0] <= value <= reference[1]; ``info`` is reported only.
+    """
+
+    value: float
+    reference: float | list[float] | None = None
+    tolerance: float | None = None
+    mode: Mode = "rel"
+    unit: str = ""
+
+    @property
+    def rel_error(self) -> float | None:
+        ref = self.reference
+        if isinstance(ref, (list, tuple)):
+            ref = 0.5 * (ref[0] + ref[1])
+        if ref is None or ref == 0 or not math.isfinite(self.value):
+            return None
+        return abs(self.value - ref) / abs(ref)
+
+    @property
+    def passed(self) -> bool | None:
+        v = self.value
+        if self.mode == "info":
+            return None
+        if not math.isfinite(v):
+            return False
+        if self.mode == "rel":
+            return self.rel_error is not None and self.rel_error <= self.tolerance
+        if self.mode == "abs":
+            return abs(v - self.reference) <= self.tolerance
+        if self.mode == "max":
+            return v <= self.tolerance
+        lo, hi = self.reference
+        return lo <= v <= hi
+
+    def as_dict(self) -> dict:
+        out = {"value": self.value, "reference": self.reference, "rel_error": self.rel_error,
+               "tolerance": self.tolerance, "mode": self.mode, "passed": self.passed}
+        if self.unit:
+            out["unit"] = self.unit
+        return out
+
+
+@dataclasses.dataclass
+class CaseResult:
+    """What a case returns: its metrics, its size and anything worth printing."""
+
+    metrics: dict[str, Metric]
+    dofs: int
+    notes: dict = dataclasses.field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(m.passed is not False for m in self.metrics.values())
+
+
+def read_csv(text: str) -> dict[str, "np.ndarray"]:
+    """Columns of a reference CSV whose provenance lines start with ``#``."""
+    import numpy as np
+
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
+    names = [n.strip() for n in lines[0].split(",")]
+    values = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
+    return {n: values[:, i] for i, n in enumerate(names)}

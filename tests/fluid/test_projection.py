@@ -1,0 +1,103 @@
+# SPDX-License-Identifier: MIT
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from fdcoupling import meshing
+from fdcoupling.errors import InputError, SimulationError
+from fdcoupling.fluid import NoSlip, Outflow, Probe, ProjectionSolver, Velocity
+
+H, L, U_MAX, MU = 1.0, 3.0, 1.0, 0.1
+
+
+def _poiseuille(x, t=0.0):
+    return np.vstack([4 * U_MAX * x[1] * (H - x[1]) / H**2, np.zeros_like(x[0])])
+
+
+def _channel(elements="P2/P1", dt=0.1):
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (L, H), (12, 4))
+    bcs = [Velocity("left", _poiseuille, time_dependent=False), NoSlip("bottom"), NoSlip("top"),
+           Outflow("right")]
+    return ProjectionSolver(domain, bcs, density=1.0, viscosity=MU, dt=dt, elements=elements)
+
+
+@pytest.mark.mpi
+def test_poiseuille_is_exact_for_taylor_hood():
+    """P2/P1 holds the parabolic profile and the linear pressure exactly."""
+    solver = _channel()
+    solver.set_initial(u0=_poiseuille, p0=lambda x: 8 * MU * U_MAX / H**2 * (L - x[0]))
+    for _ in range(20):
+        solver.step()
+    x = np.linspace(0.05, L - 0.05, 7)
+    pts = np.column_stack([x, 0.3 + 0 * x])
+    u = Probe(solver.mesh, pts)(solver.u)
+    assert np.allclose(u[:, 0], 4 * U_MAX * 0.3 * 0.7, atol=1e-7)
+    assert np.allclose(u[:, 1], 0.0, atol=1e-7)
+    # the pressure drop balances the shear on both walls: dp/dx = -8 mu U / H^2
+    p = Probe(solver.mesh, np.array([[0.5, 0.5], [2.5, 0.5]]))(solver.p)[:, 0]
+    assert np.isclose(p[0] - p[1], 8 * MU * U_MAX / H**2 * 2.0, rtol=1e-6)
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("elements", ["P2/P1", "P1/P1"])
+def test_couette_wall_force_is_the_exact_shear(elements):
+    """Plane Couette flow: the reaction force on the resting wall is mu U L / H along x."""
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (L, H), (6, 3))
+
+    def couette(x, t=0.0):
+        return np.vstack([U_MAX * x[1] / H, np.zeros_like(x[0])])
+
+    bcs = [NoSlip("bottom"), Velocity("top", couette, False), Velocity("left", couette, False),
+           Velocity("right", couette, False)]
+    solver = ProjectionSolver(domain, bcs, density=1.0, viscosity=MU, dt=0.1, elements=elements)
+    solver.set_initial(u0=couette)
+    for _ in range(3):
+        solver.step()
+    assert np.allclose(solver.boundary_force("bottom"), [MU * U_MAX * L / H, 0.0], atol=1e-8)
+    assert np.allclose(solver.boundary_force("top"), [-MU * U_MAX * L / H, 0.0], atol=1e-8)
+
+
+@pytest.mark.mpi
+def test_flow_develops_from_rest_to_poiseuille():
+    solver = _channel(elements="P1/P1", dt=0.05)
+    for _ in range(200):
+        solver.step()
+    u = Probe(solver.mesh, np.array([[2.0, 0.5]]))(solver.u)
+    assert np.isclose(u[0, 0], U_MAX, rtol=0.03)
+
+
+def test_hook_runs_between_tentative_step_and_projection_and_nan_stops_the_run():
+    solver = _channel()
+    seen = []
+
+    def poison(s):
+        seen.append(s.step_count)
+        if s.step_count == 2:
+            s.u_star.x.array[:] = np.nan
+
+    solver.pre_projection_hooks.append(poison)
+    solver.step()
+    solver.step()
+    with pytest.raises(SimulationError, match=r"step 2, t = 0\.3"):
+        for _ in range(3):
+            solver.step()
+    assert seen == [0, 1, 2]
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"viscosity": -1.0}, "viscosity must be a positive number"),
+    ({"density": 0.0}, "density must be a positive number"),
+    ({"dt": float("nan")}, "dt must be a positive number"),
+    ({"elements": "P3/P0"}, "elements must be one of"),
+])
+def test_bad_parameters_are_refused(kwargs, match):
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), (2, 2))
+    args = {"density": 1.0, "viscosity": 1.0, "dt": 0.1} | kwargs
+    with pytest.raises(InputError, match=match):
+        ProjectionSolver(domain, [NoSlip("left")], **args)
+
+
+def test_boundary_condition_on_unknown_tag_is_refused():
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), (2, 2))
+    with pytest.raises(InputError, match="no boundary tag named 'lid'"):
+        ProjectionSolver(domain, [NoSlip("lid")], density=1.0, viscosity=1.0, dt=0.1)

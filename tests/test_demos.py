@@ -1,0 +1,36 @@
+# SPDX-License-Identifier: MIT
+"""Every demo runs at a reduced size, under mpiexec -n 2, and writes its output."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mpi4py import MPI
+
+DEMOS = Path(__file__).parent.parent / "demos"
+MPIEXEC = Path(sys.executable).with_name("mpiexec")
+
+REDUCED = {
+    "lid_driven_cavity.py": (["--n", "8", "--re", "100"], ["velocity.bp", "cavity_Re100.png"]),
+    "dfg_cylinder.py": (["--h", "0.08", "--t-end", "0.05", "--dt", "0.01"],
+                        ["velocity.bp", "dfg_2d_2_coefficients.png"]),
+}
+
+
+def test_every_demo_has_a_reduced_size():
+    assert sorted(p.name for p in DEMOS.glob("*.py")) == sorted(REDUCED)
+
+
+@pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="launches its own mpiexec")
+@pytest.mark.parametrize("demo", sorted(REDUCED))
+def test_demo_runs_under_mpi(demo, tmp_path):
+    args, outputs = REDUCED[demo]
+    cmd = [str(MPIEXEC), "-n", "2", sys.executable, str(DEMOS / demo), *args,
+           "--out", str(tmp_path)]
+    env = os.environ | {"OMP_NUM_THREADS": "1"}
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+    assert run.returncode == 0, run.stderr[-3000:]
+    for name in outputs:
+        assert (tmp_path / name).exists(), f"{demo} did not write {name}"

@@ -1,0 +1,102 @@
+# SPDX-License-Identifier: MIT
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from fdcoupling import meshing
+from fdcoupling._dolfinx import dolfinx, ufl
+from fdcoupling.errors import InputError
+
+
+def _area(tm, name=None):
+    mesh = tm.mesh
+    if name is None:
+        measure = ufl.dx(domain=mesh)
+    else:
+        measure = ufl.ds(domain=mesh, subdomain_data=tm.facet_tags, subdomain_id=tm.facet_tag(name))
+    one = dolfinx.fem.Constant(mesh, 1.0)
+    return mesh.comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(one * measure)))
+
+
+@pytest.mark.mpi
+def test_dfg_2d_tags_and_geometry():
+    tm = meshing.dfg_channel_2d(MPI.COMM_WORLD, h=0.05)
+    assert tm.boundary_names == ["cylinder", "inlet", "outlet", "walls"]
+    assert np.isclose(_area(tm), 2.2 * 0.41 - np.pi * 0.05**2, rtol=2e-3)
+    assert np.isclose(_area(tm, "inlet"), 0.41)
+    assert np.isclose(_area(tm, "walls"), 4.4)
+    assert np.isclose(_area(tm, "cylinder"), 2 * np.pi * 0.05, rtol=5e-3)  # inscribed polygon
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("builder, names, volume", [
+    (lambda c: meshing.box(c, (0, 0), (2, 1), (4, 2)), ["bottom", "left", "right", "top"], 2.0),
+    (lambda c: meshing.box(c, (0, 0, 0), (1, 1, 2), (2, 2, 3)),
+     ["back", "bottom", "front", "left", "right", "top"], 2.0),
+    (lambda c: meshing.dfg_channel_3d(c, h=0.12), ["cylinder", "inlet", "outlet", "walls"],
+     2.5 * 0.41**2 - np.pi * 0.05**2 * 0.41),
+    (lambda c: meshing.tube(c, 0.1, 0.5, 0.03), ["inlet", "outlet", "wall"], np.pi * 0.01 * 0.5),
+])
+def test_builders_name_every_boundary(builder, names, volume):
+    tm = builder(MPI.COMM_WORLD)
+    assert tm.boundary_names == names
+    assert np.isclose(_area(tm), volume, rtol=3e-2)
+    # every boundary facet carries a tag
+    mesh = tm.mesh
+    fdim = mesh.topology.dim - 1
+    mesh.topology.create_connectivity(fdim, fdim + 1)
+    exterior = dolfinx.mesh.exterior_facet_indices(mesh.topology)
+    assert np.all(np.isin(exterior, tm.facet_tags.indices))
+
+
+def test_refinement_makes_cells_small_near_the_region():
+    comm = MPI.COMM_WORLD
+    plain = meshing.box(comm, (0, 0), (1, 1), h=0.1)
+    fine = meshing.box(comm, (0, 0), (1, 1), h=0.1,
+                       refinements=[meshing.Refinement((0.5, 0.5), 0.1, 0.01, 0.1)])
+    ncells = [comm.allreduce(m.mesh.topology.index_map(2).size_local) for m in (plain, fine)]
+    assert ncells[1] > 3 * ncells[0]
+    mesh = fine.mesh
+    n = mesh.topology.index_map(2).size_local
+    h = mesh.h(2, np.arange(n, dtype=np.int32))
+    mid = dolfinx.mesh.compute_midpoints(mesh, 2, np.arange(n, dtype=np.int32))
+    near = np.linalg.norm(mid[:, :2] - 0.5, axis=1) < 0.08
+    if near.any():
+        assert h[near].max() < 0.03
+
+
+def test_unknown_tag_lists_the_tags_the_mesh_has():
+    tm = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), (2, 2))
+    with pytest.raises(InputError, match="no boundary tag named 'lid'.*bottom, left, right, top"):
+        tm.facets("lid")
+
+
+def test_load_msh(shared_tmp):
+    comm = MPI.COMM_WORLD
+    path = shared_tmp / "square.msh"
+    if comm.rank == 0:
+        import gmsh
+
+        gmsh.initialize()
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.occ.addRectangle(0, 0, 0, 1, 1)
+        gmsh.model.occ.synchronize()
+        curves = [t for _, t in gmsh.model.getEntities(1)]
+        gmsh.model.addPhysicalGroup(1, curves[:1], 1, name="inlet")
+        gmsh.model.addPhysicalGroup(1, curves[1:], 2, name="walls")
+        gmsh.model.addPhysicalGroup(2, [1], 3, name="fluid")
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.2)
+        gmsh.model.mesh.generate(2)
+        gmsh.write(str(path))
+        gmsh.finalize()
+    comm.barrier()
+    tm = meshing.load_msh(comm, path, gdim=2, required=["inlet", "walls"])
+    assert tm.boundary_names == ["inlet", "walls"]
+    assert np.isclose(_area(tm, "inlet"), 1.0)
+    with pytest.raises(InputError, match=r"no boundary tag named 'outlet'.*inlet, walls"):
+        meshing.load_msh(comm, path, gdim=2, required=["outlet"])
+
+
+def test_load_msh_missing_file(shared_tmp):
+    with pytest.raises(InputError, match="mesh file not found"):
+        meshing.load_msh(MPI.COMM_WORLD, shared_tmp / "nope.msh")

@@ -1,0 +1,54 @@
+# SPDX-License-Identifier: MIT
+"""The quick levels of the reference cases, through the command line's JSON."""
+
+import pytest
+from mpi4py import MPI
+
+from conftest import run_cli
+
+
+def _check(record, name, metrics):
+    if MPI.COMM_WORLD.rank != 0:
+        return
+    assert record["case"] == name and record["level"] == "quick"
+    assert record["ranks"] == MPI.COMM_WORLD.size and record["dofs"] > 0
+    assert set(metrics) <= set(record["metrics"])
+    for key in metrics:
+        m = record["metrics"][key]
+        assert m["passed"], f"{name}: {key} = {m}"
+    assert record["passed"] is True
+
+
+@pytest.mark.mpi
+def test_dfg_2d_1(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "dfg-2d-1", "--json", "--out", str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "dfg-2d-1", ["C_D", "C_L", "delta_p"])
+
+
+@pytest.mark.slow
+def test_dfg_2d_2(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "dfg-2d-2", "--json", "--out", str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "dfg-2d-2", ["C_D_max", "C_L_max", "St"])
+    assert (shared_tmp / "dfg_2d_2_coefficients.png").is_file()
+
+
+@pytest.mark.mpi
+def test_cavity(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "cavity", "--json", "--out", str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "cavity", ["u_error_Re100", "v_error_Re100", "u_error_Re1000",
+                              "v_error_Re1000"])
+
+
+def test_taylor_green(capsys):
+    code, record, _ = run_cli(["verify", "taylor-green", "--json"], capsys)
+    assert code == 0
+    _check(record, "taylor-green", ["order_space_P2P1", "order_space_P1P1", "order_time"])
+
+
+def test_list_and_unknown_case(capsys):
+    assert run_cli(["verify", "--list"], capsys)[0] == 0
+    code, _, err = run_cli(["verify", "nope"], capsys)
+    assert code == 2 and "unknown case 'nope'" in err and "dfg-2d-1" in err
