@@ -1,0 +1,337 @@
+# SPDX-License-Identifier: MIT
+"""Compose the contact laws a scene switches on into two compiled kernels.
+
+``make_kernels(models)`` returns ``(pair_kernel, wall_kernel)``. The model switches are
+closure constants of the numba functions, so branches of laws that are off are removed
+by the compiler: an unused model costs nothing. Kernels are cached per configuration.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+from functools import cache
+
+import numba
+
+from fdcoupling.dem.contact.cohesion import capillary, electrostatic, van_der_waals
+from fdcoupling.dem.contact.hertz import hertz
+from fdcoupling.dem.contact.linear import linear
+from fdcoupling.dem.contact.repulsion import glowinski
+
+__all__ = ["Models", "PARAM", "make_kernels"]
+
+#: fast-math flags for the contact loops: contraction into FMAs and reciprocals, but no
+#: assumption that values are finite (a NaN must still show up and stop a run).
+_FAST = {"contract", "arcp", "nsz", "reassoc"}
+
+#: Index of each scalar parameter in the ``params`` array the kernels take.
+PARAM = {name: i for i, name in enumerate((
+    "dt", "k_n", "hamaker", "vdw_min_separation", "vdw_cutoff", "eps_r", "elec_cutoff",
+    "surface_tension", "cos_theta", "rupture_distance", "repulsion_range", "eps_particles",
+    "eps_walls",
+))}
+
+
+class Models(typing.NamedTuple):
+    """Which laws are on. ``normal`` is "hertz" or "linear"."""
+
+    normal: str = "hertz"
+    tangential: bool = True
+    rolling: bool = False
+    van_der_waals: bool = False
+    electrostatic: bool = False
+    capillary: bool = False
+    repulsion: bool = False
+    limit_force: bool = False  # clip an attractive (negative) normal contact force to zero
+
+
+@cache
+def make_kernels(models: Models):
+    """The compiled (pair_kernel, wall_kernel) for this combination of laws."""
+    use_hertz = models.normal == "hertz"
+    tangential, rolling = models.tangential, models.rolling
+    vdw, elec, cap, rep = (models.van_der_waals, models.electrostatic, models.capillary,
+                           models.repulsion)
+    limit = models.limit_force
+    P = PARAM
+    i_dt, i_kn = P["dt"], P["k_n"]
+    i_ham, i_lmin, i_vcut = P["hamaker"], P["vdw_min_separation"], P["vdw_cutoff"]
+    i_epsr, i_ecut = P["eps_r"], P["elec_cutoff"]
+    i_gam, i_cos, i_rup = P["surface_tension"], P["cos_theta"], P["rupture_distance"]
+    i_rho, i_epp, i_epw = P["repulsion_range"], P["eps_particles"], P["eps_walls"]
+
+    @numba.njit(inline="always")
+    def normal_law(y_star, g_star, beta, k_n, r_star, m_star, delta):
+        if use_hertz:
+            return hertz(y_star, g_star, beta, r_star, m_star, delta)
+        return linear(k_n, beta, m_star, delta)
+
+    @numba.njit(inline="always")
+    def contact(nx, ny, nz, delta, vrx, vry, vrz, wcx, wcy, wcz, wr_x, wr_y, wr_z,
+                y_star, g_star, beta, mu, mu_r, r_star, m_star, params, hist, k):
+        """Force on i (vector) and the tangential force (for torques) of one contact.
+
+        (wcx, wcy, wcz) = r_i w_i + r_j w_j; (wr_*) = w_i - w_j; hist[k] is the spring.
+        """
+        f_el, g_n, k_t, g_t = normal_law(y_star, g_star, beta, params[i_kn], r_star, m_star,
+                                         delta)
+        vn = vrx * nx + vry * ny + vrz * nz
+        fn = f_el - g_n * vn
+        if limit and fn < 0.0:
+            fn = 0.0
+        fx, fy, fz = fn * nx, fn * ny, fn * nz
+        ftx = fty = ftz = 0.0
+        trx = try_ = trz = 0.0
+        if tangential:
+            # velocity of the contact point of i relative to j: v_r - (r_i w_i + r_j w_j) x n
+            vcx = vrx - (wcy * nz - wcz * ny)
+            vcy = vry - (wcz * nx - wcx * nz)
+            vcz = vrz - (wcx * ny - wcy * nx)
+            vcn = vcx * nx + vcy * ny + vcz * nz
+            vtx, vty, vtz = vcx - vcn * nx, vcy - vcn * ny, vcz - vcn * nz
+            hx, hy, hz = hist[k, 0], hist[k, 1], hist[k, 2]
+            # keep the spring in the current tangent plane, with its length
+            old = math.sqrt(hx * hx + hy * hy + hz * hz)
+            hn = hx * nx + hy * ny + hz * nz
+            hx, hy, hz = hx - hn * nx, hy - hn * ny, hz - hn * nz
+            new = math.sqrt(hx * hx + hy * hy + hz * hz)
+            if new > 0.0:
+                s = old / new
+                hx, hy, hz = hx * s, hy * s, hz * s
+            dt = params[i_dt]
+            hx += vtx * dt
+            hy += vty * dt
+            hz += vtz * dt
+            ftx = -k_t * hx - g_t * vtx
+            fty = -k_t * hy - g_t * vty
+            ftz = -k_t * hz - g_t * vtz
+            ft = math.sqrt(ftx * ftx + fty * fty + ftz * ftz)
+            cap_ = mu * max(fn, 0.0)  # no friction while damping makes F_n attractive
+            if ft > cap_:  # Coulomb sliding: cap the force, keep the spring consistent
+                s = cap_ / ft
+                ftx, fty, ftz = ftx * s, fty * s, ftz * s
+                hx, hy, hz = -ftx / k_t, -fty / k_t, -ftz / k_t
+            hist[k, 0], hist[k, 1], hist[k, 2] = hx, hy, hz
+            fx += ftx
+            fy += fty
+            fz += ftz
+        if rolling:
+            wr = math.sqrt(wr_x * wr_x + wr_y * wr_y + wr_z * wr_z)
+            if wr > 0.0:
+                s = -mu_r * r_star * max(fn, 0.0) / wr
+                trx, try_, trz = s * wr_x, s * wr_y, s * wr_z
+        return fx, fy, fz, ftx, fty, ftz, trx, try_, trz
+
+    @numba.njit(inline="always")
+    def far_field(sep, dist, r_star, d_i, d_j, q_i, q_j, params):
+        """Normal force magnitude (positive = repulsive) of the cohesion laws."""
+        f = 0.0
+        if vdw:
+            if sep < params[i_vcut]:
+                f += van_der_waals(params[i_ham], d_i, d_j, sep, params[i_lmin])
+        if cap:
+            if sep >= 0.0:
+                f += capillary(r_star, params[i_gam], params[i_cos], sep, params[i_rup])
+        if elec:
+            if dist < params[i_ecut]:
+                f += electrostatic(q_i, q_j, params[i_epsr], dist)
+        return f
+
+    @numba.njit(cache=False, fastmath=_FAST)
+    def pair_kernel(x, v, w, r, m, mat, q, pi, pj, hist, y_tab, g_tab, b_tab, mu_tab,
+                    mur_tab, params, F, T):
+        """Add the forces and torques of every listed pair; returns the number in contact."""
+        ncontact = 0
+        for k in range(len(pi)):
+            i, j = pi[k], pj[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            d2 = dx * dx + dy * dy + dz * dz
+            rsum = r[i] + r[j]
+            if not (vdw or cap or elec or rep):
+                if d2 >= rsum * rsum:  # apart, and nothing acts at a distance
+                    if tangential:
+                        hist[k, 0] = hist[k, 1] = hist[k, 2] = 0.0
+                    continue
+            dist = math.sqrt(d2)
+            fx = fy = fz = 0.0
+            ti0 = ti1 = ti2 = tj0 = tj1 = tj2 = 0.0
+            touching = dist < rsum
+            if touching or vdw or cap or elec or rep:
+                inv = 1.0 / dist
+                nx, ny, nz = dx * inv, dy * inv, dz * inv
+                r_star = r[i] * r[j] / rsum
+                if touching:
+                    ncontact += 1
+                    a, b = mat[i], mat[j]
+                    m_star = m[i] * m[j] / (m[i] + m[j])
+                    fx, fy, fz, ftx, fty, ftz, trx, try_, trz = contact(
+                        nx, ny, nz, rsum - dist,
+                        v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
+                        r[i] * w[i, 0] + r[j] * w[j, 0], r[i] * w[i, 1] + r[j] * w[j, 1],
+                        r[i] * w[i, 2] + r[j] * w[j, 2],
+                        w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
+                        y_tab[a, b], g_tab[a, b], b_tab[a, b], mu_tab[a, b], mur_tab[a, b],
+                        r_star, m_star, params, hist, k)
+                    if tangential:
+                        # torque of F_t at the contact points: -r (n x F_t) on both
+                        cx = ny * ftz - nz * fty
+                        cy = nz * ftx - nx * ftz
+                        cz = nx * fty - ny * ftx
+                        ti0 -= r[i] * cx
+                        ti1 -= r[i] * cy
+                        ti2 -= r[i] * cz
+                        tj0 -= r[j] * cx
+                        tj1 -= r[j] * cy
+                        tj2 -= r[j] * cz
+                    if rolling:
+                        ti0 += trx
+                        ti1 += try_
+                        ti2 += trz
+                        tj0 -= trx
+                        tj1 -= try_
+                        tj2 -= trz
+                elif tangential:
+                    hist[k, 0] = hist[k, 1] = hist[k, 2] = 0.0
+                if vdw or cap or elec:
+                    f = far_field(dist - rsum, dist, r_star, 2 * r[i], 2 * r[j], q[i], q[j],
+                                  params)
+                    fx += f * nx
+                    fy += f * ny
+                    fz += f * nz
+                if rep:
+                    s = glowinski(rsum, dist, params[i_rho], params[i_epp])
+                    fx += s * dx
+                    fy += s * dy
+                    fz += s * dz
+            elif tangential:
+                hist[k, 0] = hist[k, 1] = hist[k, 2] = 0.0
+            F[i, 0] += fx
+            F[i, 1] += fy
+            F[i, 2] += fz
+            F[j, 0] -= fx
+            F[j, 1] -= fy
+            F[j, 2] -= fz
+            T[i, 0] += ti0
+            T[i, 1] += ti1
+            T[i, 2] += ti2
+            T[j, 0] += tj0
+            T[j, 1] += tj1
+            T[j, 2] += tj2
+        return ncontact
+
+    @numba.njit(cache=False, fastmath=_FAST)
+    def wall_kernel(x, v, w, r, m, mat, q, planes, cylinders, hist, y_tab, g_tab, b_tab,
+                    mu_tab, mur_tab, params, F, T, wall_force):
+        """Forces of planes and inner cylinder surfaces on every particle.
+
+        planes: rows (px, py, pz, nx, ny, nz, vx, vy, vz, material); n points into the domain.
+        cylinders: rows (ax, ay, az, ex, ey, ez, radius, material); particles inside.
+        wall_force: (n_walls, 3) force of the particles on each wall (accumulated).
+        """
+        nplanes = planes.shape[0]
+        nwalls = nplanes + cylinders.shape[0]
+        ncontact = 0
+        for i in range(x.shape[0]):
+            for k in range(nwalls):
+                if k < nplanes:
+                    nx, ny, nz = planes[k, 3], planes[k, 4], planes[k, 5]
+                    dist = ((x[i, 0] - planes[k, 0]) * nx + (x[i, 1] - planes[k, 1]) * ny
+                            + (x[i, 2] - planes[k, 2]) * nz)
+                    vwx, vwy, vwz = planes[k, 6], planes[k, 7], planes[k, 8]
+                    b = int(planes[k, 9])
+                else:
+                    c = k - nplanes
+                    ex, ey, ez = cylinders[c, 3], cylinders[c, 4], cylinders[c, 5]
+                    rx = x[i, 0] - cylinders[c, 0]
+                    ry = x[i, 1] - cylinders[c, 1]
+                    rz = x[i, 2] - cylinders[c, 2]
+                    a_ = rx * ex + ry * ey + rz * ez
+                    rx, ry, rz = rx - a_ * ex, ry - a_ * ey, rz - a_ * ez
+                    rho = math.sqrt(rx * rx + ry * ry + rz * rz)
+                    dist = cylinders[c, 6] - rho
+                    if rho > 0.0:
+                        nx, ny, nz = -rx / rho, -ry / rho, -rz / rho
+                    else:
+                        nx, ny, nz = 0.0, 0.0, 0.0
+                    vwx = vwy = vwz = 0.0
+                    b = int(cylinders[c, 7])
+                sep = dist - r[i]
+                reach = sep < 0.0
+                if vdw:
+                    reach = reach or sep < params[i_vcut]
+                if cap:
+                    reach = reach or sep < params[i_rup]
+                if rep:
+                    reach = reach or 2.0 * dist <= 2.0 * r[i] + params[i_rho]
+                if not reach:
+                    if tangential:
+                        hist[i, k, 0] = hist[i, k, 1] = hist[i, k, 2] = 0.0
+                    continue
+                fx = fy = fz = 0.0
+                if sep < 0.0:
+                    ncontact += 1
+                    a = mat[i]
+                    fx, fy, fz, ftx, fty, ftz, trx, try_, trz = contact(
+                        nx, ny, nz, -sep, v[i, 0] - vwx, v[i, 1] - vwy, v[i, 2] - vwz,
+                        r[i] * w[i, 0], r[i] * w[i, 1], r[i] * w[i, 2],
+                        w[i, 0], w[i, 1], w[i, 2],
+                        y_tab[a, b], g_tab[a, b], b_tab[a, b], mu_tab[a, b], mur_tab[a, b],
+                        r[i], m[i], params, hist[i], k)
+                    if tangential:
+                        T[i, 0] -= r[i] * (ny * ftz - nz * fty)
+                        T[i, 1] -= r[i] * (nz * ftx - nx * ftz)
+                        T[i, 2] -= r[i] * (nx * fty - ny * ftx)
+                    if rolling:
+                        T[i, 0] += trx
+                        T[i, 1] += try_
+                        T[i, 2] += trz
+                elif tangential:
+                    hist[i, k, 0] = hist[i, k, 1] = hist[i, k, 2] = 0.0
+                if vdw or cap:  # a wall is a sphere of infinite radius: D_i D_j/(D_i+D_j) -> D_i
+                    f = 0.0
+                    if vdw and sep < params[i_vcut]:
+                        f += -params[i_ham] / (12.0 * max(sep, params[i_lmin]) ** 2) * 2.0 * r[i]
+                    if cap and sep >= 0.0:
+                        f += capillary(r[i], params[i_gam], params[i_cos], sep, params[i_rup])
+                    fx += f * nx
+                    fy += f * ny
+                    fz += f * nz
+                if rep:  # the mirror image of the particle behind the wall
+                    s = glowinski(2.0 * r[i], 2.0 * dist, params[i_rho], params[i_epw])
+                    fx += s * 2.0 * dist * nx
+                    fy += s * 2.0 * dist * ny
+                    fz += s * 2.0 * dist * nz
+                F[i, 0] += fx
+                F[i, 1] += fy
+                F[i, 2] += fz
+                wall_force[k, 0] -= fx
+                wall_force[k, 1] -= fy
+                wall_force[k, 2] -= fz
+        return ncontact
+
+    @numba.njit(cache=False)
+    def force_kernel(x, v, w, r, m, mat, q, pi, pj, hist, planes, cylinders, wall_hist,
+                     y_tab, g_tab, b_tab, mu_tab, mur_tab, params, F, T, wall_force, m_eff, g,
+                     F_ext, T_ext, planar):
+        """All forces and torques: body and external forces, pairs, walls."""
+        for i in range(F.shape[0]):
+            for c in range(3):
+                F[i, c] = m_eff[i] * g[c] + F_ext[i, c]
+                T[i, c] = T_ext[i, c]
+        n = pair_kernel(x, v, w, r, m, mat, q, pi, pj, hist, y_tab, g_tab, b_tab, mu_tab,
+                        mur_tab, params, F, T)
+        wall_force[:] = 0.0
+        if planes.shape[0] + cylinders.shape[0] > 0:
+            n += wall_kernel(x, v, w, r, m, mat, q, planes, cylinders, wall_hist, y_tab, g_tab,
+                             b_tab, mu_tab, mur_tab, params, F, T, wall_force)
+        if planar:  # 2D disks: in-plane forces, torque about z
+            for i in range(F.shape[0]):
+                F[i, 2] = 0.0
+                T[i, 0] = 0.0
+                T[i, 1] = 0.0
+        return n
+
+    return pair_kernel, wall_kernel, force_kernel

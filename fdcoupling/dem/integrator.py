@@ -1,0 +1,37 @@
+# SPDX-License-Identifier: MIT
+"""Velocity Verlet in two halves, so that external (hydrodynamic) forces and torques can be
+applied between them (as LIGGGHTS' ``fix nve/sphere``)."""
+
+import numba
+
+__all__ = ["final_integrate", "initial_integrate"]
+
+
+@numba.njit(cache=True)
+def initial_integrate(x, v, w, F, T, m, inertia, dt, x_build):
+    """v += dt/2 F/m, w += dt/2 T/I, x += dt v; returns the largest squared displacement
+    since the last neighbour-list build (positions ``x_build``)."""
+    dmax = 0.0
+    for i in range(x.shape[0]):
+        a = 0.5 * dt / m[i]
+        b = 0.5 * dt / inertia[i]
+        d2 = 0.0
+        for c in range(3):
+            v[i, c] += a * F[i, c]
+            w[i, c] += b * T[i, c]
+            x[i, c] += dt * v[i, c]
+            d = x[i, c] - x_build[i, c]
+            d2 += d * d
+        dmax = max(dmax, d2)
+    return dmax
+
+
+@numba.njit(cache=True)
+def final_integrate(v, w, F, T, m, inertia, dt):
+    """The second half kick: v += dt/2 F/m, w += dt/2 T/I."""
+    for i in range(v.shape[0]):
+        a = 0.5 * dt / m[i]
+        b = 0.5 * dt / inertia[i]
+        for c in range(3):
+            v[i, c] += a * F[i, c]
+            w[i, c] += b * T[i, c]

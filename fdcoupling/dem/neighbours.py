@@ -1,0 +1,123 @@
+# SPDX-License-Identifier: MIT
+"""Neighbour search: a cell (bin) list builds a Verlet list with a skin.
+
+A pair (i, j) is listed when |x_i - x_j| < r_i + r_j + reach, where reach is the skin plus
+the range of any far-field law. The list stays valid until some particle has moved more
+than skin / 2 since the build (DESIGN.md §2): N = s / (2 v_max dt) steps at best.
+Brute force (:func:`brute_force_pairs`) is the test oracle only.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+__all__ = ["brute_force_pairs", "build_pairs", "pair_keys", "transfer_history"]
+
+
+@numba.njit(cache=True)
+def _cells(x, cell, lo, n):
+    idx = np.empty(x.shape[0], dtype=np.int64)
+    for i in range(x.shape[0]):
+        c = 0
+        for d in range(3):
+            k = int((x[i, d] - lo[d]) / cell)
+            k = min(max(k, 0), n[d] - 1)
+            c = c * n[d] + k
+        idx[i] = c
+    return idx
+
+
+@numba.njit(cache=True)
+def _pairs(x, r, reach, cell, lo, n, pi, pj):
+    ncell = n[0] * n[1] * n[2]
+    idx = _cells(x, cell, lo, n)
+    start = np.zeros(ncell + 1, dtype=np.int64)
+    for i in range(x.shape[0]):
+        start[idx[i] + 1] += 1
+    for c in range(ncell):
+        start[c + 1] += start[c]
+    order = np.empty(x.shape[0], dtype=np.int64)
+    fill = start[:-1].copy()
+    for i in range(x.shape[0]):
+        order[fill[idx[i]]] = i
+        fill[idx[i]] += 1
+    total = 0
+    for i in range(x.shape[0]):
+        c = idx[i]
+        cz = c % n[2]
+        cy = (c // n[2]) % n[1]
+        cx = c // (n[1] * n[2])
+        for ax in range(max(cx - 1, 0), min(cx + 2, n[0])):
+            for ay in range(max(cy - 1, 0), min(cy + 2, n[1])):
+                for az in range(max(cz - 1, 0), min(cz + 2, n[2])):
+                    cc = (ax * n[1] + ay) * n[2] + az
+                    for s in range(start[cc], start[cc + 1]):
+                        j = order[s]
+                        if j <= i:
+                            continue
+                        dx = x[i, 0] - x[j, 0]
+                        dy = x[i, 1] - x[j, 1]
+                        dz = x[i, 2] - x[j, 2]
+                        lim = r[i] + r[j] + reach
+                        if dx * dx + dy * dy + dz * dz < lim * lim:
+                            if total < pi.shape[0]:
+                                pi[total] = i
+                                pj[total] = j
+                            total += 1
+    return total
+
+
+def build_pairs(x: np.ndarray, r: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """All pairs i < j closer than r_i + r_j + reach, by binning into cells."""
+    if len(x) < 2:
+        empty = np.empty(0, dtype=np.int64)
+        return empty, empty
+    lo = x.min(axis=0) - 1e-12
+    span = x.max(axis=0) - lo
+    cell = max(2.0 * float(r.max()) + reach, 1e-300)
+    n = np.maximum(1, np.minimum(np.floor(span / cell).astype(np.int64), 1024))
+    # one pass into a buffer of the last size that sufficed; a second only if it overflows
+    global _capacity
+    capacity = max(_capacity, 8 * len(x))
+    pi = np.empty(capacity, dtype=np.int64)
+    pj = np.empty(capacity, dtype=np.int64)
+    total = _pairs(x, r, reach, cell, lo, n, pi, pj)
+    if total > capacity:
+        _capacity = int(1.5 * total)
+        return build_pairs(x, r, reach)
+    # i ascends by construction (the outer loop runs over particles in order)
+    return pi[:total].copy(), pj[:total].copy()
+
+
+_capacity = 0
+
+
+def brute_force_pairs(x: np.ndarray, r: np.ndarray, reach: float) -> set[tuple[int, int]]:
+    """The O(N^2) oracle: the same pairs as a set."""
+    d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+    lim = r[:, None] + r[None, :] + reach
+    i, j = np.nonzero(np.triu(d < lim, k=1))
+    return set(zip(i.tolist(), j.tolist(), strict=True))
+
+
+def transfer_history(old_keys: np.ndarray, old_hist: np.ndarray,
+                     new_keys: np.ndarray) -> np.ndarray:
+    """Carry the per-pair history to a new list, matching pairs by their permanent key."""
+    new_hist = np.zeros((len(new_keys), old_hist.shape[1]))
+    if len(old_keys) and len(new_keys):
+        order = np.argsort(old_keys)
+        sorted_keys = old_keys[order]
+        pos = np.searchsorted(sorted_keys, new_keys)
+        pos = np.minimum(pos, len(sorted_keys) - 1)
+        found = sorted_keys[pos] == new_keys
+        new_hist[found] = old_hist[order[pos[found]]]
+    return new_hist
+
+
+def pair_keys(ids: np.ndarray, pi: np.ndarray, pj: np.ndarray) -> np.ndarray:
+    """A permanent key per pair from the particles' ids (independent of array order)."""
+    a, b = ids[pi], ids[pj]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    return lo * np.int64(2**31) + hi
+

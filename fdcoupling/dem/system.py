@@ -1,0 +1,307 @@
+# SPDX-License-Identifier: MIT
+"""A DEM system: particles, materials, walls and the laws a scene switched on.
+
+``DEM.advance(dt_fluid, external_force, external_torque)`` is the call the coupling makes
+every fluid step: it runs ceil(dt_fluid / dt) sub-steps with the hydrodynamic force held.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from fdcoupling.dem.contact.kernels import PARAM, Models, make_kernels
+from fdcoupling.dem.integrator import final_integrate, initial_integrate
+from fdcoupling.dem.materials import Material, PairTable
+from fdcoupling.dem.neighbours import build_pairs, pair_keys, transfer_history
+from fdcoupling.dem.particles import Particles
+from fdcoupling.dem.timestep import rayleigh_time
+from fdcoupling.dem.walls import Walls
+from fdcoupling.errors import InputError
+
+__all__ = ["DEM", "Interactions", "NeighbourStats"]
+
+
+@dataclasses.dataclass
+class Interactions:
+    """Parameters of the optional laws (only those whose model is on are used).
+
+    Units SI. ``k_n``: linear spring stiffness (N/m). van der Waals: Hamaker constant (J),
+    minimum separation and cut-off (m). Electrostatic: relative permittivity and cut-off
+    (centre distance, m); charges are per particle. Capillary: surface tension (N/m),
+    contact angle (rad), rupture distance (m). Repulsion: range rho (m), stiffness
+    parameters eps_p, eps_w.
+    """
+
+    k_n: float = 0.0
+    hamaker: float = 0.0
+    vdw_min_separation: float = 4e-10
+    vdw_cutoff: float = 0.0
+    eps_r: float = 1.0
+    elec_cutoff: float = 0.0
+    surface_tension: float = 0.0
+    contact_angle: float = 0.0
+    rupture_distance: float = 0.0
+    repulsion_range: float = 0.0
+    eps_particles: float = 1.0
+    eps_walls: float = 1.0
+
+    def reach(self, models: Models) -> float:
+        """How far beyond contact any switched-on law acts."""
+        ranges = [0.0]
+        if models.van_der_waals:
+            ranges.append(self.vdw_cutoff)
+        if models.capillary:
+            ranges.append(self.rupture_distance)
+        if models.repulsion:
+            ranges.append(self.repulsion_range)
+        if models.electrostatic:  # a centre distance: more than enough beyond contact
+            ranges.append(self.elec_cutoff)
+        return max(ranges)
+
+
+@dataclasses.dataclass
+class NeighbourStats:
+    """How the Verlet list is doing: builds, steps per build, and the estimate s/(2 v dt)."""
+
+    builds: int = 0
+    steps: int = 0
+    estimate: float = math.inf
+
+    @property
+    def mean_lifetime(self) -> float:
+        return self.steps / max(self.builds, 1)
+
+
+class DEM:
+    """Discrete-element system of spheres (dim 3) or disks (dim 2).
+
+    Args:
+        particles: the particle state (modified in place as the system advances).
+        materials: material types; ``particles.material`` and wall materials index them.
+        walls: planes and cylinders.
+        gravity: acceleration vector (m/s^2).
+        models: which contact laws are on.
+        interactions: parameters of the optional laws.
+        dt: DEM time step; default 0.2 of the smallest Rayleigh time.
+        allow_large_dt: accept a dt above the Rayleigh time (otherwise an error).
+        skin: Verlet skin s (m); default 0.1 of the smallest radius.
+        fluid_density: with it, buoyancy (rho_f V g) is subtracted from the weight.
+        overlap_tolerance: largest initial overlap accepted, relative to the smaller radius.
+        restitution, friction: optional per-pair tables overriding the materials' values.
+    """
+
+    def __init__(
+        self,
+        particles: Particles,
+        materials: Sequence[Material],
+        *,
+        walls: Walls | None = None,
+        gravity: Sequence[float] = (0.0, 0.0, -9.81),
+        models: Models = Models(),
+        interactions: Interactions | None = None,
+        dt: float | None = None,
+        allow_large_dt: bool = False,
+        skin: float | None = None,
+        fluid_density: float | None = None,
+        overlap_tolerance: float = 0.01,
+        restitution: np.ndarray | None = None,
+        friction: np.ndarray | None = None,
+    ) -> None:
+        self.particles = p = particles
+        self.materials = list(materials)
+        self.table = PairTable.from_materials(self.materials, restitution, friction)
+        self.walls = walls if walls is not None else Walls()
+        self.models = models
+        if models.normal not in ("hertz", "linear"):
+            raise InputError(f"dem: normal model must be 'hertz' or 'linear', got {models.normal!r}")
+        self.interactions = interactions or Interactions()
+        if models.normal == "linear" and not self.interactions.k_n > 0:
+            raise InputError("dem: the linear normal model needs interactions.k_n > 0")
+        n_types = len(self.materials)
+        for what, ids in (("particle", p.material), ("wall", self.walls.materials)):
+            bad = (ids < 0) | (ids >= n_types)
+            if np.any(bad):
+                raise InputError(f"dem: {what} material id {int(ids[bad][0])} is unknown; "
+                                 f"material ids are 0 … {n_types - 1}")
+        g = np.zeros(3)
+        g[: len(gravity)] = gravity
+        self.gravity = g
+        if p.dim == 2 and g[2] != 0:
+            raise InputError("dem: 2D disks need gravity in the x-y plane")
+        volume = p.mass / p.density
+        self.m_eff = p.mass - (fluid_density * volume if fluid_density else 0.0)
+
+        shear = np.array([m.shear_modulus for m in self.materials])[p.material]
+        nu = np.array([m.poisson for m in self.materials])[p.material]
+        self.rayleigh_time = rayleigh_time(p.radius, p.density, shear, nu)
+        if dt is None:
+            dt = 0.2 * self.rayleigh_time
+        elif not (np.isfinite(dt) and dt > 0):
+            raise InputError(f"dem: dt must be positive, got {dt}")
+        elif dt > self.rayleigh_time and not allow_large_dt:
+            raise InputError(
+                f"dem: dt = {dt:.3g} s exceeds the Rayleigh time {self.rayleigh_time:.3g} s of "
+                f"the smallest particle; use dt <= {0.2 * self.rayleigh_time:.3g} s "
+                "(0.2 T_R) or set allow_large_dt")
+        self.dt = float(dt)
+        self.skin = float(skin if skin is not None else 0.1 * p.radius.min())
+        self.reach = self.skin + self.interactions.reach(models)
+
+        self._check_initial(overlap_tolerance)
+        params = np.zeros(len(PARAM))
+        it = self.interactions
+        for name in PARAM:
+            if name == "cos_theta":
+                params[PARAM[name]] = math.cos(it.contact_angle)
+            elif name != "dt":
+                params[PARAM[name]] = getattr(it, name)
+        params[PARAM["dt"]] = self.dt
+        self.params = params
+        self._pair_kernel, self._wall_kernel, self._force_kernel = make_kernels(models)
+        self._moving_walls = bool(np.any(self.walls.plane_array[:, 6:9] != 0))
+        n = len(p)
+        self.force = np.zeros((n, 3))
+        self.torque = np.zeros((n, 3))
+        self.external_force = np.zeros((n, 3))
+        self.external_torque = np.zeros((n, 3))
+        self.wall_force = np.zeros((len(self.walls), 3))
+        self.wall_history = np.zeros((n, len(self.walls), 3))
+        self.charge = p.charge if p.charge is not None else np.zeros(n)
+        self.pairs = (np.empty(0, np.int64), np.empty(0, np.int64))
+        self.pair_history = np.zeros((0, 3))
+        self._keys = np.empty(0, np.int64)
+        self.stats = NeighbourStats()
+        self.time = 0.0
+        self.step_count = 0
+        self.contacts = 0
+        self._rebuild()
+        self._compute_forces()
+
+    # -- set-up checks --------------------------------------------------------------------
+    def _check_initial(self, tolerance: float) -> None:
+        p = self.particles
+        if len(self.walls):
+            dist = self.walls.distances(p.x)
+            outside = dist < 0
+            if outside.any():
+                i, k = np.argwhere(outside)[0]
+                raise InputError(f"dem: particle {i} at {p.x[i].tolist()} is outside wall "
+                                 f"{self.walls.names[k]!r}")
+            over = (p.radius[:, None] - dist) > tolerance * p.radius[:, None]
+            if over.any():
+                i, k = np.argwhere(over)[0]
+                raise InputError(f"dem: particle {i} overlaps wall {self.walls.names[k]!r} by "
+                                 f"{p.radius[i] - dist[i, k]:.3g} m (> {tolerance:g} r)")
+        pi, pj = build_pairs(p.x, p.radius, 0.0)
+        if len(pi):
+            d = np.linalg.norm(p.x[pi] - p.x[pj], axis=1)
+            overlap = p.radius[pi] + p.radius[pj] - d
+            limit = tolerance * np.minimum(p.radius[pi], p.radius[pj])
+            bad = overlap > limit
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise InputError(f"dem: particles {pi[k]} and {pj[k]} overlap by "
+                                 f"{overlap[k]:.3g} m (> {tolerance:g} of the smaller radius); "
+                                 "place them apart or raise overlap_tolerance")
+
+    def elastic_energy(self) -> float:
+        """Energy stored in the normal springs of all contacts (Hertz: 8/15 Y* sqrt(R*)
+        delta^(5/2); linear: k delta^2 / 2). Tangential springs are not counted."""
+        p, t = self.particles, self.table
+        pi, pj = self.pairs
+        delta = p.radius[pi] + p.radius[pj] - np.linalg.norm(p.x[pi] - p.x[pj], axis=1)
+        on = delta > 0
+        r_star = (p.radius[pi] * p.radius[pj] / (p.radius[pi] + p.radius[pj]))[on]
+        y_star = t.y_star[p.material[pi[on]], p.material[pj[on]]]
+        deltas, r_stars, y_stars = [delta[on]], [r_star], [y_star]
+        if len(self.walls):
+            dw = p.radius[:, None] - self.walls.distances(p.x)
+            i, k = np.nonzero(dw > 0)
+            deltas.append(dw[i, k])
+            r_stars.append(p.radius[i])
+            y_stars.append(t.y_star[p.material[i], self.walls.materials[k]])
+        delta, r_star, y_star = map(np.concatenate, (deltas, r_stars, y_stars))
+        if self.models.normal == "linear":
+            return float(0.5 * self.interactions.k_n * np.sum(delta**2))
+        return float(8.0 / 15.0 * np.sum(y_star * np.sqrt(r_star) * delta**2.5))
+
+    def energy(self) -> float:
+        """Kinetic plus elastic energy (conserved without damping, friction and gravity)."""
+        return self.particles.kinetic_energy() + self.elastic_energy()
+
+    # -- the step -------------------------------------------------------------------------
+    def _rebuild(self) -> None:
+        p = self.particles
+        pi, pj = build_pairs(p.x, p.radius, self.reach)
+        keys = pair_keys(p.ids, pi, pj)
+        self.pair_history = transfer_history(self._keys, self.pair_history, keys)
+        self.pairs, self._keys = (pi, pj), keys
+        self._x_build = p.x.copy()
+        self.stats.builds += 1
+        vmax = float(np.sqrt(np.max(np.sum(p.v**2, axis=1), initial=0.0)))
+        self.stats.estimate = self.skin / (2 * vmax * self.dt) if vmax > 0 else math.inf
+
+    def _compute_forces(self) -> None:
+        p, t, w = self.particles, self.table, self.walls
+        pi, pj = self.pairs
+        self.contacts = self._force_kernel(
+            p.x, p.v, p.omega, p.radius, p.mass, p.material, self.charge, pi, pj,
+            self.pair_history, w.plane_array, w.cylinder_array, self.wall_history, t.y_star,
+            t.g_star, t.beta, t.friction, t.rolling, self.params, self.force, self.torque,
+            self.wall_force, self.m_eff, self.gravity, self.external_force,
+            self.external_torque, p.dim == 2)
+
+    def step(self) -> None:
+        """One velocity-Verlet step of length ``dt``."""
+        p = self.particles
+        dmax2 = initial_integrate(p.x, p.v, p.omega, self.force, self.torque, p.mass,
+                                  p.inertia, self.dt, self._x_build)
+        if self._moving_walls:
+            self.walls.move(self.dt)
+        if dmax2 > (0.5 * self.skin) ** 2:
+            self._rebuild()
+        self._compute_forces()
+        final_integrate(p.v, p.omega, self.force, self.torque, p.mass, p.inertia, self.dt)
+        self.time += self.dt
+        self.step_count += 1
+        self.stats.steps += 1
+
+    def run(self, nsteps: int) -> None:
+        """``nsteps`` steps."""
+        for _ in range(nsteps):
+            self.step()
+
+    def advance(self, dt_fluid: float, external_force: np.ndarray | None = None,
+                external_torque: np.ndarray | None = None) -> int:
+        """Sub-cycle over one fluid step with the external force and torque held.
+
+        Runs n = ceil(dt_fluid / dt) steps of dt_fluid / n (never longer than dt), so the
+        particles arrive exactly at the new fluid time. Returns n.
+        """
+        n = max(1, math.ceil(dt_fluid / self.dt - 1e-9))
+        sub = dt_fluid / n
+        saved = self.dt
+        self.dt = sub
+        self.params[PARAM["dt"]] = sub
+        new_force = 0.0 if external_force is None else np.asarray(external_force)
+        new_torque = 0.0 if external_torque is None else np.asarray(external_torque)
+        # the new external force enters at once (first half kick included), without
+        # re-evaluating the contacts (that would advance their tangential springs twice)
+        self.force += new_force - self.external_force
+        self.torque += new_torque - self.external_torque
+        self.external_force[:] = new_force
+        self.external_torque[:] = new_torque
+        if self.particles.dim == 2:
+            self.force[:, 2] = 0.0
+            self.torque[:, :2] = 0.0
+        try:
+            for _ in range(n):
+                self.step()
+        finally:
+            self.dt = saved
+            self.params[PARAM["dt"]] = saved
+        return n

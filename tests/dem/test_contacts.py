@@ -1,0 +1,113 @@
+# SPDX-License-Identifier: MIT
+"""Collisions against the analytic Hertz results (reference README §6)."""
+
+import numpy as np
+import pytest
+
+from fdcoupling.dem import DEM, Material, Models, Particles, Plane, Walls, hertz_time
+
+R, RHO, V0 = 1e-3, 2500.0, 0.5
+
+
+def _collide(dem, p, index=0, v_axis=0):
+    """Step through one contact; return (rebound velocity of particle `index`, duration)."""
+    t0 = None
+    for _ in range(100000):
+        dem.step()
+        if dem.contacts and t0 is None:
+            t0 = dem.time - dem.dt
+        if t0 is not None and not dem.contacts:
+            return p.v[index, v_axis], dem.time - dem.dt - t0
+    raise AssertionError("no contact ended")
+
+
+@pytest.mark.parametrize("dim", [3, 2])
+@pytest.mark.parametrize("e", [0.3, 0.5, 0.9])
+def test_head_on_restitution_and_duration(e, dim):
+    p = Particles.create([[-1.001 * R, 0], [1.001 * R, 0]], R, RHO,
+                         velocities=[[V0, 0], [-V0, 0]], dim=dim)
+    mat = Material(1e7, 0.3, restitution=e, friction=0.0)
+    dem = DEM(p, [mat], gravity=(0, 0) if dim == 2 else (0, 0, 0), dt=2e-7)
+    v, duration = _collide(dem, p)
+    assert -v / V0 == pytest.approx(e, rel=0.01)
+    if e == 0.9:  # nearly elastic: the Hertz estimate of the duration holds
+        m_star, r_star = p.mass[0] / 2, R / 2
+        assert duration == pytest.approx(
+            hertz_time(m_star, r_star, dem.table.y_star[0, 0], 2 * V0), rel=0.02)
+
+
+def test_elastic_contact_duration_matches_hertz():
+    p = Particles.create([[-1.001 * R, 0, 0], [1.001 * R, 0, 0]], R, RHO,
+                         velocities=[[V0, 0, 0], [-V0, 0, 0]])
+    dem = DEM(p, [Material(1e7, 0.3, restitution=1.0, friction=0.0)], gravity=(0, 0, 0),
+              dt=2e-7)
+    v, duration = _collide(dem, p)
+    assert -v / V0 == pytest.approx(1.0, abs=1e-3)
+    t_h = hertz_time(p.mass[0] / 2, R / 2, dem.table.y_star[0, 0], 2 * V0)
+    assert duration == pytest.approx(t_h, rel=0.02)
+
+
+def test_sphere_on_wall_restitution():
+    p = Particles.create([[0, 0, 1.001 * R]], R, RHO, velocities=[[0, 0, -V0]])
+    walls = Walls([Plane((0, 0, 0), (0, 0, 1))])
+    dem = DEM(p, [Material(1e7, 0.3, restitution=0.5, friction=0.0)], walls=walls,
+              gravity=(0, 0, 0), dt=2e-7)
+    v, duration = _collide(dem, p, v_axis=2)
+    assert v / V0 == pytest.approx(0.5, rel=0.01)
+    t_h = hertz_time(p.mass[0], R, dem.table.y_star[0, 0], V0)
+    assert duration == pytest.approx(t_h, rel=0.1)  # damped: longer than the elastic estimate
+    assert np.allclose(dem.wall_force, 0.0)
+
+
+def test_oblique_impact_in_the_sliding_regime_follows_coulomb():
+    """Sliding throughout the contact: the tangential impulse is mu times the normal impulse,
+    so v_t' = v_t - mu (1 + e) v_n and w' = (5/2) mu (1 + e) v_n / R (Maw et al. 1976).
+    The normal force is kept non-negative (limit_force) as the rigid-body result assumes,
+    and e is the rebound measured in this run (the normal impulse is m (1 + e) v_n)."""
+    e, mu, vn, vt = 0.5, 0.1, 0.5, 1.0
+    p = Particles.create([[0, 0, 1.001 * R]], R, RHO, velocities=[[vt, 0, -vn]])
+    dem = DEM(p, [Material(1e7, 0.3, restitution=e, friction=mu)],
+              walls=Walls([Plane((0, 0, 0), (0, 0, 1))]), gravity=(0, 0, 0), dt=2e-7,
+              models=Models(limit_force=True))
+    _collide(dem, p, v_axis=2)
+    e_actual = p.v[0, 2] / vn  # clipping the attraction raises e (about 0.55 here)
+    impulse = mu * (1 + e_actual) * vn
+    assert vt - p.v[0, 0] == pytest.approx(impulse, rel=0.01)
+    assert p.omega[0, 1] == pytest.approx(2.5 * impulse / R, rel=0.01)
+    assert p.v[0, 0] - R * p.omega[0, 1] > 0  # still sliding at the end
+
+
+def test_energy_is_conserved_without_damping_and_friction():
+    """e = 1, mu = 0: 125 spheres colliding in a box, >= 10^4 contacts, drift < 1e-4."""
+    from fdcoupling.dem import box_walls
+    from fdcoupling.dem.neighbours import pair_keys
+    from fdcoupling.dem.packing import lattice
+
+    rng = np.random.default_rng(3)
+    side = 12.5 * R
+    x = lattice((0, 0, 0), (side, side, side), 2.5 * R)
+    p = Particles.create(x, R, RHO, velocities=rng.normal(0, 3.0, size=(len(x), 3)))
+    mat = Material(1e7, 0.3, restitution=1.0, friction=0.0)
+    dem = DEM(p, [mat], walls=box_walls((0, 0, 0), (side, side, side)), gravity=(0, 0, 0),
+              dt=1.5e-6)
+    e0 = dem.energy()
+    contacts, previous = 0, np.empty(0, dtype=np.int64)
+    for _ in range(200000):
+        dem.step()
+        pi, pj = dem.pairs
+        touching = np.sum((p.x[pi] - p.x[pj]) ** 2, axis=1) < (2 * R) ** 2
+        now = pair_keys(p.ids, pi[touching], pj[touching])
+        contacts += int(np.count_nonzero(~np.isin(now, previous)))
+        previous = now
+        if contacts >= 10000:
+            break
+    assert contacts >= 10000
+    assert abs(dem.energy() - e0) / e0 < 1e-4
+
+
+def test_unused_models_are_not_in_the_kernel():
+    from fdcoupling.dem.contact.kernels import make_kernels
+
+    plain = make_kernels(Models())
+    assert make_kernels(Models()) is plain  # one compiled kernel per configuration
+    assert make_kernels(Models(van_der_waals=True)) is not plain

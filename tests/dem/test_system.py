@@ -1,0 +1,205 @@
+# SPDX-License-Identifier: MIT
+"""Neighbour lists, cohesion laws, sub-cycling, static equilibrium and bad input."""
+
+import math
+
+import numpy as np
+import pytest
+
+from fdcoupling.dem import (
+    DEM,
+    Cylinder,
+    Interactions,
+    Material,
+    Models,
+    Particles,
+    Plane,
+    Walls,
+    box_walls,
+)
+from fdcoupling.dem.contact.cohesion import EPSILON_0
+from fdcoupling.dem.neighbours import brute_force_pairs, build_pairs
+from fdcoupling.dem.packing import random_in_box
+from fdcoupling.errors import InputError
+
+R, RHO = 1e-3, 2500.0
+MAT = Material(1e7, 0.3, restitution=0.5, friction=0.5)
+
+
+def test_verlet_list_matches_brute_force_after_many_rebuilds():
+    rng = np.random.default_rng(0)
+    lo, hi = (0, 0, 0), (0.02, 0.02, 0.02)
+    radii = rng.uniform(0.5e-3, 1e-3, 300)
+    x = random_in_box(300, 1e-3, lo, hi, seed=2)
+    p = Particles.create(x, radii, RHO, velocities=rng.normal(0, 0.5, (300, 3)))
+    dem = DEM(p, [MAT], walls=box_walls(lo, hi), gravity=(0, 0, -9.81), dt=1e-6, skin=2e-4)
+    checked = 0
+    for _ in range(3000):
+        dem.step()
+        if dem.stats.steps % 300 == 0:
+            # every pair within contact range is in the list
+            touching = brute_force_pairs(p.x, p.radius, 0.0)
+            listed = set(zip(*(a.tolist() for a in dem.pairs), strict=True))
+            assert touching <= listed
+            checked += 1
+    assert dem.stats.builds > 20 and checked == 10
+    # a fresh build equals brute force exactly
+    pi, pj = build_pairs(p.x, p.radius, dem.reach)
+    assert set(zip(pi.tolist(), pj.tolist(), strict=True)) == brute_force_pairs(p.x, p.radius,
+                                                                               dem.reach)
+    assert dem.stats.mean_lifetime > 1 and np.isfinite(dem.stats.estimate)
+
+
+def test_history_survives_rebuilds_and_reordering():
+    """A resting sphere pushed sideways keeps its tangential spring across list rebuilds."""
+    p = Particles.create([[0, 0, R * 0.999], [0, 2.1 * R, R * 0.999]], R, RHO,
+                         velocities=[[1e-3, 0, 0], [0, 0, 0]])
+    walls = Walls([Plane((0, 0, 0), (0, 0, 1))])
+    dem = DEM(p, [MAT], walls=walls, dt=1e-6)
+    dem.run(200)
+    spring = dem.wall_history[0, 0].copy()
+    assert np.linalg.norm(spring) > 0
+    keys, hist = dem._keys.copy(), dem.pair_history.copy()
+    dem._rebuild()
+    assert np.array_equal(dem._keys, keys) and np.array_equal(dem.pair_history, hist)
+
+
+def _two(separation, models, interactions, charge=None):
+    p = Particles.create([[0, 0, 0], [2 * R + separation, 0, 0]], R, RHO, charge=charge)
+    return DEM(p, [MAT], gravity=(0, 0, 0), models=models, interactions=interactions, dt=1e-7)
+
+
+def test_van_der_waals_matches_formula_and_cutoff():
+    A, lmin = 1e-19, 4e-10
+    it = Interactions(hamaker=A, vdw_min_separation=lmin, vdw_cutoff=1e-4)
+    for sep in (1e-7, 1e-6, 1e-5):
+        dem = _two(sep, Models(van_der_waals=True), it)
+        expected = A / (12 * sep**2) * (2 * R) ** 2 / (4 * R)
+        assert dem.force[0, 0] == pytest.approx(expected, rel=1e-10)  # pulled towards +x
+    dem = _two(1e-11, Models(van_der_waals=True), it)  # below the minimum separation
+    assert dem.force[0, 0] == pytest.approx(A / (12 * lmin**2) * R, rel=1e-10)
+    assert _two(2e-4, Models(van_der_waals=True), it).force[0, 0] == 0.0
+
+
+def test_electrostatic_matches_coulomb():
+    q = 1e-12
+    it = Interactions(eps_r=1.0, elec_cutoff=1.0)
+    dem = _two(1e-3, Models(electrostatic=True), it, charge=[q, q])
+    d = 2 * R + 1e-3
+    assert dem.force[0, 0] == pytest.approx(-q * q / (4 * math.pi * EPSILON_0 * d**2), rel=1e-10)
+
+
+def test_capillary_bridge_breaks_at_its_rupture_distance():
+    gamma, theta, rupture = 0.072, 0.3, 1e-4
+    it = Interactions(surface_tension=gamma, contact_angle=theta, rupture_distance=rupture)
+    expected = 2 * math.pi * (R / 2) * gamma * math.cos(theta)
+    assert _two(0.5 * rupture, Models(capillary=True), it).force[0, 0] == pytest.approx(expected)
+    assert _two(1.01 * rupture, Models(capillary=True), it).force[0, 0] == 0.0
+    # pulled apart slowly, the bridge holds until the rupture distance, then lets go
+    p = Particles.create([[0, 0, 0], [2 * R + 0.5 * rupture, 0, 0]], R, RHO,
+                         velocities=[[0, 0, 0], [0.2, 0, 0]])
+    dem = DEM(p, [MAT], gravity=(0, 0, 0), models=Models(capillary=True), interactions=it,
+              dt=1e-6)
+    seps, forces = [], []
+    for _ in range(20000):
+        dem.step()
+        seps.append(np.linalg.norm(p.x[1] - p.x[0]) - 2 * R)
+        forces.append(dem.force[0, 0])
+        if seps[-1] > 2 * rupture:
+            break
+    seps, forces = np.array(seps), np.array(forces)
+    assert np.all(forces[seps < 0.99 * rupture] > 0)
+    assert np.all(forces[seps > 1.01 * rupture] == 0)
+
+
+def test_glowinski_repulsion_against_particle_and_wall():
+    rho, eps = 2e-4, 1e-3
+    it = Interactions(repulsion_range=rho, eps_particles=eps, eps_walls=eps)
+    dem = _two(1e-4, Models(repulsion=True), it)
+    d = 2 * R + 1e-4
+    assert dem.force[0, 0] == pytest.approx(-d * (2 * R + rho - d) ** 2 / eps)
+    p = Particles.create([[0, 0, R + 5e-5]], R, RHO)
+    dem = DEM(p, [MAT], walls=Walls([Plane((0, 0, 0), (0, 0, 1))]), gravity=(0, 0, 0),
+              models=Models(repulsion=True), interactions=it)
+    h = R + 5e-5
+    assert dem.force[0, 2] == pytest.approx(2 * h * (2 * R + rho - 2 * h) ** 2 / eps)
+
+
+def test_packed_column_at_rest_carries_its_weight():
+    lo, hi = (0, 0, 0), (0.01, 0.01, 0.04)
+    x = random_in_box(120, R, lo, hi, seed=5)
+    p = Particles.create(x, R, RHO)
+    mat = Material(1e6, 0.3, restitution=0.1, friction=0.5)
+    dem = DEM(p, [mat], walls=box_walls(lo, hi), dt=5e-6)
+    for _ in range(100):
+        dem.run(1000)
+        if np.max(np.abs(p.v)) < 1e-4:
+            break
+    weight = np.sum(p.mass) * 9.81
+    bottom = dem.walls.names.index("zmin")
+    assert np.max(np.abs(p.v)) < 1e-3
+    # the side walls carry part of the weight through friction (Janssen); with the
+    # friction, the vertical force on all walls together balances the weight
+    assert np.sum(dem.wall_force[:, 2]) == pytest.approx(-weight, rel=1e-3)
+    assert -dem.wall_force[bottom, 2] > 0.5 * weight
+
+
+def test_advance_subcycles_to_the_fluid_time_with_the_force_held():
+    p = Particles.create([[0, 0, 0.5]], R, RHO)
+    dem = DEM(p, [MAT], dt=1e-5)
+    weight = p.mass[0] * 9.81
+    n = dem.advance(1e-4, external_force=np.array([[0, 0, weight]]))
+    assert n == 10 and dem.time == pytest.approx(1e-4)
+    assert np.allclose(p.v, 0.0, atol=1e-15)  # the force balances gravity
+    n = dem.advance(2.5e-5)
+    assert n == 3 and dem.dt == 1e-5
+    assert p.v[0, 2] == pytest.approx(-9.81 * 2.5e-5, rel=1e-12)
+
+
+def test_disks_in_2d_stay_in_plane_and_spin_about_z():
+    p = Particles.create([[0, R * 1.001]], R, RHO, velocities=[[1.0, -0.5]], dim=2)
+    dem = DEM(p, [MAT], walls=Walls([Plane((0, 0), (0, 1))]), gravity=(0, -9.81), dt=1e-7)
+    dem.run(5000)
+    assert np.all(p.x[:, 2] == 0) and np.all(p.omega[:, :2] == 0)
+    assert p.omega[0, 2] < 0  # rolling to +x on a floor spins clockwise
+    assert p.mass[0] == pytest.approx(RHO * math.pi * R**2)
+
+
+def test_cylinder_wall_keeps_particles_inside():
+    p = Particles.create([[0.004 * 0.999 - R, 0, 0]], R, RHO, velocities=[[0.5, 0, 0]])
+    dem = DEM(p, [MAT], walls=Walls(cylinders=[Cylinder((0, 0, 0), (0, 0, 1), 0.004)]),
+              gravity=(0, 0, 0), dt=1e-7)
+    dem.run(20000)
+    assert p.v[0, 0] < 0 and np.hypot(p.x[0, 0], p.x[0, 1]) < 0.004
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: Particles.create([[0, 0, 0]], -1.0, RHO), "radius must be positive"),
+    (lambda: Particles.create([[0, 0, 0]], R, 0.0), "density must be positive"),
+    (lambda: DEM(Particles.create([[0, 0, 0.01]], R, RHO), [Material(-1, 0.3)]),
+     "young must be positive"),
+    (lambda: DEM(Particles.create([[0, 0, 0.01]], R, RHO), [Material(1e7, 0.3, 1.5)]),
+     r"restitution must be in \(0, 1\]"),
+    (lambda: DEM(Particles.create([[0, 0, 0.01]], R, RHO), [Material(1e7, 0.3, 0.0)]),
+     r"restitution must be in \(0, 1\]"),
+    (lambda: DEM(Particles.create([[0, 0, -0.01]], R, RHO), [MAT],
+                 walls=Walls([Plane((0, 0, 0), (0, 0, 1))])), "outside wall"),
+    (lambda: DEM(Particles.create([[0, 0, 0], [R, 0, 0]], R, RHO), [MAT]),
+     "particles 0 and 1 overlap"),
+    (lambda: DEM(Particles.create([[0, 0, 0]], R, RHO, material=3), [MAT]),
+     "material id 3 is unknown"),
+    (lambda: DEM(Particles.create([[0, 0, 0]], R, RHO), [MAT], dt=1.0), "exceeds the Rayleigh"),
+])
+def test_bad_input_is_refused(make, match):
+    with pytest.raises(InputError, match=match):
+        make()
+
+
+def test_bad_input_changes_nothing():
+    p = Particles.create([[0, 0, 0], [R, 0, 0]], R, RHO)
+    before = p.x.copy()
+    with pytest.raises(InputError):
+        DEM(p, [MAT])
+    assert np.array_equal(p.x, before)
+    dem = DEM(p, [MAT], overlap_tolerance=1.01)  # asked for: accepted
+    assert dem.contacts == 1
