@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-"""Every demo runs at a reduced size, under mpiexec -n 2, and writes its output."""
+"""Every demo runs at a reduced size, under mpiexec -n 2 where it uses a fluid mesh (the
+DEM alone is serial), and writes its output."""
 
 import os
 import subprocess
@@ -12,10 +13,12 @@ from mpi4py import MPI
 DEMOS = Path(__file__).parent.parent / "demos"
 MPIEXEC = Path(sys.executable).with_name("mpiexec")
 
-REDUCED = {
-    "lid_driven_cavity.py": (["--n", "8", "--re", "100"], ["velocity.bp", "cavity_Re100.png"]),
+REDUCED = {  # demo: (arguments, outputs, ranks)
+    "lid_driven_cavity.py": (["--n", "8", "--re", "100"], ["velocity.bp", "cavity_Re100.png"], 2),
     "dfg_cylinder.py": (["--h", "0.08", "--t-end", "0.05", "--dt", "0.01"],
-                        ["velocity.bp", "dfg_2d_2_coefficients.png"]),
+                        ["velocity.bp", "dfg_2d_2_coefficients.png"], 2),
+    "dem_packing.py": (["--n", "100", "--t-end", "0.02"],
+                       ["particles.pvd", "particles_000002.vtu", "dem_packing.png"], 1),
 }
 
 
@@ -25,10 +28,10 @@ def test_every_demo_has_a_reduced_size():
 
 @pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="launches its own mpiexec")
 @pytest.mark.parametrize("demo", sorted(REDUCED))
-def test_demo_runs_under_mpi(demo, tmp_path):
-    args, outputs = REDUCED[demo]
-    cmd = [str(MPIEXEC), "-n", "2", sys.executable, str(DEMOS / demo), *args,
-           "--out", str(tmp_path)]
+def test_demo_runs(demo, tmp_path):
+    args, outputs, ranks = REDUCED[demo]
+    launch = [str(MPIEXEC), "-n", str(ranks)] if ranks > 1 else []
+    cmd = [*launch, sys.executable, str(DEMOS / demo), *args, "--out", str(tmp_path)]
     env = os.environ | {"OMP_NUM_THREADS": "1"}
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
     assert run.returncode == 0, run.stderr[-3000:]
