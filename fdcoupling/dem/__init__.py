@@ -6,6 +6,7 @@ from fdcoupling.dem.materials import Material, PairTable
 from fdcoupling.dem.particles import Particles
 from fdcoupling.dem.system import DEM, Interactions, NeighbourStats
 from fdcoupling.dem.timestep import hertz_time, rayleigh_time
+from fdcoupling.dem.trimesh import TriangleMesh
 from fdcoupling.dem.walls import Cylinder, Plane, Walls, box_walls
 
 __all__ = [
@@ -18,6 +19,7 @@ __all__ = [
     "PairTable",
     "Particles",
     "Plane",
+    "TriangleMesh",
     "Walls",
     "box_walls",
     "hertz_time",

@@ -82,7 +82,7 @@ class DEM:
     Args:
         particles: the particle state (modified in place as the system advances).
         materials: material types; ``particles.material`` and wall materials index them.
-        walls: planes and cylinders.
+        walls: planes, cylinders and triangulated surfaces.
         gravity: acceleration vector (m/s^2).
         models: which contact laws are on.
         interactions: parameters of the optional laws.
@@ -161,21 +161,28 @@ class DEM:
                 params[PARAM[name]] = getattr(it, name)
         params[PARAM["dt"]] = self.dt
         self.params = params
-        self._pair_kernel, self._wall_kernel, self._force_kernel = make_kernels(models)
-        self._moving_walls = bool(np.any(self.walls.plane_array[:, 6:9] != 0))
+        (self._pair_kernel, self._wall_kernel, self._force_kernel,
+         self._mesh_kernel) = make_kernels(models)
+        self._moving_walls = self.walls.moving
+        self._mesh_speed = float(np.max(np.linalg.norm(self.walls.triangle_info[:, 2:5], axis=1),
+                                        initial=0.0))
         n = len(p)
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
         self.external_force = np.zeros((n, 3))
         self.external_torque = np.zeros((n, 3))
         self.wall_force = np.zeros((len(self.walls), 3))
-        self.wall_history = np.zeros((n, len(self.walls), 3))
+        self.wall_history = np.zeros((n, self.walls.num_primitives, 3))
+        self.mesh_pairs = (np.empty(0, np.int64), np.empty(0, np.int64))
+        self.mesh_history = np.zeros((0, 3))
+        self._mesh_keys = np.empty(0, np.int64)
         self.charge = p.charge if p.charge is not None else np.zeros(n)
         self.pairs = (np.empty(0, np.int64), np.empty(0, np.int64))
         self.pair_history = np.zeros((0, 3))
         self._keys = np.empty(0, np.int64)
         self.stats = NeighbourStats()
         self.time = 0.0
+        self._time_build = 0.0
         self.step_count = 0
         self.contacts = 0
         self._rebuild()
@@ -196,6 +203,15 @@ class DEM:
                 i, k = np.argwhere(over)[0]
                 raise InputError(f"dem: particle {i} overlaps wall {self.walls.names[k]!r} by "
                                  f"{p.radius[i] - dist[i, k]:.3g} m (> {tolerance:g} r)")
+        if len(self.walls.triangles):
+            ip, it, dist = self.walls.mesh_distances(p.x, p.radius, 0.0)
+            over = p.radius[ip] - dist > tolerance * p.radius[ip]
+            if over.any():
+                k = int(np.argmax(over))
+                name = self.walls.names[self.walls.num_primitives
+                                        + int(self.walls.triangle_info[it[k], 0])]
+                raise InputError(f"dem: particle {ip[k]} overlaps wall mesh {name!r} by "
+                                 f"{p.radius[ip[k]] - dist[k]:.3g} m (> {tolerance:g} r)")
         pi, pj = build_pairs(p.x, p.radius, 0.0)
         if len(pi):
             d = np.linalg.norm(p.x[pi] - p.x[pj], axis=1)
@@ -240,7 +256,13 @@ class DEM:
         keys = pair_keys(p.ids, pi, pj)
         self.pair_history = transfer_history(self._keys, self.pair_history, keys)
         self.pairs, self._keys = (pi, pj), keys
+        if len(self.walls.triangles):
+            mp, mt = self.walls.mesh_distances(p.x, p.radius, self.reach)[:2]
+            mkeys = p.ids[mp] * np.int64(2**31) + mt
+            self.mesh_history = transfer_history(self._mesh_keys, self.mesh_history, mkeys)
+            self.mesh_pairs, self._mesh_keys = (mp, mt), mkeys
         self._x_build = p.x.copy()
+        self._time_build = self.time
         self.stats.builds += 1
         vmax = float(np.sqrt(np.max(np.sum(p.v**2, axis=1), initial=0.0)))
         self.stats.estimate = self.skin / (2 * vmax * self.dt) if vmax > 0 else math.inf
@@ -254,6 +276,16 @@ class DEM:
             t.g_star, t.beta, t.friction, t.rolling, self.params, self.force, self.torque,
             self.wall_force, self.m_eff, self.gravity, self.external_force,
             self.external_torque, p.dim == 2)
+        if len(self.walls.triangles):
+            mp, mt = self.mesh_pairs
+            self.contacts += self._mesh_kernel(
+                p.x, p.v, p.omega, p.radius, p.mass, p.material, mp, mt, w.vertices,
+                w.triangles, w.triangle_info, self.mesh_history, t.y_star, t.g_star, t.beta,
+                t.friction, t.rolling, self.params, self.force, self.torque, self.wall_force,
+                w.num_primitives)
+            if p.dim == 2:
+                self.force[:, 2] = 0.0
+                self.torque[:, :2] = 0.0
 
     def step(self) -> None:
         """One velocity-Verlet step of length ``dt``."""
@@ -262,7 +294,9 @@ class DEM:
                                   p.inertia, self.dt, self._x_build)
         if self._moving_walls:
             self.walls.move(self.dt)
-        if dmax2 > (0.5 * self.skin) ** 2:
+        # moving meshes use up the skin too
+        drift = self._mesh_speed * (self.time + self.dt - self._time_build)
+        if dmax2 > (0.5 * self.skin) ** 2 or (drift and math.sqrt(dmax2) + drift > 0.5 * self.skin):
             self._rebuild()
         self._compute_forces()
         final_integrate(p.v, p.omega, self.force, self.torque, p.mass, p.inertia, self.dt)

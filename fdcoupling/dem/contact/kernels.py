@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: MIT
 """Compose the contact laws a scene switches on into two compiled kernels.
 
-``make_kernels(models)`` returns ``(pair_kernel, wall_kernel)``. The model switches are
+``make_kernels(models)`` returns the pair, wall (planes, cylinders), force (all of those
+with body forces) and triangle-mesh kernels. The model switches are
 closure constants of the numba functions, so branches of laws that are off are removed
 by the compiler: an unused model costs nothing. Kernels are cached per configuration.
 """
@@ -18,6 +19,7 @@ from fdcoupling.dem.contact.cohesion import capillary, electrostatic, van_der_wa
 from fdcoupling.dem.contact.hertz import hertz
 from fdcoupling.dem.contact.linear import linear
 from fdcoupling.dem.contact.repulsion import glowinski
+from fdcoupling.dem.trimesh import closest_points, select_contacts
 
 __all__ = ["Models", "PARAM", "make_kernels"]
 
@@ -48,7 +50,7 @@ class Models(typing.NamedTuple):
 
 @cache
 def make_kernels(models: Models):
-    """The compiled (pair_kernel, wall_kernel) for this combination of laws."""
+    """The compiled (pair, wall, force, mesh) kernels for this combination of laws."""
     use_hertz = models.normal == "hertz"
     tangential, rolling = models.tangential, models.rolling
     vdw, elec, cap, rep = (models.van_der_waals, models.electrostatic, models.capillary,
@@ -334,4 +336,61 @@ def make_kernels(models: Models):
                 T[i, 1] = 0.0
         return n
 
-    return pair_kernel, wall_kernel, force_kernel
+    @numba.njit(cache=False, fastmath=_FAST)
+    def mesh_kernel(x, v, w, r, m, mat, cand_p, cand_t, verts, tris, tri_info, hist, y_tab,
+                    g_tab, b_tab, mu_tab, mur_tab, params, F, T, wall_force, row0):
+        """Contacts with triangulated walls. tri_info rows: (mesh, material, vx, vy, vz).
+
+        Which candidates are contacts: :func:`fdcoupling.dem.trimesh.select_contacts`.
+        """
+        ncontact = 0
+        cp, dist = closest_points(x, cand_p, cand_t, verts, tris)
+        keep = select_contacts(x, r, cand_p, cp, dist)
+        for k in range(len(cand_p)):
+            i = cand_p[k]
+            if not keep[k]:  # apart, or the same contact as a nearer candidate
+                if tangential:
+                    hist[k, 0] = hist[k, 1] = hist[k, 2] = 0.0
+                continue
+            sep = dist[k] - r[i]
+            t = cand_t[k]
+            if dist[k] > 0.0:
+                nx = (x[i, 0] - cp[k, 0]) / dist[k]
+                ny = (x[i, 1] - cp[k, 1]) / dist[k]
+                nz = (x[i, 2] - cp[k, 2]) / dist[k]
+            else:  # centre on the surface: the triangle's normal
+                a0, a1, a2 = tris[t, 0], tris[t, 1], tris[t, 2]
+                ux = verts[a1, 0] - verts[a0, 0]
+                uy = verts[a1, 1] - verts[a0, 1]
+                uz = verts[a1, 2] - verts[a0, 2]
+                qx = verts[a2, 0] - verts[a0, 0]
+                qy = verts[a2, 1] - verts[a0, 1]
+                qz = verts[a2, 2] - verts[a0, 2]
+                nx, ny, nz = uy * qz - uz * qy, uz * qx - ux * qz, ux * qy - uy * qx
+                nn = math.sqrt(nx * nx + ny * ny + nz * nz)
+                nx, ny, nz = nx / nn, ny / nn, nz / nn
+            ncontact += 1
+            a, b = mat[i], int(tri_info[t, 1])
+            fx, fy, fz, ftx, fty, ftz, trx, try_, trz = contact(
+                nx, ny, nz, -sep, v[i, 0] - tri_info[t, 2], v[i, 1] - tri_info[t, 3],
+                v[i, 2] - tri_info[t, 4], r[i] * w[i, 0], r[i] * w[i, 1], r[i] * w[i, 2],
+                w[i, 0], w[i, 1], w[i, 2], y_tab[a, b], g_tab[a, b], b_tab[a, b],
+                mu_tab[a, b], mur_tab[a, b], r[i], m[i], params, hist, k)
+            if tangential:
+                T[i, 0] -= r[i] * (ny * ftz - nz * fty)
+                T[i, 1] -= r[i] * (nz * ftx - nx * ftz)
+                T[i, 2] -= r[i] * (nx * fty - ny * ftx)
+            if rolling:
+                T[i, 0] += trx
+                T[i, 1] += try_
+                T[i, 2] += trz
+            F[i, 0] += fx
+            F[i, 1] += fy
+            F[i, 2] += fz
+            row = row0 + int(tri_info[t, 0])
+            wall_force[row, 0] -= fx
+            wall_force[row, 1] -= fy
+            wall_force[row, 2] -= fz
+        return ncontact
+
+    return pair_kernel, wall_kernel, force_kernel, mesh_kernel
