@@ -121,3 +121,4 @@ def pair_keys(ids: np.ndarray, pi: np.ndarray, pj: np.ndarray) -> np.ndarray:
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     return lo * np.int64(2**31) + hi
 
+

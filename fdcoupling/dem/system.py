@@ -161,8 +161,8 @@ class DEM:
                 params[PARAM[name]] = getattr(it, name)
         params[PARAM["dt"]] = self.dt
         self.params = params
-        (self._pair_kernel, self._wall_kernel, self._force_kernel,
-         self._mesh_kernel) = make_kernels(models)
+        (self._pair_kernel, self._wall_kernel, self._force_kernel, self._mesh_kernel,
+         self._run_kernel) = make_kernels(models)
         self._moving_walls = self.walls.moving
         self._mesh_speed = float(np.max(np.linalg.norm(self.walls.triangle_info[:, 2:5], axis=1),
                                         initial=0.0))
@@ -305,9 +305,38 @@ class DEM:
         self.stats.steps += 1
 
     def run(self, nsteps: int) -> None:
-        """``nsteps`` steps."""
-        for _ in range(nsteps):
-            self.step()
+        """``nsteps`` steps (compiled in one loop between list rebuilds when the walls are
+        fixed planes and cylinders; step by step otherwise)."""
+        if self._moving_walls or len(self.walls.triangles):
+            for _ in range(nsteps):
+                self.step()
+            return
+        p, t, w = self.particles, self.table, self.walls
+        left = nsteps
+        while left > 0:
+            pi, pj = self.pairs
+            done, contacts, rebuild = self._run_kernel(
+                left, self.dt, (0.5 * self.skin) ** 2, p.x, p.v, p.omega, p.radius, p.mass,
+                p.inertia, p.material, self.charge, pi, pj, self.pair_history, w.plane_array,
+                w.cylinder_array, self.wall_history, t.y_star, t.g_star, t.beta, t.friction,
+                t.rolling, self.params, self.force, self.torque, self.wall_force, self.m_eff,
+                self.gravity, self.external_force, self.external_torque, p.dim == 2,
+                self._x_build)
+            self.time += done * self.dt
+            self.step_count += done
+            self.stats.steps += done
+            left -= done
+            if done:
+                self.contacts = contacts
+            if rebuild:  # the step that was stopped: positions moved, forces not yet
+                self._rebuild()
+                self._compute_forces()
+                final_integrate(p.v, p.omega, self.force, self.torque, p.mass, p.inertia,
+                                self.dt)
+                self.time += self.dt
+                self.step_count += 1
+                self.stats.steps += 1
+                left -= 1
 
     def advance(self, dt_fluid: float, external_force: np.ndarray | None = None,
                 external_torque: np.ndarray | None = None) -> int:

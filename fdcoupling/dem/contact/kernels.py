@@ -2,7 +2,7 @@
 """Compose the contact laws a scene switches on into two compiled kernels.
 
 ``make_kernels(models)`` returns the pair, wall (planes, cylinders), force (all of those
-with body forces) and triangle-mesh kernels. The model switches are
+with body forces), triangle-mesh and multi-step kernels. The model switches are
 closure constants of the numba functions, so branches of laws that are off are removed
 by the compiler: an unused model costs nothing. Kernels are cached per configuration.
 """
@@ -19,6 +19,7 @@ from fdcoupling.dem.contact.cohesion import capillary, electrostatic, van_der_wa
 from fdcoupling.dem.contact.hertz import hertz
 from fdcoupling.dem.contact.linear import linear
 from fdcoupling.dem.contact.repulsion import glowinski
+from fdcoupling.dem.integrator import final_integrate, initial_integrate
 from fdcoupling.dem.trimesh import closest_points, select_contacts
 
 __all__ = ["Models", "PARAM", "make_kernels"]
@@ -50,7 +51,7 @@ class Models(typing.NamedTuple):
 
 @cache
 def make_kernels(models: Models):
-    """The compiled (pair, wall, force, mesh) kernels for this combination of laws."""
+    """The compiled (pair, wall, force, mesh, run) kernels for this combination of laws."""
     use_hertz = models.normal == "hertz"
     tangential, rolling = models.tangential, models.rolling
     vdw, elec, cap, rep = (models.van_der_waals, models.electrostatic, models.capillary,
@@ -393,4 +394,24 @@ def make_kernels(models: Models):
             wall_force[row, 2] -= fz
         return ncontact
 
-    return pair_kernel, wall_kernel, force_kernel, mesh_kernel
+    @numba.njit(cache=False)
+    def run_kernel(nsteps, dt, skin_half2, x, v, w, r, m, inertia, mat, q, pi, pj, hist,
+                   planes, cylinders, wall_hist, y_tab, g_tab, b_tab, mu_tab, mur_tab, params,
+                   F, T, wall_force, m_eff, g, F_ext, T_ext, planar, x_build):
+        """Up to ``nsteps`` velocity-Verlet steps with fixed walls; stops early, before the
+        forces, when a particle has moved more than skin/2 since the list was built.
+
+        Returns (steps completed, contacts, rebuild needed).
+        """
+        n = 0
+        for s in range(nsteps):
+            dmax = initial_integrate(x, v, w, F, T, m, inertia, dt, x_build)
+            if dmax > skin_half2:
+                return s, n, True
+            n = force_kernel(x, v, w, r, m, mat, q, pi, pj, hist, planes, cylinders, wall_hist,
+                             y_tab, g_tab, b_tab, mu_tab, mur_tab, params, F, T, wall_force,
+                             m_eff, g, F_ext, T_ext, planar)
+            final_integrate(v, w, F, T, m, inertia, dt)
+        return nsteps, n, False
+
+    return pair_kernel, wall_kernel, force_kernel, mesh_kernel, run_kernel
