@@ -25,6 +25,7 @@ __all__ = [
     "box",
     "dfg_channel_2d",
     "dfg_channel_3d",
+    "disk",
     "load_msh",
     "tube",
 ]
@@ -331,6 +332,29 @@ def dfg_channel_3d(
             model.mesh.generate(3)
             model.mesh.setOrder(order)
         return _to_mesh(comm, model, 3, "dfg_channel_3d")
+
+
+def disk(
+    comm: MPI.Comm,
+    radius: float,
+    h: float,
+    *,
+    center: Sequence[float] = (0.0, 0.0),
+    refinements: Sequence[Refinement] = (),
+    order: int = 1,
+) -> TaggedMesh:
+    """A 2D disk of ``radius``. Boundary name: ``wall``."""
+    with _gmsh_model(comm, "disk") as model:
+        if model is not None:
+            model.occ.addDisk(center[0], center[1], 0.0, radius, radius)
+            model.occ.synchronize()
+            curves = [t for _, t in model.getEntities(1)]
+            model.addPhysicalGroup(1, curves, 1, name="wall")
+            model.addPhysicalGroup(2, [t for _, t in model.getEntities(2)], 1, name="fluid")
+            _size_field(model, h, refinements)
+            model.mesh.generate(2)
+            model.mesh.setOrder(order)
+        return _to_mesh(comm, model, 2, "disk")
 
 
 def tube(

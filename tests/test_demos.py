@@ -19,6 +19,9 @@ REDUCED = {  # demo: (arguments, outputs, ranks)
                         ["velocity.bp", "dfg_2d_2_coefficients.png"], 2),
     "dem_packing.py": (["--n", "100", "--t-end", "0.02"],
                        ["particles.pvd", "particles_000002.vtu", "dem_packing.png"], 1),
+    "sedimenting_disk_2d.py": (["--d-over-h", "5", "--t-end", "0.1"],
+                               ["velocity.bp", "particles.pvd", "track.csv",
+                                "sedimenting_disk_2d.png"], 2),
 }
 
 

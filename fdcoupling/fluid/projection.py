@@ -43,7 +43,7 @@ _petsc = dolfinx.fem.petsc
 class SolverOptions(typing.NamedTuple):
     """PETSc options of the three linear solves (keys without the solver's prefix).
 
-    The defaults: BiCGStab + block-Jacobi/ILU for the momentum step (its matrix changes
+    The defaults: GMRES + block-Jacobi/ILU for the momentum step (its matrix changes
     every step), CG + GAMG for the pressure Poisson problem (matrix and preconditioner
     built once), and for the constant mass matrix of the velocity correction a Cholesky
     factorisation computed once (MUMPS) in 2D, CG + Jacobi in 3D.
@@ -63,7 +63,8 @@ class SolverOptions(typing.NamedTuple):
             correction = {"ksp_type": "cg", "pc_type": "jacobi", "ksp_rtol": 1e-9,
                           "ksp_atol": 1e-14}
         return cls(
-            momentum={"ksp_type": "bcgs", "pc_type": "bjacobi", "sub_pc_type": "ilu",
+            momentum={"ksp_type": "gmres", "ksp_gmres_restart": 60, "pc_type": "bjacobi",
+                      "sub_pc_type": "ilu",
                       "ksp_rtol": 1e-8, "ksp_atol": 1e-12},
             pressure={"ksp_type": "cg", "pc_type": "gamg", "ksp_rtol": 1e-8, "ksp_atol": 1e-12,
                       "mg_levels_ksp_type": "chebyshev", "mg_levels_pc_type": "jacobi"},
@@ -101,7 +102,9 @@ class ProjectionSolver:
         dt: time step (> 0).
         elements: ``"P2/P1"`` (Taylor–Hood, default) or ``"P1/P1"``.
         body_force: a constant force density (per volume) or a UFL expression.
-        extra_terms: optional additional momentum terms (e.g. an implicit penalty).
+        extra_terms: optional additional momentum terms ``extra(u, v) -> (a, L)``, e.g. an
+            implicit penalty; ``a`` is re-assembled every step with the convection, so its
+            coefficients may change between steps.
         options: PETSc options of the three solves (default: :meth:`SolverOptions.default`).
         petsc_options_prefix: unique prefix of this solver's PETSc objects.
         max_velocity: stop with an error when |u| exceeds this (blow-up detection).
@@ -200,10 +203,10 @@ class ProjectionSolver:
         dx = ufl.dx
         extra_a, extra_L = extra_terms(u, v) if extra_terms is not None else (None, None)
         a_const = a0 * rho / dt_ * ufl.inner(u, v) * dx + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx
-        if extra_a is not None:
-            a_const += extra_a
         ue = self.u_ext
         a_conv = rho * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx + 0.5 * rho * ufl.div(ue) * ufl.inner(u, v) * dx
+        if extra_a is not None:  # assembled with the convection, every step
+            a_conv += extra_a
         L_mom = (rho / dt_ * ufl.inner(-a1 * self.u_n - a2 * self.u_nm1, v) * dx
                  + self.p * ufl.div(v) * dx + ufl.inner(f, v) * dx)
         if extra_L is not None:

@@ -36,6 +36,9 @@ CASES: dict[str, Entry] = {
                     "lid-driven cavity, Re = 100 and 1000, against Ghia et al. (1982)"),
     "taylor-green": Entry("fdcoupling.verify.taylor_green:taylor_green",
                           "2D Taylor-Green vortex: convergence orders in space and time"),
+    "stokes-drag-2d": Entry("fdcoupling.verify.stokes_drag:stokes_drag_2d",
+                            "resolved cylinder translating/rotating in a cylinder: exact drag "
+                            "and torque"),
 }
 
 BENCHES: dict[str, Entry] = {

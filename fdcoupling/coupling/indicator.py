@@ -1,0 +1,25 @@
+# SPDX-License-Identifier: MIT
+"""Solid fraction of a particle at points, sharp or smoothed.
+
+- ``sharp``: 1 inside (distance to the centre below R), 0 outside;
+- ``smoothed``: a regularised Heaviside of the signed distance R - |x - X| over a band of
+  half-width ``width * h`` (h the local mesh size): 0.5 (1 + s + sin(pi s) / pi) with
+  s = (R - |x - X|) / (width h), clipped to [0, 1] (Peskin's cosine-kernel step).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["INDICATORS", "solid_fraction"]
+
+INDICATORS = ("sharp", "smoothed")
+
+
+def solid_fraction(distance: np.ndarray, radius: float, h: np.ndarray, kind: str = "sharp",
+                   width: float = 0.5) -> np.ndarray:
+    """Solid fraction at points at ``distance`` from the centre of a particle of ``radius``."""
+    if kind == "sharp":
+        return (distance < radius).astype(float)
+    s = np.clip((radius - distance) / (width * h), -1.0, 1.0)
+    return 0.5 * (1.0 + s + np.sin(np.pi * s) / np.pi)

@@ -1,0 +1,45 @@
+# SPDX-License-Identifier: MIT
+"""Locate the velocity degrees of freedom near each particle.
+
+A k-d tree over the dof coordinates is built once per mesh; a query for a ball around a
+particle costs O(log n + k), k the dofs it returns, so locating costs in proportion to the
+dofs near particles, not to (dofs x particles).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from fdcoupling._dolfinx import dolfinx
+
+__all__ = ["DofLocator"]
+
+
+class DofLocator:
+    """Dof coordinates of a (blocked) Lagrange space, a k-d tree over them and a mesh size
+    per dof (the largest diameter of the cells around it).
+
+    Args:
+        V: the velocity space (local dofs, owned and ghosts).
+    """
+
+    def __init__(self, V: dolfinx.fem.FunctionSpace) -> None:
+        mesh = V.mesh
+        gdim = mesh.geometry.dim
+        self.points = V.tabulate_dof_coordinates()[:, :gdim].copy()
+        self.num_owned = V.dofmap.index_map.size_local
+        self.tree = cKDTree(self.points)
+        tdim = mesh.topology.dim
+        ncells = mesh.topology.index_map(tdim).num_ghosts + mesh.topology.index_map(tdim).size_local
+        h_cell = mesh.h(tdim, np.arange(ncells, dtype=np.int32))
+        dofs = V.dofmap.list
+        h = np.zeros(len(self.points))
+        np.maximum.at(h, dofs.ravel(), np.repeat(h_cell, dofs.shape[1]))
+        self.h = h
+        self.h_min = float(mesh.comm.allreduce(h_cell.min() if len(h_cell) else np.inf, op=min))
+
+    def near(self, center: np.ndarray, radius: float) -> np.ndarray:
+        """Indices of the local dofs within ``radius`` of ``center``."""
+        return np.asarray(self.tree.query_ball_point(center[: self.points.shape[1]], radius),
+                          dtype=np.int64)

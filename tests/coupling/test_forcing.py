@@ -1,0 +1,113 @@
+# SPDX-License-Identifier: MIT
+"""Penalty forcing against the exact Stokes drag and torque; the coupled step with the DEM."""
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from fdcoupling import meshing
+from fdcoupling.coupling import CoupledSimulation, PenaltyForcing, RigidBodies
+from fdcoupling.dem import DEM, Material, Particles, box_walls
+from fdcoupling.errors import InputError
+from fdcoupling.fluid import NoSlip, ProjectionSolver, SolverOptions
+from fdcoupling.verify.stokes_drag import exact_2d, stokes_drag_2d_run
+
+
+@pytest.mark.mpi
+def test_translating_cylinder_drag_matches_exact_stokes():
+    fx, tz, _, _ = stokes_drag_2d_run(MPI.COMM_WORLD, 8, u=1e-2, t_max=4.0)
+    assert fx == pytest.approx(exact_2d(1e-2, 0.0)[0], rel=0.02)
+    assert abs(tz) < 1e-3 * abs(fx)  # no torque on a translating cylinder
+
+
+def test_rotating_cylinder_torque_matches_couette():
+    fx, tz, _, _ = stokes_drag_2d_run(MPI.COMM_WORLD, 8, omega=1e-2, t_max=4.0)
+    assert tz == pytest.approx(exact_2d(0.0, 1e-2)[1], rel=0.02)
+
+
+def test_without_retraction_the_body_is_too_large():
+    """The documented reason for the retraction: without it the drag is ~6 % high."""
+    fx, _, _, _ = stokes_drag_2d_run(MPI.COMM_WORLD, 8, u=1e-2, t_max=4.0,
+                                     forcing_options={"retraction": 0.0})
+    assert fx / exact_2d(1e-2, 0.0)[0] - 1 > 0.03
+
+
+def _settling(comm, d_over_h=5.0, t_end=0.3, x0=None, rtol=None):
+    d, width, height = 1.0, 4.0, 6.0
+    h = d / d_over_h
+    domain = meshing.box(comm, (0.0, 0.0), (width, height), h=4 * h, refinements=[
+        meshing.Refinement((width / 2, height - 2), 1.2 * d, h, 0.5)])
+    forcing = PenaltyForcing(domain.mesh)
+    options = SolverOptions.default(2)
+    if rtol is not None:  # converge the solves far enough for rank-count comparisons
+        for opts in options:
+            opts.update(ksp_rtol=rtol, ksp_atol=1e-20)
+    solver = ProjectionSolver(domain, [NoSlip(n) for n in ("left", "right", "bottom", "top")],
+                              density=1.0, viscosity=0.05, dt=0.01, extra_terms=forcing.terms,
+                              options=options)
+    x0 = np.array([[width / 2, height - 2]]) if x0 is None else x0
+    p = Particles.create(x0, d / 2, 1.5, dim=2)
+    dem = DEM(p, [Material(1e5, 0.3)], walls=box_walls((0, 0), (width, height)),
+              gravity=(0.0, -10.0), fluid_density=1.0)
+    sim = CoupledSimulation(solver, dem, forcing)
+    vy = []
+    while solver.t < t_end - 1e-12:
+        sim.step()
+        vy.append(p.v[0, 1])
+    return sim, np.array(vy)
+
+
+@pytest.mark.mpi
+def test_settling_disk_accelerates_then_is_held_back_by_the_fluid():
+    sim, vy = _settling(MPI.COMM_WORLD)
+    g_reduced = 10.0 * (1.5 - 1.0) / 1.5  # free fall with buoyancy, no drag
+    # falls ever faster (sampled every 5 steps: the explicit coupling adds a small
+    # sawtooth of a few steps' period at this density ratio)
+    assert np.all(np.diff(vy[4::5]) < 0)
+    # the fluid (added mass and drag) holds it well below buoyant free fall
+    assert -vy[-1] < 0.8 * g_reduced * 0.3
+    # on the axis: no drift beyond what the unstructured (asymmetric) mesh causes
+    assert np.abs(sim.dem.particles.x[0, 0] - 2.0) < 1e-3
+    shares = sim.times.shares()
+    assert set(shares) == {"dem", "fluid", "forcing"} and sim.times.steps == 30
+
+
+SCRIPT = """
+import sys, numpy as np
+from mpi4py import MPI
+sys.path.insert(0, {tests!r})
+from coupling.test_forcing import _settling
+sim, vy = _settling(MPI.COMM_WORLD, t_end=0.1, x0=np.array([[2.1, 4.0]]), rtol=1e-13)
+if MPI.COMM_WORLD.rank == 0:
+    np.save({out!r}, np.column_stack([vy, np.full_like(vy, sim.dem.particles.x[0, 0])]))
+"""
+
+
+@pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="launches its own mpiexec")
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_trajectory_is_the_same_on_1_and_2_ranks(ranks, tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    tests = str(Path(__file__).parent.parent)
+    outs = []
+    for n in (1, ranks):
+        out = tmp_path / f"track{n}.npy"
+        code = SCRIPT.format(tests=tests, out=str(out))
+        launch = [str(Path(sys.executable).with_name("mpiexec")), "-n", str(n)] if n > 1 else []
+        run = subprocess.run([*launch, sys.executable, "-c", code], capture_output=True,
+                             text=True, timeout=600)
+        assert run.returncode == 0, run.stderr[-2000:]
+        outs.append(np.load(out))
+    # the particle state is the same on every rank; forces are sums over ranks, whose
+    # order of summation (and the iterative solvers' partitions) differ at round-off level
+    assert np.allclose(outs[0], outs[1], rtol=1e-6, atol=1e-9)
+
+
+def test_under_resolved_particle_is_refused():
+    comm = MPI.COMM_WORLD
+    domain = meshing.box(comm, (0.0, 0.0), (4.0, 4.0), (8, 8))
+    forcing = PenaltyForcing(domain.mesh)
+    with pytest.raises(InputError, match=r"cells per diameter.*needs at least 4"):
+        forcing.check_resolution(np.array([0.5]))
