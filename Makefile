@@ -27,7 +27,7 @@ install: $(VENV)/.installed
 	@echo "fdcoupling installed: $(VENV)/bin/fdcoupling"
 
 demo: install
-	$(VENV)/bin/python demos/lid_driven_cavity.py
+	$(VENV)/bin/python demos/sedimenting_sphere.py
 
 test: install
 	$(MAKE) test-serial

@@ -19,6 +19,8 @@ REDUCED = {  # demo: (arguments, outputs, ranks)
                         ["velocity.bp", "dfg_2d_2_coefficients.png"], 2),
     "dem_packing.py": (["--n", "100", "--t-end", "0.02"],
                        ["particles.pvd", "particles_000002.vtu", "dem_packing.png"], 1),
+    "sedimenting_sphere.py": (["--t-end", "0.04"],
+                              ["velocity.bp", "particles.pvd", "ten_cate_E1_velocity.png"], 2),
     "sedimenting_disk_2d.py": (["--d-over-h", "5", "--t-end", "0.1"],
                                ["velocity.bp", "particles.pvd", "track.csv",
                                 "sedimenting_disk_2d.png"], 2),

@@ -81,6 +81,7 @@ class DirectForcing:
         self.m = moments[0]
         self.c = np.column_stack(moments[1:])
         self.bodies: RigidBodies | None = None
+        self.fluid_momentum = None  # rigid-body estimate used by the coupled scheme
         self.force = np.zeros((0, 3))
         self.torque = np.zeros((0, 3))
         self.forced_dofs = 0

@@ -90,6 +90,7 @@ class PenaltyForcing:
         self.force = np.zeros((0, 3))
         self.torque = np.zeros((0, 3))
         self.bodies: RigidBodies | None = None
+        self.fluid_momentum = self.fluid_angular_momentum = None
 
     def measure(self):
         return ufl.dx(domain=self.mesh, metadata={"quadrature_degree": self.degree})
@@ -157,6 +158,7 @@ class PenaltyForcing:
         b = self.bodies
         n = 0 if b is None else len(b.radius)
         force, torque = np.zeros((n, 3)), np.zeros((n, 3))
+        momentum, angular = np.zeros((n, 3)), np.zeros((n, 3))
         for p in range(n):
             cells = self._near[p]
             cells = cells[cells < self.num_owned_cells]
@@ -171,11 +173,20 @@ class PenaltyForcing:
             density = self.kappa * frac[..., None] * (u - self._rigid(p, rel))
             wts = self.qw[cells][..., None]
             force[p, : self.gdim] = (density * wts).sum(axis=(0, 1))
+            # momentum of the fluid the penalty holds (the indicator's volume, band included)
+            mom = solver.density * frac[..., None] * u * wts
+            momentum[p, : self.gdim] = mom.sum(axis=(0, 1))
             if self.gdim == 2:
                 torque[p, 2] = np.sum((rel[..., 0] * density[..., 1]
                                        - rel[..., 1] * density[..., 0]) * wts[..., 0])
+                angular[p, 2] = np.sum(rel[..., 0] * mom[..., 1] - rel[..., 1] * mom[..., 0])
             else:
                 torque[p] = (np.cross(rel, density) * wts).sum(axis=(0, 1))
+                angular[p] = np.cross(rel, mom).sum(axis=(0, 1))
         self.force = solver.comm.allreduce(force, op=MPI.SUM)
         self.torque = solver.comm.allreduce(torque, op=MPI.SUM)
+        #: momentum and angular momentum of the fluid inside each particle (u* at the
+        #: quadrature points, weighted by the indicator)
+        self.fluid_momentum = solver.comm.allreduce(momentum, op=MPI.SUM)
+        self.fluid_angular_momentum = solver.comm.allreduce(angular, op=MPI.SUM)
 

@@ -7,8 +7,8 @@
 3. tentative velocity u* (the fluid solver, particles ignored);
 4.-6. locate the dofs near each particle, correct u* towards the rigid-body motion and
    take the force and torque of that correction (a pre-projection hook of the solver);
-   add the rate of change of the momentum of the fluid inside the particle,
-   rho_f V dU/dt and rho_f (I / rho_p) dw/dt;
+   add the rate of change of the momentum of the fluid inside the particle (measured at
+   the quadrature points by the penalty forcing, rho_f V dU/dt for the direct forcing);
 7. keep force and torque for the DEM of the next step;
 8. projection and pressure update (the fluid solver, after the hook).
 """
@@ -47,10 +47,15 @@ class CoupledSimulation:
             ``extra_terms=forcing.terms``.
         dem: the DEM system; its particles must have the fluid's dimension.
         forcing: a PenaltyForcing or DirectForcing, not yet attached.
+        virtual_mass: added-mass stabilisation, in units of the displaced fluid mass
+            rho_f V: the particle is integrated as (m + m_v) dU/dt = F + m_v dU/dt|_previous,
+            which converges to the same motion but keeps the explicit coupling stable near
+            density ratio 1 (the fluid's added mass no longer outweighs the particle).
     """
 
-    def __init__(self, solver, dem, forcing) -> None:
+    def __init__(self, solver, dem, forcing, *, virtual_mass: float = 1.0) -> None:
         self.solver, self.dem, self.forcing = solver, dem, forcing
+        self.virtual_mass = float(virtual_mass)
         forcing.check_resolution(dem.particles.radius)
         forcing.attach(solver)
         # time the force measurement (a hook) with the forcing, not with the fluid
@@ -61,6 +66,35 @@ class CoupledSimulation:
         self.hydro_force = np.zeros((n, 3))
         self.hydro_torque = np.zeros((n, 3))
         self._forcing_time = 0.0
+        self._momentum, self._angular = self._rigid_momentum()
+
+    def _stabilised(self, dt: float):
+        """External force and torque for the DEM that realise the virtual-mass scheme."""
+        p = self.dem.particles
+        if self.virtual_mass == 0 or not hasattr(self, "_a_prev"):
+            return self.hydro_force, self.hydro_torque
+        rho_f = self.solver.density
+        m, inertia = p.mass[:, None], p.inertia[:, None]
+        mv = self.virtual_mass * rho_f * (p.mass / p.density)[:, None]
+        iv = self.virtual_mass * rho_f * (p.inertia / p.density)[:, None]
+        weight = self.dem.m_eff[:, None] * self.dem.gravity[None, :]
+        force = (m * (self.hydro_force + mv * self._a_prev) - mv * weight) / (m + mv)
+        torque = inertia * (self.hydro_torque + iv * self._alpha_prev) / (inertia + iv)
+        return force, torque
+
+    def _rigid_momentum(self):
+        p, rho_f = self.dem.particles, self.solver.density
+        volume = p.mass / p.density
+        return (rho_f * volume[:, None] * p.v,
+                rho_f * (p.inertia / p.density)[:, None] * p.omega)
+
+    def _inner_momentum(self):
+        """Momentum of the fluid inside the particles: measured by the forcing when it can
+        (the fluid it actually holds, smoothed band included), else rigid-body."""
+        if getattr(self.forcing, "fluid_momentum", None) is not None and len(
+                self.forcing.fluid_momentum) == len(self.dem.particles):
+            return self.forcing.fluid_momentum, self.forcing.fluid_angular_momentum
+        return self._rigid_momentum()
 
     def _timed(self, func, *args) -> None:
         start = time.perf_counter()
@@ -72,19 +106,18 @@ class CoupledSimulation:
         p, dt = self.dem.particles, self.solver.dt
         start = time.perf_counter()
         v_old, w_old = p.v.copy(), p.omega.copy()
-        self.dem.advance(dt, self.hydro_force, self.hydro_torque)
+        self.dem.advance(dt, *self._stabilised(dt))
         t_dem = time.perf_counter()
         self._forcing_time = 0.0
         self._timed(self.forcing.update, RigidBodies(p.x, p.v, p.omega, p.radius))
         self.solver.step()
         t_fluid = time.perf_counter()
-        rho_f = self.solver.density
-        volume = p.mass / p.density
-        inertia_fluid = rho_f * p.inertia / p.density
-        self.hydro_force = (self.forcing.force
-                            + rho_f * volume[:, None] * (p.v - v_old) / dt)
-        self.hydro_torque = (self.forcing.torque
-                             + inertia_fluid[:, None] * (p.omega - w_old) / dt)
+        momentum, angular = self._inner_momentum()
+        self.hydro_force = self.forcing.force + (momentum - self._momentum) / dt
+        self.hydro_torque = self.forcing.torque + (angular - self._angular) / dt
+        self._momentum, self._angular = momentum, angular
+        self._a_prev = (p.v - v_old) / dt
+        self._alpha_prev = (p.omega - w_old) / dt
         if p.dim == 2:
             self.hydro_force[:, 2] = 0.0
             self.hydro_torque[:, :2] = 0.0

@@ -39,6 +39,10 @@ CASES: dict[str, Entry] = {
     "stokes-drag-2d": Entry("fdcoupling.verify.stokes_drag:stokes_drag_2d",
                             "resolved cylinder translating/rotating in a cylinder: exact drag "
                             "and torque"),
+    "stokes-drag-3d": Entry("fdcoupling.verify.stokes_drag:stokes_drag_3d",
+                            "resolved sphere in a box carrying the exact Stokes flow: drag"),
+    "ten-cate": Entry("fdcoupling.verify.ten_cate:ten_cate",
+                      "sphere settling in a box, case E1 (ten Cate et al. 2002): u_max"),
 }
 
 BENCHES: dict[str, Entry] = {

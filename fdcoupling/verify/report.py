@@ -73,11 +73,12 @@ class CaseResult:
         return all(m.passed is not False for m in self.metrics.values())
 
 
-def read_csv(text: str) -> dict[str, "np.ndarray"]:
+def read_csv(text: str, text_columns: tuple[str, ...] = ()) -> dict[str, "np.ndarray"]:
     """Columns of a reference CSV whose provenance lines start with ``#``."""
     import numpy as np
 
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
     names = [n.strip() for n in lines[0].split(",")]
-    values = np.array([[float(v) for v in ln.split(",")] for ln in lines[1:]])
-    return {n: values[:, i] for i, n in enumerate(names)}
+    rows = [[v.strip() for v in ln.split(",")] for ln in lines[1:]]
+    return {n: np.array([r[i] if n in text_columns else float(r[i]) for r in rows])
+            for i, n in enumerate(names)}

@@ -19,7 +19,8 @@ from fdcoupling.coupling import PenaltyForcing, RigidBodies
 from fdcoupling.fluid import NoSlip, ProjectionSolver
 from fdcoupling.verify.report import CaseResult, Metric
 
-__all__ = ["exact_2d", "stokes_drag_2d", "stokes_drag_2d_run"]
+__all__ = ["exact_2d", "stokes_drag_2d", "stokes_drag_2d_run", "stokes_drag_3d", "stokes_drag_3d_run",
+           "stokes_flow_sphere"]
 
 R1, R2, MU, RHO = 0.25, 1.0, 1.0, 1.0
 
@@ -79,4 +80,71 @@ def stokes_drag_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None
         notes["drag_error"].append(fx / drag_ref - 1)
         notes["torque_error"].append(tz / torque_ref - 1)
         dofs = max(dofs, nd)
+    return CaseResult(metrics, dofs, notes)
+
+
+# -- 3D: a sphere translating in a box that carries the exact Stokes flow -------------------
+#: sphere diameter, box half-width (in diameters), fluid
+D3, HALF_WIDTH, MU3, RHO3 = 1.0, 1.5, 1.0, 1.0
+
+
+def stokes_flow_sphere(x: np.ndarray, u: np.ndarray, radius: float) -> np.ndarray:
+    """Exact Stokes flow (Stokes 1851) around a sphere at the origin translating at ``u``
+    in fluid at rest at infinity; ``x`` of shape (3, n), returns (3, n)."""
+    r = np.linalg.norm(x, axis=0)
+    ux = u @ x
+    return (0.75 * radius * (u[:, None] / r + ux * x / r**3)
+            + 0.25 * radius**3 * (u[:, None] / r**3 - 3 * ux * x / r**5))
+
+
+def stokes_drag_3d_run(comm: MPI.Comm, d_over_h: float, *, elements: str = "P2/P1",
+                       forcing_options: dict | None = None, dt: float = 0.1,
+                       steady_tol: float = 1e-3, t_max: float = 8.0):
+    """Drag of the sphere with the exact Stokes flow imposed on the box; returns
+    (force_x, exact, dofs, steps)."""
+    from fdcoupling.fluid import Velocity
+
+    radius, u = D3 / 2, np.array([1e-2, 0.0, 0.0])
+    L = HALF_WIDTH * D3
+    h = D3 / d_over_h
+    domain = meshing.box(comm, (-L, -L, -L), (L, L, L), h=max(h, 0.4 * D3), refinements=[
+        meshing.Refinement((0.0, 0.0, 0.0), 0.5 * D3 + 2 * h, h, 0.5 * D3)])
+    forcing = PenaltyForcing(domain.mesh, **({"quadrature_degree": 4} | (forcing_options or {})))
+    bcs = [Velocity(name, lambda x, t: stokes_flow_sphere(x, u, radius), time_dependent=False)
+           for name in domain.boundary_names]
+    solver = ProjectionSolver(domain, bcs, density=RHO3, viscosity=MU3, dt=dt,
+                              elements=elements, extra_terms=forcing.terms)
+    forcing.attach(solver)
+    solver.set_initial(u0=lambda x: stokes_flow_sphere(x, u, radius) * (np.linalg.norm(x, axis=0)
+                                                                        > radius))
+    bodies = RigidBodies(np.zeros((1, 3)), u[None, :], np.zeros((1, 3)), np.array([radius]))
+    previous = None
+    while solver.t < t_max - 1e-12:
+        forcing.update(bodies)
+        solver.step()
+        current = forcing.force[0, 0]
+        if previous is not None and abs(current - previous) < steady_tol * abs(current) * dt:
+            break
+        previous = current
+    return float(forcing.force[0, 0]), -6 * np.pi * MU3 * radius * u[0], solver.num_dofs, \
+        solver.step_count
+
+
+_LEVELS_3D = {"quick": (4, 8), "full": (4, 8, 16)}
+
+
+def stokes_drag_3d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> CaseResult:
+    """Drag error against 6 pi mu R U at d/h = 4, 8 (quick) and 16 (full, within 2 %)."""
+    metrics, notes, dofs = {}, {"d_over_h": [], "drag_error": []}, 0
+    for n in _LEVELS_3D[level]:
+        fx, exact, nd, _ = stokes_drag_3d_run(comm, n)
+        tol = {4: 0.1, 8: 0.05, 16: 0.02}[n]
+        metrics[f"drag_dh{n}"] = Metric(fx, exact, tol)
+        notes["d_over_h"].append(n)
+        notes["drag_error"].append(fx / exact - 1)
+        dofs = max(dofs, nd)
+    errs = np.abs(notes["drag_error"])
+    if len(errs) > 1 and np.all(errs > 0):
+        order = -np.polyfit(np.log(notes["d_over_h"]), np.log(errs), 1)[0]
+        metrics["order"] = Metric(float(order), mode="info")
     return CaseResult(metrics, dofs, notes)

@@ -111,3 +111,19 @@ def test_under_resolved_particle_is_refused():
     forcing = PenaltyForcing(domain.mesh)
     with pytest.raises(InputError, match=r"cells per diameter.*needs at least 4"):
         forcing.check_resolution(np.array([0.5]))
+
+
+def test_neutrally_buoyant_disk_stays_at_rest():
+    comm = MPI.COMM_WORLD
+    domain = meshing.box(comm, (0.0, 0.0), (4.0, 4.0), h=0.4, refinements=[
+        meshing.Refinement((2.0, 2.0), 0.8, 0.1, 0.5)])
+    forcing = PenaltyForcing(domain.mesh)
+    solver = ProjectionSolver(domain, [NoSlip(n) for n in domain.boundary_names], density=1.0,
+                              viscosity=0.05, dt=0.01, extra_terms=forcing.terms)
+    p = Particles.create([[2.0, 2.0]], 0.5, 1.0, dim=2)
+    dem = DEM(p, [Material(1e5, 0.3)], walls=box_walls((0, 0), (4, 4)), gravity=(0.0, -10.0),
+              fluid_density=1.0)
+    sim = CoupledSimulation(solver, dem, forcing)
+    for _ in range(30):
+        sim.step()
+    assert np.abs(p.v).max() < 1e-10 and np.abs(p.x[0, :2] - 2.0).max() < 1e-12

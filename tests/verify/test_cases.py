@@ -52,3 +52,25 @@ def test_list_and_unknown_case(capsys):
     assert run_cli(["verify", "--list"], capsys)[0] == 0
     code, _, err = run_cli(["verify", "nope"], capsys)
     assert code == 2 and "unknown case 'nope'" in err and "dfg-2d-1" in err
+
+
+@pytest.mark.slow
+def test_stokes_drag_2d(capsys):
+    code, record, _ = run_cli(["verify", "stokes-drag-2d", "--json"], capsys)
+    assert code == 0
+    _check(record, "stokes-drag-2d", ["drag_dh8", "torque_dh8", "drag_dh16", "torque_dh16"])
+
+
+@pytest.mark.slow
+def test_stokes_drag_3d(capsys):
+    code, record, _ = run_cli(["verify", "stokes-drag-3d", "--json"], capsys)
+    assert code == 0
+    _check(record, "stokes-drag-3d", ["drag_dh4", "drag_dh8"])
+
+
+@pytest.mark.slow
+def test_ten_cate(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "ten-cate", "--json", "--out", str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "ten-cate", ["u_max"])
+    assert (shared_tmp / "ten_cate_E1_velocity.png").is_file()

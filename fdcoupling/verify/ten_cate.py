@@ -1,0 +1,117 @@
+# SPDX-License-Identifier: MIT
+"""A sphere settling in a closed box: ten Cate et al. (2002), Phys. Fluids 14:4012.
+
+Box 0.10 x 0.10 x 0.16 m, sphere d = 15 mm, rho_p = 1120 kg/m^3, released at rest with its
+centre 0.1275 m above the bottom. Cases E1-E3 differ in the fluid (data/tencate2002_cases.csv).
+Metric: the maximum settling velocity ``u_max`` against the measured one (Table 2).
+"""
+
+from __future__ import annotations
+
+import time
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+
+from fdcoupling import meshing
+from fdcoupling._dolfinx import MPI
+from fdcoupling.coupling import CoupledSimulation, PenaltyForcing
+from fdcoupling.dem import DEM, Material, Particles, box_walls
+from fdcoupling.fluid import NoSlip, ProjectionSolver
+from fdcoupling.verify.report import CaseResult, Metric, read_csv
+
+__all__ = ["cases", "settling_sphere", "ten_cate"]
+
+BOX = (0.10, 0.10, 0.16)
+D, RHO_P, Z0, G = 0.015, 1120.0, 0.1275, 9.81
+
+
+def cases() -> dict[str, dict]:
+    """The fluids of cases E1-E3 and the measured u_max (ten Cate et al. 2002, Table 2)."""
+    data = read_csv(files("fdcoupling.data").joinpath("tencate2002_cases.csv").read_text(),
+                    text_columns=("case",))
+    return {c: {k: data[k][i] for k in data if k != "case"} for i, c in enumerate(data["case"])}
+
+
+def experiment(case: str) -> tuple[np.ndarray, np.ndarray]:
+    """Digitised settling velocity (m/s, downward positive) against time (Fig. 5b)."""
+    name = {"E1": "E1_Re1.5", "E2": "E2_Re4.1", "E3": "E3_Re11.6"}[case]
+    data = read_csv(files("fdcoupling.data").joinpath(
+        f"tencate2002_{name}_velocity_basilisk.csv").read_text())
+    return data["t_s"], -data["u_m_per_s"]
+
+
+def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
+                    far_cells_per_d: float = 1.5, elements: str = "P2/P1", dt: float = 0.01,
+                    t_end: float = 1.5, path_bottom: float = 0.05, penalty: float = 1e3,
+                    indicator: str = "sharp", progress=None):
+    """Run the settling sphere; returns (times, velocities (downward), simulation)."""
+    fluid = cases()[case]
+    h = D / d_over_h
+    path = [meshing.Refinement((BOX[0] / 2, BOX[1] / 2, z), 0.6 * D, h, 0.5 * D)
+            for z in np.arange(path_bottom, Z0 + 0.5 * D, 0.5 * D)]
+    domain = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d, refinements=path)
+    forcing = PenaltyForcing(domain.mesh, quadrature_degree=4, penalty=penalty,
+                             indicator=indicator)
+    solver = ProjectionSolver(domain, [NoSlip(n) for n in domain.boundary_names],
+                              density=fluid["rho_f_kg_m3"], viscosity=fluid["mu_f_Pa_s"], dt=dt,
+                              elements=elements, extra_terms=forcing.terms)
+    particles = Particles.create([[BOX[0] / 2, BOX[1] / 2, Z0]], D / 2, RHO_P)
+    dem = DEM(particles, [Material(1e7, 0.3, restitution=0.9, friction=0.1)],
+              walls=box_walls((0.0, 0.0, 0.0), BOX), gravity=(0.0, 0.0, -G),
+              fluid_density=fluid["rho_f_kg_m3"])
+    sim = CoupledSimulation(solver, dem, forcing)
+    times, vel = [0.0], [0.0]
+    while solver.t < t_end - 1e-12:
+        sim.step()
+        times.append(solver.t)
+        vel.append(-particles.v[0, 2])
+        if progress is not None:
+            progress(sim)
+    return np.array(times), np.array(vel), sim
+
+
+#: level -> (d/h, far cells per d, dt, t_end)
+_LEVELS = {"quick": (5.0, 1.0, 0.02, 0.6), "full": (8.0, 1.5, 0.01, 1.5)}
+
+
+def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
+             case: str = "E1") -> CaseResult:
+    """u_max within 5 % of the experiment (full level); the quick level reports it."""
+    d_over_h, far, dt, t_end = _LEVELS[level]
+    start = time.perf_counter()
+    times, vel, sim = settling_sphere(comm, case, d_over_h=d_over_h, far_cells_per_d=far,
+                                      dt=dt, t_end=t_end)
+    wall = comm.allreduce(time.perf_counter() - start, op=MPI.MAX)
+    ref = cases()[case]["u_max_exp_m_s"]
+    u_max = float(vel.max())
+    metrics = {
+        "u_max": Metric(u_max, ref, 0.05 if level == "full" else 0.25, unit="m/s"),
+        "d_over_h": Metric(d_over_h, mode="info"),
+        "core_seconds": Metric(wall * comm.size, mode="info", unit="s"),
+    }
+    for part, share in sim.times.shares().items():
+        metrics[f"share_{part}"] = Metric(share, mode="info")
+    if out is not None and comm.rank == 0:
+        plot_velocity(Path(out), case, times, vel)
+    return CaseResult(metrics, sim.solver.num_dofs, {"case": case, "t_end": t_end, "dt": dt})
+
+
+def plot_velocity(out: Path, case: str, times, vel) -> None:
+    """Settling velocity against the experiment, as a PNG in ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    te, ve = experiment(case)
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.plot(times, vel, label="fdcoupling")
+    ax.plot(te, ve, "o", mfc="none", ms=4, label="ten Cate et al. 2002 (digitised)")
+    ax.set(xlabel="t (s)", ylabel="settling velocity (m/s)", title=f"case {case}")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / f"ten_cate_{case}_velocity.png", dpi=120)
+    plt.close(fig)
