@@ -203,3 +203,15 @@ def test_bad_input_changes_nothing():
     assert np.array_equal(p.x, before)
     dem = DEM(p, [MAT], overlap_tolerance=1.01)  # asked for: accepted
     assert dem.contacts == 1
+
+
+def test_moving_plane_pushes_a_resting_sphere():
+    """A floor rising at 0.05 m/s lifts a sphere resting on it (LIGGGHTS' moving walls)."""
+    p = Particles.create([[0, 0, R]], R, RHO)
+    floor = Plane((0, 0, 0), (0, 0, 1), velocity=(0, 0, 0.05))
+    dem = DEM(p, [Material(1e7, 0.3, restitution=0.3, friction=0.0)], walls=Walls([floor]),
+              dt=1e-6)
+    dem.run(20000)
+    assert dem.walls.plane_array[0, 2] == pytest.approx(0.05 * dem.time)
+    assert p.x[0, 2] > R + 0.5 * 0.05 * dem.time  # carried up
+    assert p.x[0, 2] - dem.walls.plane_array[0, 2] < 1.01 * R  # still touching

@@ -141,7 +141,7 @@ def make_kernels(models: Models):
                 f += electrostatic(q_i, q_j, params[i_epsr], dist)
         return f
 
-    @numba.njit(cache=False, fastmath=_FAST)
+    @numba.njit(cache=False, fastmath=_FAST, error_model="numpy")
     def pair_kernel(x, v, w, r, m, mat, q, pi, pj, hist, y_tab, g_tab, b_tab, mu_tab,
                     mur_tab, params, F, T):
         """Add the forces and torques of every listed pair; returns the number in contact."""
@@ -225,7 +225,7 @@ def make_kernels(models: Models):
             T[j, 2] += tj2
         return ncontact
 
-    @numba.njit(cache=False, fastmath=_FAST)
+    @numba.njit(cache=False, fastmath=_FAST, error_model="numpy")
     def wall_kernel(x, v, w, r, m, mat, q, planes, cylinders, hist, y_tab, g_tab, b_tab,
                     mu_tab, mur_tab, params, F, T, wall_force):
         """Forces of planes and inner cylinder surfaces on every particle.
@@ -315,7 +315,7 @@ def make_kernels(models: Models):
                 wall_force[k, 2] -= fz
         return ncontact
 
-    @numba.njit(cache=False)
+    @numba.njit(cache=False, error_model="numpy")
     def force_kernel(x, v, w, r, m, mat, q, pi, pj, hist, planes, cylinders, wall_hist,
                      y_tab, g_tab, b_tab, mu_tab, mur_tab, params, F, T, wall_force, m_eff, g,
                      F_ext, T_ext, planar):
@@ -337,7 +337,7 @@ def make_kernels(models: Models):
                 T[i, 1] = 0.0
         return n
 
-    @numba.njit(cache=False, fastmath=_FAST)
+    @numba.njit(cache=False, fastmath=_FAST, error_model="numpy")
     def mesh_kernel(x, v, w, r, m, mat, cand_p, cand_t, verts, tris, tri_info, hist, y_tab,
                     g_tab, b_tab, mu_tab, mur_tab, params, F, T, wall_force, row0):
         """Contacts with triangulated walls. tri_info rows: (mesh, material, vx, vy, vz).
@@ -394,7 +394,7 @@ def make_kernels(models: Models):
             wall_force[row, 2] -= fz
         return ncontact
 
-    @numba.njit(cache=False)
+    @numba.njit(cache=False, error_model="numpy")
     def run_kernel(nsteps, dt, skin_half2, x, v, w, r, m, inertia, mat, q, pi, pj, hist,
                    planes, cylinders, wall_hist, y_tab, g_tab, b_tab, mu_tab, mur_tab, params,
                    F, T, wall_force, m_eff, g, F_ext, T_ext, planar, x_build):
