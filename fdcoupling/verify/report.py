@@ -38,6 +38,10 @@ class Metric:
 
     @property
     def passed(self) -> bool | None:
+        result = self._passed()
+        return None if result is None else bool(result)
+
+    def _passed(self):
         v = self.value
         if self.mode == "info":
             return None
@@ -53,7 +57,9 @@ class Metric:
         return lo <= v <= hi
 
     def as_dict(self) -> dict:
-        out = {"value": self.value, "reference": self.reference, "rel_error": self.rel_error,
+        rel = self.rel_error
+        out = {"value": float(self.value), "reference": self.reference,
+               "rel_error": None if rel is None else float(rel),
                "tolerance": self.tolerance, "mode": self.mode, "passed": self.passed}
         if self.unit:
             out["unit"] = self.unit
