@@ -22,7 +22,7 @@ import typing
 import numpy as np
 
 from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
-from fdcoupling.coupling.indicator import INDICATORS, solid_fraction
+from fdcoupling.coupling.indicator import INDICATORS, refuse_under_resolved, solid_fraction
 from fdcoupling.coupling.locate import DofLocator
 from fdcoupling.errors import InputError
 
@@ -100,15 +100,8 @@ class DirectForcing:
 
     def check_resolution(self, radius: np.ndarray) -> None:
         """Refuse particles with fewer than ``min_cells_per_diameter`` cells per diameter."""
-        per_d = 2 * np.asarray(radius) / self.locator.h_min
-        worst = int(np.argmin(per_d))
-        # the coarsest cells near the particle matter; h_min is the optimistic bound
-        if per_d[worst] < self.min_cells_per_diameter:
-            raise InputError(
-                f"coupling: particle {worst} (d = {2 * radius[worst]:.3g}) has "
-                f"{per_d[worst]:.1f} cells per diameter at best; the {self.indicator} "
-                f"forcing needs at least {self.min_cells_per_diameter:g}: refine the mesh near "
-                "the particles (meshing.Refinement) or use larger particles")
+        refuse_under_resolved(radius, self.locator.h_min, self.min_cells_per_diameter,
+                              f"direct ({self.indicator})")
 
     def __call__(self, solver) -> None:
         """Correct ``solver.u_star`` inside the particles; store force and torque."""

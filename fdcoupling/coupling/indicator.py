@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["INDICATORS", "solid_fraction"]
+from fdcoupling.errors import InputError
+
+__all__ = ["INDICATORS", "refuse_under_resolved", "solid_fraction"]
 
 INDICATORS = ("sharp", "smoothed")
 
@@ -23,3 +25,14 @@ def solid_fraction(distance: np.ndarray, radius: float, h: np.ndarray, kind: str
         return (distance < radius).astype(float)
     s = np.clip((radius - distance) / (width * h), -1.0, 1.0)
     return 0.5 * (1.0 + s + np.sin(np.pi * s) / np.pi)
+
+
+def refuse_under_resolved(radius: np.ndarray, h_min: float, minimum: float, method: str) -> None:
+    """Refuse particles with fewer than ``minimum`` cells (of the finest size) per diameter."""
+    per_d = 2 * np.asarray(radius) / h_min
+    worst = int(np.argmin(per_d))
+    if per_d[worst] < minimum:
+        raise InputError(
+            f"coupling: particle {worst} (d = {2 * radius[worst]:.3g}) has {per_d[worst]:.1f} "
+            f"cells per diameter at best; the {method} forcing needs at least {minimum:g}: "
+            "refine the mesh near the particles (meshing.Refinement) or use larger particles")

@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 
 from fdcoupling._dolfinx import MPI, dolfinx, ufl
 from fdcoupling.coupling.forcing import RigidBodies
-from fdcoupling.coupling.indicator import INDICATORS, solid_fraction
+from fdcoupling.coupling.indicator import INDICATORS, refuse_under_resolved, solid_fraction
 from fdcoupling.errors import InputError
 
 __all__ = ["PenaltyForcing"]
@@ -109,14 +109,9 @@ class PenaltyForcing:
         solver.pre_projection_hooks.append(self._measure_force)
 
     def check_resolution(self, radius: np.ndarray) -> None:
-        per_d = 2 * np.asarray(radius) / self.h_min
-        worst = int(np.argmin(per_d))
-        if per_d[worst] < self.min_cells_per_diameter:
-            raise InputError(
-                f"coupling: particle {worst} (d = {2 * radius[worst]:.3g}) has "
-                f"{per_d[worst]:.1f} cells per diameter at best; the penalty forcing needs at "
-                f"least {self.min_cells_per_diameter:g}: refine the mesh near the particles "
-                "(meshing.Refinement) or use larger particles")
+        """Refuse particles with fewer than ``min_cells_per_diameter`` cells per diameter."""
+        refuse_under_resolved(radius, self.h_min, self.min_cells_per_diameter,
+                              "penalty")
 
     def _rigid(self, p: int, rel: np.ndarray) -> np.ndarray:
         b = self.bodies

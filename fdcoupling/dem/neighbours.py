@@ -16,25 +16,20 @@ __all__ = ["brute_force_pairs", "build_pairs", "pair_keys", "transfer_history"]
 
 
 @numba.njit(cache=True)
-def _cells(x, cell, lo, n):
+def bin_points(x, cell, lo, n):
+    """Counting sort of points into the cells of a grid (cell sizes ``cell[d]``, ``n[d]``
+    cells from ``lo``). Returns (cell of each point, start of each cell in ``order``,
+    order): the points of cell c are order[start[c]:start[c + 1]]."""
+    ncell = n[0] * n[1] * n[2]
     idx = np.empty(x.shape[0], dtype=np.int64)
+    start = np.zeros(ncell + 1, dtype=np.int64)
     for i in range(x.shape[0]):
         c = 0
         for d in range(3):
-            k = int((x[i, d] - lo[d]) / cell)
-            k = min(max(k, 0), n[d] - 1)
+            k = min(max(int((x[i, d] - lo[d]) / cell[d]), 0), n[d] - 1)
             c = c * n[d] + k
         idx[i] = c
-    return idx
-
-
-@numba.njit(cache=True)
-def _pairs(x, r, reach, cell, lo, n, pi, pj):
-    ncell = n[0] * n[1] * n[2]
-    idx = _cells(x, cell, lo, n)
-    start = np.zeros(ncell + 1, dtype=np.int64)
-    for i in range(x.shape[0]):
-        start[idx[i] + 1] += 1
+        start[c + 1] += 1
     for c in range(ncell):
         start[c + 1] += start[c]
     order = np.empty(x.shape[0], dtype=np.int64)
@@ -42,6 +37,12 @@ def _pairs(x, r, reach, cell, lo, n, pi, pj):
     for i in range(x.shape[0]):
         order[fill[idx[i]]] = i
         fill[idx[i]] += 1
+    return idx, start, order
+
+
+@numba.njit(cache=True)
+def _pairs(x, r, reach, cell, lo, n, pi, pj):
+    idx, start, order = bin_points(x, np.full(3, cell), lo, n)
     total = 0
     for i in range(x.shape[0]):
         c = idx[i]

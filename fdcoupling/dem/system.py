@@ -101,7 +101,7 @@ class DEM:
         *,
         walls: Walls | None = None,
         gravity: Sequence[float] = (0.0, 0.0, -9.81),
-        models: Models = Models(),
+        models: Models = Models(),  # noqa: B008 (an immutable NamedTuple)
         interactions: Interactions | None = None,
         dt: float | None = None,
         allow_large_dt: bool = False,

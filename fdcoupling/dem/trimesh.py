@@ -19,6 +19,7 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from fdcoupling.dem.neighbours import bin_points
 from fdcoupling.errors import InputError
 
 __all__ = ["TriangleMesh", "closest_point_on_triangle", "closest_points", "select_contacts",
@@ -93,7 +94,6 @@ def closest_point_on_triangle(p, a, b, c):
 @numba.njit(cache=True)
 def _candidates(x, r, reach, verts, tris, lo, cell, n, out_p, out_t):
     """(particle, triangle) pairs whose inflated triangle box holds the particle centre."""
-    ncell = n[0] * n[1] * n[2]
     box_lo = np.empty((tris.shape[0], 3))
     box_hi = np.empty((tris.shape[0], 3))
     for t in range(tris.shape[0]):
@@ -101,23 +101,7 @@ def _candidates(x, r, reach, verts, tris, lo, cell, n, out_p, out_t):
             v0, v1, v2 = verts[tris[t, 0], d], verts[tris[t, 1], d], verts[tris[t, 2], d]
             box_lo[t, d] = min(v0, v1, v2)
             box_hi[t, d] = max(v0, v1, v2)
-    # particle cells
-    start = np.zeros(ncell + 1, dtype=np.int64)
-    idx = np.empty(x.shape[0], dtype=np.int64)
-    for i in range(x.shape[0]):
-        c = 0
-        for d in range(3):
-            k = min(max(int((x[i, d] - lo[d]) / cell[d]), 0), n[d] - 1)
-            c = c * n[d] + k
-        idx[i] = c
-        start[c + 1] += 1
-    for c in range(ncell):
-        start[c + 1] += start[c]
-    order = np.empty(x.shape[0], dtype=np.int64)
-    fill = start[:-1].copy()
-    for i in range(x.shape[0]):
-        order[fill[idx[i]]] = i
-        fill[idx[i]] += 1
+    _, start, order = bin_points(x, cell, lo, n)
     total = 0
     for t in range(tris.shape[0]):
         k0 = np.empty(3, dtype=np.int64)

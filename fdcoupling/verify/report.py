@@ -7,6 +7,8 @@ import dataclasses
 import math
 import typing
 
+import numpy as np
+
 __all__ = ["CaseResult", "Metric", "read_csv"]
 
 Mode = typing.Literal["rel", "abs", "max", "range", "info"]
@@ -79,10 +81,8 @@ class CaseResult:
         return all(m.passed is not False for m in self.metrics.values())
 
 
-def read_csv(text: str, text_columns: tuple[str, ...] = ()) -> dict[str, "np.ndarray"]:
+def read_csv(text: str, text_columns: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     """Columns of a reference CSV whose provenance lines start with ``#``."""
-    import numpy as np
-
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
     names = [n.strip() for n in lines[0].split(",")]
     rows = [[v.strip() for v in ln.split(",")] for ln in lines[1:]]

@@ -6,7 +6,7 @@ import pytest
 from mpi4py import MPI
 
 from fdcoupling import meshing
-from fdcoupling.coupling import CoupledSimulation, PenaltyForcing, RigidBodies
+from fdcoupling.coupling import CoupledSimulation, PenaltyForcing
 from fdcoupling.dem import DEM, Material, Particles, box_walls
 from fdcoupling.errors import InputError
 from fdcoupling.fluid import NoSlip, ProjectionSolver, SolverOptions

@@ -2,9 +2,8 @@
 """The quick levels of the reference cases, through the command line's JSON."""
 
 import pytest
-from mpi4py import MPI
-
 from conftest import run_cli
+from mpi4py import MPI
 
 
 def _check(record, name, metrics):
