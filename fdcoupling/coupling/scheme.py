@@ -1,16 +1,17 @@
 # SPDX-License-Identifier: MIT
 """The coupled time step, in the order of DESIGN.md §4.
 
-1. DEM: advance the particles over dt (sub-cycled) with the hydrodynamic force and torque
-   of the previous step held;
+1. DEM: advance the particles over dt (sub-cycled) with the hydrodynamic force and
+   torque of the previous step held (with the virtual-mass stabilisation);
 2. pass positions, velocities and angular velocities to the forcing;
-3. tentative velocity u* (the fluid solver, particles ignored);
-4.-6. locate the dofs near each particle, correct u* towards the rigid-body motion and
-   take the force and torque of that correction (a pre-projection hook of the solver);
-   add the rate of change of the momentum of the fluid inside the particle (measured at
+3. tentative velocity u* (the fluid solver) with the implicit penalty, or without
+   particles for the direct forcing;
+4. locate the quadrature points (or dofs) near each particle and take the force and
+   torque of the forcing (a pre-projection hook of the solver);
+5. add the rate of change of the momentum of the fluid inside the particle (measured at
    the quadrature points by the penalty forcing, rho_f V dU/dt for the direct forcing);
-7. keep force and torque for the DEM of the next step;
-8. projection and pressure update (the fluid solver, after the hook).
+6. keep force and torque for the DEM of the next step;
+7. projection and pressure update (the fluid solver, after the hook).
 """
 
 from __future__ import annotations
