@@ -70,7 +70,12 @@ class CoupledSimulation:
         self._momentum, self._angular = self._rigid_momentum()
 
     def _stabilised(self, dt: float):
-        """External force and torque for the DEM that realise the virtual-mass scheme."""
+        """External force and torque for the DEM that realise the virtual-mass scheme.
+
+        The DEM divides by the particle mass m; the force given to it makes gravity and
+        the hydrodynamic force act on m + m_v, while contact forces keep acting on m alone
+        (the DEM's time step and contact dynamics are those of the real particle).
+        """
         p = self.dem.particles
         if self.virtual_mass == 0 or not hasattr(self, "_a_prev"):
             return self.hydro_force, self.hydro_torque
