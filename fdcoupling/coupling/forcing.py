@@ -131,8 +131,8 @@ class DirectForcing:
                     rigid = bodies.v[p] + np.cross(w, rel)
                 du = chi[:, None] * (rigid - u[idx])
                 u[idx] += du
-                forced += int(np.count_nonzero(chi[idx < owned]))
                 mine = idx < owned
+                forced += int(np.count_nonzero(chi[mine]))
                 du_o, idx_o = du[mine], idx[mine]
                 m = self.m[idx_o]
                 f = (m[:, None] * du_o).sum(axis=0)

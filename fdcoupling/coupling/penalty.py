@@ -133,16 +133,17 @@ class PenaltyForcing:
         chi[self._touched] = 0.0
         chi_u[self._touched] = 0.0
         margin = self.h_max * (1.0 + (self.width if self.indicator == "smoothed" else 0.0))
-        touched, self._near = [], []
+        touched, self._near, self._fractions = [], [], []
         for p in range(len(bodies.radius)):
             X = bodies.x[p, : self.gdim]
             R = float(bodies.radius[p])
             cells = np.asarray(self.tree.query_ball_point(X, R + margin), dtype=np.int32)
-            self._near.append(cells)
-            if not len(cells):
-                continue
             rel = self.qx[cells] - X
             frac = self._fraction(rel, R, cells)
+            self._near.append(cells)
+            self._fractions.append(frac)  # reused when the force is measured
+            if not len(cells):
+                continue
             dofs = self._dofs[cells]
             chi[dofs] = np.minimum(chi[dofs] + self.kappa * frac, self.kappa)
             chi_u[dofs] += self.kappa * frac[..., None] * self._rigid(p, rel)
@@ -155,14 +156,11 @@ class PenaltyForcing:
         force, torque = np.zeros((n, 3)), np.zeros((n, 3))
         momentum, angular = np.zeros((n, 3)), np.zeros((n, 3))
         for p in range(n):
-            cells = self._near[p]
-            cells = cells[cells < self.num_owned_cells]
+            owned = self._near[p] < self.num_owned_cells
+            cells, frac = self._near[p][owned], self._fractions[p][owned]
             if not len(cells):
                 continue
-            X = b.x[p, : self.gdim]
-            R = float(b.radius[p])
-            rel = self.qx[cells] - X
-            frac = self._fraction(rel, R, cells)
+            rel = self.qx[cells] - b.x[p, : self.gdim]
             u = self._u_at_q.eval(self.mesh, cells).reshape(len(cells), self.nq, self.gdim)
             # the fluid feels -kappa chi (u - U); the particle the opposite
             density = self.kappa * frac[..., None] * (u - self._rigid(p, rel))

@@ -68,8 +68,9 @@ class CoupledSimulation:
         self.hydro_torque = np.zeros((n, 3))
         self._forcing_time = 0.0
         self._momentum, self._angular = self._rigid_momentum()
+        self._a_prev = self._alpha_prev = None  # accelerations of the last step
 
-    def _stabilised(self, dt: float):
+    def _stabilised(self):
         """External force and torque for the DEM that realise the virtual-mass scheme.
 
         The DEM divides by the particle mass m; the force given to it makes gravity and
@@ -77,7 +78,7 @@ class CoupledSimulation:
         (the DEM's time step and contact dynamics are those of the real particle).
         """
         p = self.dem.particles
-        if self.virtual_mass == 0 or not hasattr(self, "_a_prev"):
+        if self.virtual_mass == 0 or self._a_prev is None:
             return self.hydro_force, self.hydro_torque
         rho_f = self.solver.density
         m, inertia = p.mass[:, None], p.inertia[:, None]
@@ -112,7 +113,7 @@ class CoupledSimulation:
         p, dt = self.dem.particles, self.solver.dt
         start = time.perf_counter()
         v_old, w_old = p.v.copy(), p.omega.copy()
-        self.dem.advance(dt, *self._stabilised(dt))
+        self.dem.advance(dt, *self._stabilised())
         t_dem = time.perf_counter()
         self._forcing_time = 0.0
         self._timed(self.forcing.update, RigidBodies(p.x, p.v, p.omega, p.radius))

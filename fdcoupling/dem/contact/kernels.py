@@ -127,6 +127,18 @@ def make_kernels(models: Models):
         return fx, fy, fz, ftx, fty, ftz, trx, try_, trz
 
     @numba.njit(inline="always")
+    def wall_torque(T, i, r_i, nx, ny, nz, ftx, fty, ftz, trx, try_, trz):
+        """Torque on particle i of a wall contact: -r (n x F_t), plus rolling resistance."""
+        if tangential:
+            T[i, 0] -= r_i * (ny * ftz - nz * fty)
+            T[i, 1] -= r_i * (nz * ftx - nx * ftz)
+            T[i, 2] -= r_i * (nx * fty - ny * ftx)
+        if rolling:
+            T[i, 0] += trx
+            T[i, 1] += try_
+            T[i, 2] += trz
+
+    @numba.njit(inline="always")
     def far_field(sep, dist, r_star, d_i, d_j, q_i, q_j, params):
         """Normal force magnitude (positive = repulsive) of the cohesion laws."""
         f = 0.0
@@ -283,14 +295,7 @@ def make_kernels(models: Models):
                         w[i, 0], w[i, 1], w[i, 2],
                         y_tab[a, b], g_tab[a, b], b_tab[a, b], mu_tab[a, b], mur_tab[a, b],
                         r[i], m[i], params, hist[i], k)
-                    if tangential:
-                        T[i, 0] -= r[i] * (ny * ftz - nz * fty)
-                        T[i, 1] -= r[i] * (nz * ftx - nx * ftz)
-                        T[i, 2] -= r[i] * (nx * fty - ny * ftx)
-                    if rolling:
-                        T[i, 0] += trx
-                        T[i, 1] += try_
-                        T[i, 2] += trz
+                    wall_torque(T, i, r[i], nx, ny, nz, ftx, fty, ftz, trx, try_, trz)
                 elif tangential:
                     hist[i, k, 0] = hist[i, k, 1] = hist[i, k, 2] = 0.0
                 if vdw or cap:  # a wall is a sphere of infinite radius: D_i D_j/(D_i+D_j) -> D_i
@@ -377,14 +382,7 @@ def make_kernels(models: Models):
                 v[i, 2] - tri_info[t, 4], r[i] * w[i, 0], r[i] * w[i, 1], r[i] * w[i, 2],
                 w[i, 0], w[i, 1], w[i, 2], y_tab[a, b], g_tab[a, b], b_tab[a, b],
                 mu_tab[a, b], mur_tab[a, b], r[i], m[i], params, hist, k)
-            if tangential:
-                T[i, 0] -= r[i] * (ny * ftz - nz * fty)
-                T[i, 1] -= r[i] * (nz * ftx - nx * ftz)
-                T[i, 2] -= r[i] * (nx * fty - ny * ftx)
-            if rolling:
-                T[i, 0] += trx
-                T[i, 1] += try_
-                T[i, 2] += trz
+            wall_torque(T, i, r[i], nx, ny, nz, ftx, fty, ftz, trx, try_, trz)
             F[i, 0] += fx
             F[i, 1] += fy
             F[i, 2] += fz
