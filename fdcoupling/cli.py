@@ -2,7 +2,8 @@
 """The ``fdcoupling`` command line: a thin layer over the Python API.
 
 Exit codes: 0 done (and, for ``verify``, passed), 1 failed (a case that did not pass, or a
-simulation that blew up), 2 bad input. Only rank 0 prints under MPI.
+simulation that blew up), 2 bad input, 128 + signal number for a run stopped by SIGINT or
+SIGTERM (after writing a checkpoint). Only rank 0 prints under MPI.
 """
 
 from __future__ import annotations
@@ -35,7 +36,42 @@ def _parser() -> argparse.ArgumentParser:
                        help="folder for plots and fields (default: results/NAME)")
         if name == "verify":
             s.add_argument("--all", action="store_true", help="run every case")
+    run = sub.add_parser("run", help="run a scene (TOML)")
+    run.add_argument("scene", type=Path)
+    run.add_argument("--out", type=Path, default=None, help="output folder (default: the "
+                     "scene's output.folder, else results/NAME)")
+    run.add_argument("--restart", type=Path, default=None,
+                     help="continue from the checkpoint of this output folder")
+    run.add_argument("--quiet", action="store_true", help="no progress, no log")
+    check = sub.add_parser("check", help="validate a scene and print its plan")
+    check.add_argument("scene", type=Path)
+    check.add_argument("--out", type=Path, default=None)
+    check.add_argument("--json", action="store_true", help="the plan as JSON on the last line")
     return p
+
+
+def _scene(args, comm) -> int:
+    from fdcoupling.scene import Scene, Simulation
+
+    scene = Scene.from_toml(args.scene)
+    if args.command == "check":
+        sim = Simulation(scene, comm, out=args.out)
+        plan = sim.plan()
+        for line in plan.lines():
+            _say(comm, line)
+        if args.json:
+            _say(comm, json.dumps({"models": dict(plan.models), "dim": plan.dim,
+                                   "dofs": plan.dofs, "cells": plan.cells,
+                                   "particles": plan.particles,
+                                   "time_steps": plan.steps._asdict(), "out": str(plan.out)}))
+        return 0
+    sim = Simulation(scene, comm, out=args.out, restart=args.restart, quiet=args.quiet)
+    summary = sim.run()
+    if not args.quiet:
+        _say(comm, f"{summary['status']}: t = {summary['t']:.6g} s, {summary['steps']} steps, "
+                   f"{summary['wall_s']:.1f} s wall on {summary['ranks']} rank(s); output in "
+                   f"{sim.out}")
+    return sim.exit_code
 
 
 def _say(comm, *args) -> None:
@@ -113,6 +149,8 @@ def main(argv: list[str] | None = None) -> int:
 
     comm = MPI.COMM_WORLD
     try:
+        if args.command in ("run", "check"):
+            return _scene(args, comm)
         return _cases(args, comm)
     except FdcError as exc:
         if comm.rank == 0:

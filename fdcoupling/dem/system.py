@@ -92,6 +92,10 @@ class DEM:
         fluid_density: with it, buoyancy (rho_f V g) is subtracted from the weight.
         overlap_tolerance: largest initial overlap accepted, relative to the smaller radius.
         restitution, friction: optional per-pair tables overriding the materials' values.
+        free_flight: let :meth:`advance` take one step instead of sub-cycling while no
+            particle can reach a wall or another particle within the fluid step (few
+            particles only; with no contact the held force is constant and one
+            velocity-Verlet step is exact).
     """
 
     def __init__(
@@ -110,6 +114,7 @@ class DEM:
         overlap_tolerance: float = 0.01,
         restitution: np.ndarray | None = None,
         friction: np.ndarray | None = None,
+        free_flight: bool = False,
     ) -> None:
         self.particles = p = particles
         self.materials = list(materials)
@@ -181,6 +186,8 @@ class DEM:
         self.pair_history = np.zeros((0, 3))
         self._keys = np.empty(0, np.int64)
         self.stats = NeighbourStats()
+        self.free_flight = bool(free_flight)
+        self.free_flight_steps = 0
         self.time = 0.0
         self._time_build = 0.0
         self.step_count = 0
@@ -338,18 +345,41 @@ class DEM:
                 self.stats.steps += 1
                 left -= 1
 
+    #: free flight is only looked for up to this many particles (brute-force gaps)
+    FREE_FLIGHT_MAX_PARTICLES = 32
+
+    def _out_of_reach(self, dt: float) -> bool:
+        """True when no particle can come within reach of a wall or another particle
+        during ``dt`` (bound: |v| dt + |F/m| dt^2 / 2 with the held force)."""
+        p = self.particles
+        if (self.contacts or len(p) > self.FREE_FLIGHT_MAX_PARTICLES or self._moving_walls
+                or len(self.walls.triangles)):
+            return False
+        speed = np.linalg.norm(p.v, axis=1)
+        accel = np.linalg.norm(self.force, axis=1) / p.mass
+        travel = speed * dt + 0.5 * accel * dt * dt
+        if len(self.walls):
+            gap = self.walls.distances(p.x) - p.radius[:, None]
+            if np.any(gap <= (travel + self.reach)[:, None]):
+                return False
+        if len(p) > 1:
+            dist = np.linalg.norm(p.x[:, None, :] - p.x[None, :, :], axis=2)
+            gap = dist - p.radius[:, None] - p.radius[None, :]
+            np.fill_diagonal(gap, np.inf)
+            if np.any(gap <= travel[:, None] + travel[None, :] + self.reach):
+                return False
+        return True
+
     def advance(self, dt_fluid: float, external_force: np.ndarray | None = None,
                 external_torque: np.ndarray | None = None) -> int:
         """Sub-cycle over one fluid step with the external force and torque held.
 
         Runs n = ceil(dt_fluid / dt) steps of dt_fluid / n (never longer than dt), so the
-        particles arrive exactly at the new fluid time. Returns n.
+        particles arrive exactly at the new fluid time; with ``free_flight`` one step while
+        nothing is within reach. Returns n.
         """
         n = max(1, math.ceil(dt_fluid / self.dt - 1e-9))
-        sub = dt_fluid / n
         saved = self.dt
-        self.dt = sub
-        self.params[PARAM["dt"]] = sub
         new_force = 0.0 if external_force is None else np.asarray(external_force)
         new_torque = 0.0 if external_torque is None else np.asarray(external_torque)
         # the new external force enters at once (first half kick included), without
@@ -361,6 +391,12 @@ class DEM:
         if self.particles.dim == 2:
             self.force[:, 2] = 0.0
             self.torque[:, :2] = 0.0
+        if n > 1 and self.free_flight and self._out_of_reach(dt_fluid):
+            n = 1
+            self.free_flight_steps += 1
+        sub = dt_fluid / n
+        self.dt = sub
+        self.params[PARAM["dt"]] = sub
         try:
             for _ in range(n):
                 self.step()

@@ -44,7 +44,8 @@ class SolverOptions(typing.NamedTuple):
     """PETSc options of the three linear solves (keys without the solver's prefix).
 
     The defaults: GMRES + block-Jacobi/ILU for the momentum step (its matrix changes
-    every step), CG + GAMG for the pressure Poisson problem (matrix and preconditioner
+    every step; modified Gram–Schmidt, whose dot products round the same way in every run,
+    so that a restarted run repeats an uninterrupted one), CG + GAMG for the pressure Poisson problem (matrix and preconditioner
     built once), and for the constant mass matrix of the velocity correction a Cholesky
     factorisation computed once (MUMPS) in 2D, CG + Jacobi in 3D.
     """
@@ -64,7 +65,7 @@ class SolverOptions(typing.NamedTuple):
                           "ksp_atol": 1e-14}
         return cls(
             momentum={"ksp_type": "gmres", "ksp_gmres_restart": 60, "pc_type": "bjacobi",
-                      "sub_pc_type": "ilu",
+                      "sub_pc_type": "ilu", "ksp_gmres_modifiedgramschmidt": None,
                       "ksp_rtol": 1e-8, "ksp_atol": 1e-12},
             pressure={"ksp_type": "cg", "pc_type": "gamg", "ksp_rtol": 1e-8, "ksp_atol": 1e-12,
                       "mg_levels_ksp_type": "chebyshev", "mg_levels_pc_type": "jacobi"},
@@ -80,9 +81,17 @@ def _ksp(comm: MPI.Comm, A: PETSc.Mat, prefix: str, options: dict) -> PETSc.KSP:
     for key, value in options.items():
         opts[f"{prefix}{key}"] = value
     ksp.setFromOptions()
-    for key in options:
-        del opts[f"{prefix}{key}"]
     return ksp
+
+
+def _forget_options(prefix: str, options: dict) -> None:
+    """Remove a solver's options from PETSc's database (after its first solve: the
+    preconditioner reads its sub-options, e.g. block Jacobi's sub-PC or GAMG's levels,
+    only when it is set up)."""
+    opts = PETSc.Options()
+    for key in options:
+        if opts.hasName(f"{prefix}{key}"):
+            del opts[f"{prefix}{key}"]
 
 
 #: A pre-projection hook: called with the solver after u* is computed, may change u*.
@@ -242,6 +251,8 @@ class ProjectionSolver:
         self.ksp_momentum = _ksp(self.comm, self.A, f"{prefix}momentum_", options.momentum)
         self.ksp_pressure = _ksp(self.comm, A_p, f"{prefix}pressure_", options.pressure)
         self.ksp_correction = _ksp(self.comm, M, f"{prefix}correction_", options.correction)
+        self._pending_options = {name: (f"{prefix}{name}_", getattr(options, name))
+                                 for name in ("momentum", "pressure", "correction")}
         self.iterations = {"momentum": 0, "pressure": 0, "correction": 0}
         self._force_forms: dict = {}
 
@@ -295,6 +306,8 @@ class ProjectionSolver:
 
     def _solve(self, ksp: PETSc.KSP, b: PETSc.Vec, x: _fem.Function, name: str) -> None:
         ksp.solve(b, x.x.petsc_vec)
+        if name in self._pending_options:
+            _forget_options(*self._pending_options.pop(name))
         reason = ksp.getConvergedReason()
         if reason < 0:
             raise SimulationError(

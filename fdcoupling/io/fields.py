@@ -18,9 +18,11 @@ class FieldWriter:
         comm: the communicator of the mesh.
         folder: output folder (created).
         functions: the functions to write; those of the same space share a ``.bp`` file.
+        suffix: appended to the file names (a restarted run writes new files).
     """
 
-    def __init__(self, comm, folder: str | Path, functions: Sequence[dolfinx.fem.Function]):
+    def __init__(self, comm, folder: str | Path, functions: Sequence[dolfinx.fem.Function],
+                 suffix: str = ""):
         folder = Path(folder)
         if comm.rank == 0:
             folder.mkdir(parents=True, exist_ok=True)
@@ -28,7 +30,8 @@ class FieldWriter:
         groups: dict[int, list] = {}
         for f in functions:
             groups.setdefault(id(f.function_space), []).append(f)
-        self.paths = [folder / f"{'_'.join(f.name for f in fs)}.bp" for fs in groups.values()]
+        self.paths = [folder / f"{'_'.join(f.name for f in fs)}{suffix}.bp"
+                      for fs in groups.values()]
         self._writers = [dolfinx.io.VTXWriter(comm, p, fs, engine="BP4")
                          for p, fs in zip(self.paths, groups.values(), strict=True)]
 

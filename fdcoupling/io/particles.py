@@ -24,6 +24,15 @@ class ParticleWriter:
         self.name = name
         self.entries: list[tuple[float, str]] = []
 
+    def resume(self, t: float) -> None:
+        """Continue an existing series: keep its entries up to time ``t``."""
+        pvd = self.folder / f"{self.name}.pvd"
+        if pvd.is_file():
+            root = ET.parse(pvd).getroot()
+            self.entries = [(float(e.get("timestep")), e.get("file")) for e in root.iter("DataSet")
+                            if float(e.get("timestep")) <= t * (1 + 1e-12)]
+            self._write_pvd()
+
     def write(self, t: float, particles) -> Path:
         import meshio
 

@@ -215,3 +215,28 @@ def test_moving_plane_pushes_a_resting_sphere():
     assert dem.walls.plane_array[0, 2] == pytest.approx(0.05 * dem.time)
     assert p.x[0, 2] > R + 0.5 * 0.05 * dem.time  # carried up
     assert p.x[0, 2] - dem.walls.plane_array[0, 2] < 1.01 * R  # still touching
+
+
+def test_free_flight_takes_one_step_far_from_walls_and_sub_cycles_near_them():
+    """A sphere falling onto the floor: free flight (one step per fluid step while out of
+    reach) gives the sub-cycled trajectory to rounding, before and after the bounce."""
+    def run(free_flight):
+        p = Particles.create([[0.0, 0.0, 0.05]], 0.005, 2500.0)
+        dem = DEM(p, [Material(1e7, 0.3, restitution=0.8, friction=0.3)],
+                  walls=box_walls((-0.05, -0.05, 0.0), (0.05, 0.05, 0.2)),
+                  free_flight=free_flight)
+        heights = []
+        for _ in range(200):  # 0.2 s: falls 4.5 cm, bounces
+            dem.advance(1e-3, np.array([[0.0, 0.0, 1e-4]]))
+            heights.append(p.x[0, 2])
+        return np.array(heights), dem
+
+    free, dem_free = run(True)
+    sub, dem_sub = run(False)
+    assert dem_free.free_flight_steps > 100
+    assert dem_sub.free_flight_steps == 0
+    assert dem_free.stats.steps < dem_sub.stats.steps / 5
+    assert free.min() < 0.0051  # it reached the floor
+    before = free > 0.0075
+    np.testing.assert_allclose(free[before], sub[before], rtol=1e-12)
+    np.testing.assert_allclose(free, sub, rtol=1e-9, atol=1e-12)

@@ -1,0 +1,321 @@
+# SPDX-License-Identifier: MIT
+"""A scene: a validated TOML description of what to simulate.
+
+``Scene.from_toml(path)`` parses and validates the file (see :mod:`.schema`) and checks
+what can be checked without a mesh: dimensions of vectors, material names, particles
+inside the domain and not overlapping, files that exist. Every error names the file and
+the key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from fdcoupling.errors import InputError
+from fdcoupling.scene.schema import validate
+
+__all__ = ["Scene"]
+
+_DIM = {"disk": 2, "dfg_channel_2d": 2, "tube": 3, "dfg_channel_3d": 3}
+_BUILDER_KEYS = {
+    "box": ({"lower", "upper"}, {"n", "h", "refine", "refine_path"}),
+    "disk": ({"radius", "h"}, {"center", "refine", "refine_path"}),
+    "tube": ({"radius", "length", "h"}, {"refine", "refine_path"}),
+    "dfg_channel_2d": (set(), {"h", "h_cylinder"}),
+    "dfg_channel_3d": (set(), {"h", "h_cylinder"}),
+    "file": ({"file"}, set()),
+}
+DEFAULT_MATERIAL = {"young": 1e7, "poisson": 0.3, "restitution": 0.9, "friction": 0.3,
+                    "rolling_friction": 0.0}
+
+
+class Scene:
+    """A validated scene.
+
+    Attributes:
+        data: the scene with every default filled in (nested dicts and lists).
+        source: the file it came from (for messages) and ``base``, the folder relative
+            paths in it are taken from.
+    """
+
+    def __init__(self, data: dict, source: str = "<scene>", base: Path | None = None) -> None:
+        self.source = source
+        self.base = Path(base) if base is not None else Path.cwd()
+        self.raw = data
+        self.data = validate(data, source)
+        if self.data["scene"] is None:
+            self.data["scene"] = {"name": None, "description": ""}
+        if self.data["scene"]["name"] is None:
+            self.data["scene"]["name"] = Path(source).stem if source != "<scene>" else "scene"
+        self._check()
+
+    # -- construction -----------------------------------------------------------------
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Scene:
+        """Read and validate a scene file."""
+        path = Path(path)
+        if not path.is_file():
+            raise InputError(f"{path}: scene file not found")
+        try:
+            document = tomllib.loads(path.read_text())
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+            raise InputError(f"{path}: not valid TOML: {err}") from None
+        return cls(document, str(path), path.parent)
+
+    @classmethod
+    def from_dict(cls, document: dict, source: str = "<scene>", base: Path | None = None):
+        """A scene from a dictionary with the layout of the TOML file."""
+        return cls(document, source, base)
+
+    # -- what the scene holds ---------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.data["scene"]["name"]
+
+    @property
+    def has_fluid(self) -> bool:
+        return self.data["fluid"] is not None
+
+    @property
+    def has_particles(self) -> bool:
+        return bool(self.data["particles"])
+
+    @property
+    def dim(self) -> int | None:
+        """2 or 3 (None for a mesh file whose dimension the scene does not show)."""
+        d = self.data["domain"]
+        if d["builder"] == "box":
+            return len(d["lower"])
+        if d["builder"] in _DIM:
+            return _DIM[d["builder"]]
+        if self.data["gravity"] is not None:
+            return len(self.data["gravity"])
+        for group in self.data["particles"]:
+            for key in ("positions", "lower"):
+                if group[key] is not None:
+                    return len(group[key][0] if key == "positions" else group[key])
+        return None
+
+    def gravity(self, dim: int) -> np.ndarray:
+        g = self.data["gravity"]
+        if g is None:
+            g = [0.0, -9.81] if dim == 2 else [0.0, 0.0, -9.81]
+        return np.asarray(g, float)
+
+    def path(self, name: str) -> Path:
+        """A path of the scene, relative to the scene file's folder."""
+        p = Path(name)
+        return p if p.is_absolute() else self.base / p
+
+    @property
+    def hash(self) -> str:
+        """SHA-256 of the validated scene (defaults filled)."""
+        text = json.dumps(self.data, sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    @property
+    def physics_hash(self) -> str:
+        """Hash of everything but the output and the end time (what a restart may change)."""
+        data = {k: v for k, v in self.data.items() if k != "output"}
+        data["numerics"] = {k: v for k, v in data["numerics"].items() if k != "t_end"}
+        return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+    # -- checks without a mesh ----------------------------------------------------------
+    def _fail(self, key: str, message: str):
+        raise InputError(f"{self.source}: key {key!r}: {message}")
+
+    def _vector(self, key: str, value, dim: int | None) -> None:
+        if value is not None and dim is not None and len(value) != dim:
+            self._fail(key, f"needs {dim} components for this {dim}D scene, got {value}")
+
+    def _check(self) -> None:
+        d = self.data["domain"]
+        builder = d["builder"]
+        needed, allowed = _BUILDER_KEYS[builder]
+        for key in needed:
+            if d[key] is None:
+                self._fail(f"domain.{key}", f"required by builder {builder!r}")
+        given = {k for k, v in d.items() if v not in (None, []) and k != "builder"}
+        extra = given - needed - allowed
+        if extra:
+            self._fail(f"domain.{sorted(extra)[0]}",
+                       f"not used by builder {builder!r} (it takes {sorted(needed | allowed)})")
+        if builder == "box":
+            if len(d["lower"]) != len(d["upper"]):
+                self._fail("domain.upper", f"needs {len(d['lower'])} components like lower")
+            if (d["n"] is None) == (d["h"] is None):
+                self._fail("domain.h", "a box needs exactly one of n (structured) or h")
+            if np.any(np.asarray(d["upper"]) <= np.asarray(d["lower"])):
+                self._fail("domain.upper", f"must exceed lower {d['lower']} in every direction")
+        if builder == "file":
+            path = self.path(d["file"])
+            if path.suffix not in (".msh",):
+                self._fail("domain.file", f"must be a gmsh .msh file, got {d['file']!r}")
+            if not path.is_file():
+                self._fail("domain.file", f"mesh file {str(path)!r} not found")
+        dim = self.dim
+        self._vector("gravity", self.data["gravity"], dim)
+        for i, r in enumerate(d["refine"]):
+            self._vector(f"domain.refine[{i}].center", r["center"], dim)
+        if d["refine_path"] is not None:
+            for k in ("start", "end"):
+                self._vector(f"domain.refine_path.{k}", d["refine_path"][k], dim)
+        if self.has_fluid:
+            self._vector("fluid.initial_velocity", self.data["fluid"]["initial_velocity"], dim)
+            for name, bc in self.data["boundary"].items():
+                key = f"boundary.{name}"
+                if bc["type"] in ("velocity", "moving_wall"):
+                    if (bc["value"] is None) == (bc["expression"] is None):
+                        self._fail(f"{key}.value", f"type {bc['type']!r} needs exactly one of "
+                                   "value or expression")
+                    if bc["type"] == "moving_wall" and bc["expression"] is not None:
+                        self._fail(f"{key}.expression", "moving_wall takes a constant value")
+                    self._vector(f"{key}.value", bc["value"], dim)
+                    self._vector(f"{key}.expression", bc["expression"], dim)
+                elif bc["value"] is not None or bc["expression"] is not None:
+                    self._fail(f"{key}.value", f"type {bc['type']!r} takes no value")
+        elif self.data["boundary"]:
+            self._fail("boundary", "fluid boundary conditions need a [fluid] section")
+        if not self.has_fluid and not self.has_particles:
+            raise InputError(f"{self.source}: the scene has neither [fluid] nor [[particles]]: "
+                             "nothing to simulate")
+        names = self.material_names()
+        for i, group in enumerate(self.data["particles"]):
+            key = f"particles[{i}]"
+            if (group["positions"] is None) == (group["generate"] is None):
+                self._fail(f"{key}.positions", "give exactly one of positions or generate")
+            if group["generate"] is not None:
+                for k in ("lower", "upper") + (("spacing",) if group["generate"] == "lattice"
+                                                else ("count",)):
+                    if group[k] is None:
+                        self._fail(f"{key}.{k}", f"required by generate = {group['generate']!r}")
+            if group["material"] is not None and group["material"] not in names:
+                self._fail(f"{key}.material", f"unknown material {group['material']!r}; the "
+                           f"scene defines {names}")
+            if group["material"] is None and len(names) > 1:
+                self._fail(f"{key}.material", f"several materials are defined ({names}): "
+                           "name the one of this group")
+            for k in ("lower", "upper", "velocity"):
+                self._vector(f"{key}.{k}", group[k], dim)
+            if group["positions"] is not None:
+                for p in group["positions"]:
+                    self._vector(f"{key}.positions", p, dim)
+            if group["omega"] is not None and len(group["omega"]) != 3:
+                self._fail(f"{key}.omega", f"needs 3 components, got {group['omega']}")
+        motions = {g["motion"] for g in self.data["particles"]}
+        if motions == {"free", "fixed"}:
+            self._fail("particles.motion", "mixing fixed and free particles in one scene is "
+                       "not supported; make them all free or all fixed")
+        if "fixed" in motions and not self.has_fluid:
+            self._fail("particles.motion", "fixed particles only make sense with a [fluid]")
+        walls = self.data["walls"]
+        if walls is not None:
+            if walls["material"] is not None and walls["material"] not in names:
+                self._fail("walls.material", f"unknown material {walls['material']!r}; the "
+                           f"scene defines {names}")
+            for i, plane in enumerate(walls["plane"]):
+                for k in ("point", "normal", "velocity"):
+                    self._vector(f"walls.plane[{i}].{k}", plane[k], dim)
+            for f in walls["mesh"] or []:
+                if not self.path(f).is_file():
+                    self._fail("walls.mesh", f"wall mesh file {str(self.path(f))!r} not found")
+        ref = self.data["reference"]
+        if ref is not None and not ref["file"].startswith("fdcoupling:"):
+            if not self.path(ref["file"]).is_file():
+                self._fail("reference.file", f"{str(self.path(ref['file']))!r} not found")
+
+    # -- parts (no mesh needed) ---------------------------------------------------------
+    def material_names(self) -> list[str]:
+        return list(self.data["materials"]) or ["default"]
+
+    def materials(self):
+        """The DEM materials in the order of :meth:`material_names`."""
+        from fdcoupling.dem import Material
+
+        table = self.data["materials"] or {"default": DEFAULT_MATERIAL}
+        return [Material(m["young"], m["poisson"], m["restitution"], m["friction"],
+                         m["rolling_friction"]) for m in table.values()]
+
+    def particles(self, dim: int):
+        """The particles of all groups, and a mask of the fixed ones."""
+        from fdcoupling.dem import Particles
+        from fdcoupling.dem.packing import lattice, random_in_box
+
+        names = self.material_names()
+        groups, fixed = [], []
+        for i, g in enumerate(self.data["particles"]):
+            key = f"particles[{i}]"
+            if g["positions"] is not None:
+                pos = np.asarray(g["positions"], float)
+            elif g["generate"] == "lattice":
+                pos = lattice(g["lower"], g["upper"], g["spacing"])
+                if len(pos) == 0:
+                    self._fail(f"{key}.spacing", f"no lattice point fits between lower "
+                               f"{g['lower']} and upper {g['upper']} at spacing {g['spacing']}")
+            else:
+                try:
+                    pos = random_in_box(g["count"], g["radius"], g["lower"], g["upper"],
+                                        seed=g["seed"], gap=g["gap"])
+                except InputError as err:
+                    self._fail(f"{key}.count", str(err))
+            mat = names.index(g["material"]) if g["material"] is not None else 0
+            groups.append(Particles.create(pos, g["radius"], g["density"], velocities=g["velocity"],
+                                           omega=g["omega"], material=mat, dim=dim))
+            fixed.append(np.full(len(pos), g["motion"] == "fixed"))
+        merged = Particles.create(
+            np.concatenate([p.x for p in groups]), np.concatenate([p.radius for p in groups]),
+            np.concatenate([p.density for p in groups]),
+            velocities=np.concatenate([p.v for p in groups]),
+            omega=np.concatenate([p.omega for p in groups]),
+            material=np.concatenate([p.material for p in groups]), dim=dim)
+        if dim == 2:
+            merged.x[:, 2] = merged.v[:, 2] = 0.0
+            merged.omega[:, :2] = 0.0
+        return merged, np.concatenate(fixed)
+
+    def walls(self, dim: int):
+        """The DEM walls: the domain's boundary (box, tube, disk) and the extra ones."""
+        from fdcoupling.dem import Walls, box_walls
+        from fdcoupling.dem.walls import Cylinder, Plane
+
+        spec = self.data["walls"] or {"from_domain": True, "material": None, "plane": [],
+                                      "mesh": None}
+        names = self.material_names()
+        mat = names.index(spec["material"]) if spec["material"] is not None else 0
+        planes, cylinders = [], []
+        d = self.data["domain"]
+        if spec["from_domain"]:
+            if d["builder"] == "box":
+                planes.extend(box_walls(d["lower"], d["upper"], material=mat).planes)
+            elif d["builder"] == "disk":
+                c = d["center"] or [0.0, 0.0]
+                cylinders.append(Cylinder((c[0], c[1], 0.0), (0.0, 0.0, 1.0), d["radius"],
+                                          material=mat, name="wall"))
+            elif d["builder"] == "tube":
+                cylinders.append(Cylinder((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), d["radius"],
+                                          material=mat, name="wall"))
+                planes.append(Plane((0, 0, 0), (0, 0, 1), material=mat, name="inlet"))
+                planes.append(Plane((0, 0, d["length"]), (0, 0, -1), material=mat,
+                                    name="outlet"))
+        for i, p in enumerate(spec["plane"]):
+            n = np.zeros(3)
+            n[:dim] = p["normal"]
+            if not np.linalg.norm(n) > 0:
+                self._fail(f"walls.plane[{i}].normal", "must not be zero")
+            pt, vel = np.zeros(3), np.zeros(3)
+            pt[:dim] = p["point"]
+            if p["velocity"] is not None:
+                vel[:dim] = p["velocity"]
+            planes.append(Plane(pt, n / np.linalg.norm(n), velocity=vel, material=mat,
+                                name=f"plane{i}"))
+        meshes = []
+        for f in spec["mesh"] or []:
+            from fdcoupling.dem.trimesh import TriangleMesh
+
+            meshes.append(TriangleMesh.from_file(self.path(f), material=mat))
+        return Walls(planes, cylinders, meshes=meshes)

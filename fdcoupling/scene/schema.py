@@ -1,0 +1,360 @@
+# SPDX-License-Identifier: MIT
+"""The scene schema: every key a scene file may hold, with its type, default and unit.
+
+The schema is data: :func:`validate` checks a parsed TOML document against it (unknown
+keys are refused with the nearest valid key suggested) and fills in the defaults, and
+:func:`schema_markdown` renders the reference table of the documentation from it.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import typing
+
+from fdcoupling.errors import InputError
+
+__all__ = ["REQUIRED", "SCHEMA", "Key", "Section", "schema_markdown", "validate"]
+
+
+class _Required:
+    def __repr__(self) -> str:
+        return "required"
+
+
+REQUIRED = _Required()
+
+
+class Key(typing.NamedTuple):
+    """One key: ``kind`` is float, int, bool, str, vector, vectors, ints or strs."""
+
+    kind: str
+    default: typing.Any = REQUIRED
+    unit: str = ""
+    doc: str = ""
+    choices: tuple = ()
+    low: float | None = None  # inclusive lower bound
+    positive: bool = False  # > 0 (exclusive)
+    high: float | None = None  # inclusive upper bound
+
+
+class Section(typing.NamedTuple):
+    """A table of keys; ``many``: a table of named sub-tables (``[boundary.left]``) or,
+    with ``array``, an array of tables (``[[particles]]``)."""
+
+    keys: dict[str, Key | Section]
+    doc: str = ""
+    many: bool = False
+    array: bool = False
+    optional: bool = True
+
+
+def _pos(unit: str, doc: str, default=REQUIRED) -> Key:
+    return Key("float", default, unit, doc, positive=True)
+
+
+_REFINE = Section({
+    "center": Key("vector", doc="centre of the refined ball", unit="m"),
+    "radius": _pos("m", "radius of the ball of size h"),
+    "h": _pos("m", "cell size inside the ball"),
+    "transition": _pos("m", "distance over which the size grows back to the domain's h",
+                       None),
+}, "a ball of finer cells", array=True)
+
+_REFINE_PATH = Section({
+    "start": Key("vector", unit="m", doc="one end of the refined path (e.g. the release point)"),
+    "end": Key("vector", unit="m", doc="the other end"),
+    "radius": _pos("m", "radius of the refined tube around the path"),
+    "h": _pos("m", "cell size inside it"),
+    "transition": _pos("m", "distance over which the size grows back", None),
+}, "a tube of finer cells along a straight path (balls every 0.8 radius)")
+
+SCHEMA = Section({
+    "gravity": Key("vector", None, "m/s^2",
+                   "gravity; default (0, -9.81) in 2D, (0, 0, -9.81) in 3D"),
+    "scene": Section({
+        "name": Key("str", None, doc="name of the run (default: the file name)"),
+        "description": Key("str", "", doc="free text, copied to summary.json"),
+    }, "what the scene is"),
+    "domain": Section({
+        "builder": Key("str", REQUIRED, doc="mesh builder, or a gmsh file",
+                       choices=("box", "disk", "tube", "dfg_channel_2d", "dfg_channel_3d", "file")),
+        "lower": Key("vector", None, "m", "box: lower corner (2 or 3 coordinates)"),
+        "upper": Key("vector", None, "m", "box: upper corner"),
+        "n": Key("ints", None, doc="box: cells per direction (structured mesh; else give h)"),
+        "h": Key("float", None, "m", "background cell size", positive=True),
+        "h_cylinder": Key("float", None, "m", "dfg channels: cell size on the cylinder",
+                          positive=True),
+        "radius": Key("float", None, "m", "disk, tube: radius", positive=True),
+        "length": Key("float", None, "m", "tube: length along z", positive=True),
+        "center": Key("vector", None, "m", "disk: centre (default origin)"),
+        "file": Key("str", None, doc="file: path of a .msh file (relative to the scene file)"),
+        "refine": _REFINE,
+        "refine_path": _REFINE_PATH,
+    }, "the fluid domain (and, for box/tube/disk, the DEM walls)", optional=False),
+    "fluid": Section({
+        "density": _pos("kg/m^3", "fluid density rho_f"),
+        "viscosity": _pos("Pa s", "dynamic viscosity mu"),
+        "initial_velocity": Key("vector", None, "m/s", "uniform initial velocity (default 0)"),
+    }, "the fluid; leave the section out for a DEM-only scene"),
+    "boundary": Section({
+        "type": Key("str", "no_slip", choices=("no_slip", "velocity", "moving_wall", "outflow"),
+                    doc="kind of condition"),
+        "value": Key("vector", None, "m/s", "velocity, moving_wall: the constant velocity"),
+        "expression": Key("strs", None, "m/s",
+                          "velocity: one expression per component in x, y, z, t (numpy "
+                          "functions allowed: sin, cos, exp, sqrt, pi, minimum, maximum…)"),
+    }, "fluid boundary conditions by boundary name (boundaries not named are no-slip)",
+        many=True),
+    "materials": Section({
+        "young": _pos("Pa", "Young's modulus"),
+        "poisson": Key("float", 0.3, doc="Poisson ratio, in (-1, 0.5)", low=-1.0, high=0.4999),
+        "restitution": Key("float", 0.9, doc="coefficient of restitution, in (0, 1]",
+                           positive=True, high=1.0),
+        "friction": Key("float", 0.3, doc="Coulomb friction coefficient", low=0.0),
+        "rolling_friction": Key("float", 0.0, doc="rolling resistance coefficient", low=0.0),
+    }, "particle/wall materials by name (default: one material `default`, Y = 1e7 Pa)",
+        many=True),
+    "particles": Section({
+        "radius": _pos("m", "particle radius"),
+        "density": _pos("kg/m^3", "particle density"),
+        "material": Key("str", None, doc="material name (default: the only/`default` one)"),
+        "motion": Key("str", "free", choices=("free", "fixed"),
+                      doc="free (DEM, coupled) or fixed (held in place, moving at `velocity` "
+                          "and `omega`: a drag measurement)"),
+        "positions": Key("vectors", None, "m", "explicit centres (list of points)"),
+        "generate": Key("str", None, choices=("lattice", "random"),
+                        doc="or generated centres: a lattice or a random non-overlapping packing"),
+        "lower": Key("vector", None, "m", "generate: lower corner of the region"),
+        "upper": Key("vector", None, "m", "generate: upper corner of the region"),
+        "spacing": Key("float", None, "m", "lattice: centre spacing", positive=True),
+        "count": Key("int", None, doc="random: number of particles", low=1),
+        "seed": Key("int", 0, doc="random: seed of the generator", low=0),
+        "gap": Key("float", 0.0, "m", "random: smallest surface gap", low=0.0),
+        "velocity": Key("vector", None, "m/s", "initial (or, fixed: imposed) velocity"),
+        "omega": Key("vector", None, "rad/s", "initial (or imposed) angular velocity "
+                                              "(3 components; 2D: only z)"),
+    }, "particle groups (an array of tables); leave out for a fluid-only scene", array=True),
+    "walls": Section({
+        "from_domain": Key("bool", True, doc="box/tube/disk domains: their boundary is a DEM wall"),
+        "material": Key("str", None, doc="wall material (default: as the particles')"),
+        "plane": Section({
+            "point": Key("vector", unit="m", doc="a point of the plane"),
+            "normal": Key("vector", doc="normal pointing to the particles' side"),
+            "velocity": Key("vector", None, "m/s", "constant velocity of the plane"),
+        }, "extra planes", array=True),
+        "mesh": Key("strs", None, doc="triangulated walls: STL/gmsh files (relative paths)"),
+    }, "DEM walls"),
+    "models": Section({
+        "normal": Key("str", "hertz", choices=("hertz", "linear"), doc="normal contact law"),
+        "tangential": Key("bool", True, doc="Mindlin tangential spring with Coulomb cap"),
+        "rolling": Key("bool", False, doc="rolling resistance"),
+        "van_der_waals": Key("bool", False, doc="van der Waals attraction"),
+        "electrostatic": Key("bool", False, doc="Coulomb forces between charges"),
+        "capillary": Key("bool", False, doc="liquid bridges"),
+        "repulsion": Key("bool", False, doc="Glowinski short-range repulsion"),
+    }, "which contact and interaction laws are on (only those asked for are built)"),
+    "interactions": Section({
+        "k_n": Key("float", 0.0, "N/m", "linear law: spring stiffness", low=0.0),
+        "hamaker": Key("float", 0.0, "J", "van der Waals: Hamaker constant", low=0.0),
+        "vdw_cutoff": Key("float", 0.0, "m", "van der Waals: cut-off gap", low=0.0),
+        "eps_r": Key("float", 1.0, doc="electrostatic: relative permittivity", positive=True),
+        "elec_cutoff": Key("float", 0.0, "m", "electrostatic: cut-off gap", low=0.0),
+        "surface_tension": Key("float", 0.0, "N/m", "capillary: surface tension", low=0.0),
+        "contact_angle": Key("float", 0.0, "rad", "capillary: contact angle", low=0.0),
+        "rupture_distance": Key("float", 0.0, "m", "capillary: rupture gap", low=0.0),
+        "repulsion_range": Key("float", 0.0, "m", "repulsion: range", low=0.0),
+    }, "parameters of the optional laws"),
+    "numerics": Section({
+        "t_end": _pos("s", "simulated time"),
+        "elements": Key("str", "P2/P1", choices=("P2/P1", "P1/P1"), doc="velocity/pressure pair"),
+        "cfl": Key("float", 0.5, doc="CFL target of the fluid step", positive=True, high=1.0),
+        "dt": Key("float", None, "s", "fluid (coupling) step; default from the CFL target "
+                                      "and the particle relaxation time", positive=True),
+        "velocity_scale": Key("float", None, "m/s", "velocity for the CFL estimate (default: "
+                              "boundary velocities and the particles' terminal velocity)",
+                              positive=True),
+        "solver_rtol": Key("float", 1e-8, doc="relative tolerance of the iterative fluid "
+                           "solves (tighter: runs agree to more digits across ranks/restarts)",
+                           positive=True, high=1e-2),
+        "force_dt": Key("bool", False, doc="run a dt that violates a constraint anyway"),
+        "forcing": Key("str", "penalty", choices=("penalty", "direct"),
+                       doc="implicit penalty (Brinkman) or explicit direct forcing"),
+        "indicator": Key("str", "sharp", choices=("sharp", "smoothed"),
+                         doc="solid fraction at quadrature points"),
+        "penalty": Key("float", 1e4, doc="penalty parameter (x rho/dt)", positive=True),
+        "smoothing_width": Key("float", 0.5, doc="smoothed indicator: width in cells",
+                               positive=True),
+        "quadrature_degree": Key("int", None, doc="quadrature of the indicator (default 6 in "
+                                 "2D, 4 in 3D)", low=1, high=10),
+        "virtual_mass": Key("float", 1.0, doc="added-mass stabilisation (x rho_f V)", low=0.0),
+        "dem_dt": Key("float", None, "s", "DEM step (default 0.2 of the Rayleigh time)",
+                      positive=True),
+        "dem_skin": Key("float", None, "m", "Verlet skin (default 0.1 of the smallest radius)",
+                        positive=True),
+        "free_flight": Key("bool", True, doc="one DEM step per fluid step while no contact "
+                                             "is within reach (few particles)"),
+    }, "time steps and method choices", optional=False),
+    "output": Section({
+        "folder": Key("str", None, doc="output folder (default results/<name>; --out wins)"),
+        "fields_every": Key("float", None, "s", "fields interval (default t_end / 20; 0: off)",
+                            low=0.0),
+        "particles_every": Key("float", None, "s",
+                               "particle VTU interval (default as fields)", low=0.0),
+        "tracks_every": Key("float", 0.0, "s", "track CSV interval (0: every step)", low=0.0),
+        "checkpoint_every": Key("float", None, "s",
+                                "checkpoint interval (default t_end / 10; 0: off)", low=0.0),
+        "plots": Key("bool", True, doc="PNG plots of particle velocity and position"),
+    }, "what is written, how often, where"),
+    "reference": Section({
+        "file": Key("str", doc="CSV with a header (relative to the scene file, or "
+                               "`fdcoupling:NAME` for the package's data)"),
+        "x": Key("str", "t_s", doc="column of time"),
+        "y": Key("str", doc="column of the quantity"),
+        "quantity": Key("str", "vz", doc="particle quantity it is compared with",
+                        choices=("x", "y", "z", "vx", "vy", "vz", "speed")),
+        "scale": Key("float", 1.0, doc="factor applied to the reference column"),
+        "label": Key("str", "reference", doc="legend text"),
+    }, "reference data overlaid on the plots of particle 0"),
+}, "a scene", optional=False)
+
+_TYPE_TEXT = {"float": "a number", "int": "an integer", "bool": "true or false",
+              "str": "a string", "vector": "a list of 2 or 3 numbers",
+              "vectors": "a list of points", "ints": "a list of integers",
+              "strs": "a list of strings"}
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _check_value(key: Key, value, where: str):
+    where = f"key {where!r}"
+    kind = key.kind
+    ok = {
+        "float": _is_number(value),
+        "int": isinstance(value, int) and not isinstance(value, bool),
+        "bool": isinstance(value, bool),
+        "str": isinstance(value, str),
+        "vector": isinstance(value, list) and len(value) in (2, 3)
+        and all(_is_number(v) for v in value),
+        "vectors": isinstance(value, list) and len(value) > 0 and all(
+            isinstance(p, list) and len(p) in (2, 3) and all(_is_number(v) for v in p)
+            for p in value),
+        "ints": isinstance(value, list) and all(isinstance(v, int) and not isinstance(v, bool)
+                                                for v in value),
+        "strs": isinstance(value, list) and all(isinstance(v, str) for v in value),
+    }[kind]
+    if not ok:
+        raise InputError(f"{where}: must be {_TYPE_TEXT[kind]}, got {value!r}")
+    if kind == "float":
+        value = float(value)
+        if not math.isfinite(value):
+            raise InputError(f"{where}: must be a finite number, got {value!r}")
+    if key.choices and value not in key.choices:
+        near = difflib.get_close_matches(str(value), [str(c) for c in key.choices], 1)
+        hint = f" (did you mean {near[0]!r}?)" if near else ""
+        raise InputError(f"{where}: must be one of {list(key.choices)}, got {value!r}{hint}")
+    if kind in ("float", "int"):
+        unit = f" {key.unit}" if key.unit else ""
+        if key.positive and not value > 0:
+            raise InputError(f"{where}: must be > 0{unit}, got {value!r}")
+        if key.low is not None and value < key.low:
+            raise InputError(f"{where}: must be >= {key.low}{unit}, got {value!r}")
+        if key.high is not None and value > key.high:
+            raise InputError(f"{where}: must be <= {key.high}{unit}, got {value!r}")
+    return value
+
+
+def _at(where: str) -> str:
+    return f"[{where}] " if where else ""
+
+
+def _validate_table(section: Section, table, where: str) -> dict:
+    if not isinstance(table, dict):
+        raise InputError(f"{_at(where)}must be a table, got {table!r}")
+    for name in table:
+        if name not in section.keys:
+            near = difflib.get_close_matches(name, list(section.keys), 1, cutoff=0.5)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            valid = ", ".join(section.keys)
+            raise InputError(f"{_at(where)}unknown key {name!r}{hint} (valid keys: {valid})")
+    out = {}
+    for name, spec in section.keys.items():
+        here = f"{where}.{name}" if where else name
+        if isinstance(spec, Section):
+            if name in table:
+                out[name] = _validate_section(spec, table[name], here)
+            elif not spec.optional:
+                raise InputError(f"{_at(where)}the section [{here}] is required ({spec.doc})")
+            else:
+                out[name] = [] if spec.array else ({} if spec.many else None)
+            continue
+        if name in table:
+            out[name] = _check_value(spec, table[name], here)
+        elif spec.default is REQUIRED:
+            raise InputError(f"{_at(where)}the key {here!r} is required ({spec.doc}"
+                             f"{', ' + spec.unit if spec.unit else ''})")
+        else:
+            out[name] = spec.default
+    return out
+
+
+def _validate_section(section: Section, value, where: str):
+    if section.array:
+        items = value if isinstance(value, list) else [value]
+        return [_validate_table(section, item, f"{where}[{i}]") for i, item in enumerate(items)]
+    if section.many:
+        if not isinstance(value, dict):
+            raise InputError(f"{_at(where)}must be a table of named tables, got {value!r}")
+        return {name: _validate_table(section, item, f"{where}.{name}")
+                for name, item in value.items()}
+    return _validate_table(section, value, where)
+
+
+def validate(document: dict, source: str) -> dict:
+    """Check a parsed scene against :data:`SCHEMA`; returns it with every default filled.
+
+    Raises:
+        InputError: naming ``source``, the key and what it allows.
+    """
+    try:
+        return _validate_table(SCHEMA, document, "")
+    except InputError as err:
+        raise InputError(f"{source}: {err}") from None
+
+
+def schema_markdown() -> str:
+    """The schema as Markdown tables (one per section), for the documentation."""
+    lines = ["Top-level keys:", "", "| key | type | default | unit | meaning |",
+             "|---|---|---|---|---|"]
+
+    def row(name: str, key: Key) -> str:
+        kind = key.kind + (f" ({' / '.join(map(str, key.choices))})" if key.choices else "")
+        default = "*required*" if key.default is REQUIRED else (
+            "—" if key.default is None else f"`{key.default!r}`".replace("|", "\\|"))
+        return f"| `{name}` | {kind} | {default} | {key.unit} | {key.doc} |"
+
+    def table(section: Section, title: str) -> None:
+        subs = []
+        lines.extend(["", f"### `{title}`", "", section.doc + ".", "",
+                      "| key | type | default | unit | meaning |", "|---|---|---|---|---|"])
+        for name, spec in section.keys.items():
+            if isinstance(spec, Section):
+                subs.append((name, spec))
+                kind = "array of tables" if spec.array else "table"
+                lines.append(f"| `{name}` | {kind} | — | | {spec.doc} (below) |")
+            else:
+                lines.append(row(name, spec))
+        for name, spec in subs:
+            suffix = "[[...]]" if spec.array else ""
+            table(spec, f"{title}.{name}{suffix}")
+
+    for name, spec in SCHEMA.keys.items():
+        if isinstance(spec, Key):
+            lines.append(row(name, spec))
+    for name, spec in SCHEMA.keys.items():
+        if isinstance(spec, Section):
+            head = f"[[{name}]]" if spec.array else (f"[{name}.NAME]" if spec.many else f"[{name}]")
+            table(spec, head)
+    return "\n".join(lines) + "\n"

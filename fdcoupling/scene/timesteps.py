@@ -1,0 +1,137 @@
+# SPDX-License-Identifier: MIT
+"""The three time-step constraints of DESIGN.md §3, and the step the runner takes.
+
+    fluid:     dt <= CFL h_min / U       (U: boundary velocities, terminal velocities)
+    DEM:       dt_DEM = 0.2 T_R          (Rayleigh time of the smallest particle)
+    coupling:  dt <= tau = rho_p d^2 / (18 mu)   (Stokes relaxation time)
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+
+import numpy as np
+
+from fdcoupling.errors import InputError
+
+__all__ = ["TimeSteps", "choose_time_steps", "terminal_velocity"]
+
+
+def terminal_velocity(diameter: float, rho_p: float, rho_f: float, mu: float, g: float) -> float:
+    """Terminal speed of a sphere from the Schiller–Naumann drag law (Re < 800).
+
+    Fixed-point iteration on U = sqrt(4 g d |rho_p - rho_f| / (3 rho_f C_D(Re))); used as
+    the velocity scale of the CFL estimate (also for disks: an estimate, not a result).
+    """
+    if rho_p == rho_f or g == 0:
+        return 0.0
+    drho = abs(rho_p - rho_f)
+    u = drho * g * diameter**2 / (18 * mu)  # Stokes
+    for _ in range(100):
+        re = max(rho_f * u * diameter / mu, 1e-12)
+        cd = 24.0 / re * (1.0 + 0.15 * re**0.687)
+        new = math.sqrt(4.0 * g * diameter * drho / (3.0 * rho_f * cd))
+        if abs(new - u) < 1e-10 * new:
+            return new
+        u = 0.5 * (u + new)
+    return u
+
+
+class TimeSteps(typing.NamedTuple):
+    """The chosen steps and every constraint behind them (SI units)."""
+
+    dt: float  # fluid / coupling step (DEM-only: the DEM step)
+    dt_cfl: float | None  # CFL target x h_min / U
+    velocity_scale: float | None
+    velocity_source: str
+    h_min: float | None
+    tau: float | None  # smallest particle relaxation time
+    dt_dem: float | None
+    rayleigh: float | None
+    substeps: int
+    steps: int  # estimated number of (fluid) steps to t_end
+    source: str  # what set dt
+
+    def lines(self) -> list[str]:
+        """The constraints as printable lines."""
+        out = []
+        if self.dt_cfl is not None:
+            out.append(f"fluid:    CFL target -> dt <= {self.dt_cfl:.4g} s (h_min {self.h_min:.4g} m, "
+                       f"U {self.velocity_scale:.4g} m/s from {self.velocity_source})")
+        if self.tau is not None:
+            out.append(f"coupling: particle relaxation time tau = {self.tau:.4g} s -> dt <= tau")
+        if self.rayleigh is not None:
+            sub = f" ({self.substeps} sub-step(s) per fluid step)" if self.h_min else ""
+            out.append(f"DEM:      Rayleigh time {self.rayleigh:.4g} s -> dt_DEM = "
+                       f"{self.dt_dem:.4g} s{sub}")
+        out.append(f"chosen:   dt = {self.dt:.4g} s ({self.source}), about {self.steps} steps")
+        return out
+
+
+def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
+                      boundary_speed: float, settling_speed: float, tau: float | None,
+                      rayleigh: float | None,
+                      settling_label: str = "terminal velocity, Schiller-Naumann") -> TimeSteps:
+    """Apply the three constraints; a user dt that violates one is refused unless
+    ``numerics.force_dt``.
+
+    Args:
+        source: the scene file (for messages).
+        numerics: the scene's [numerics] table.
+        h_min: smallest fluid cell size (None: no fluid).
+        boundary_speed: largest boundary velocity.
+        settling_speed: largest estimated terminal (or imposed) speed of the particles.
+        tau: smallest particle relaxation time (None: no coupling).
+        rayleigh: smallest Rayleigh time (None: no DEM).
+    """
+    t_end = numerics["t_end"]
+    dt_dem = None
+    if rayleigh is not None:
+        dt_dem = numerics["dem_dt"] if numerics["dem_dt"] is not None else 0.2 * rayleigh
+        if dt_dem > rayleigh and not numerics["force_dt"]:
+            raise InputError(f"{source}: key 'numerics.dem_dt': {dt_dem:.4g} s exceeds the "
+                             f"Rayleigh time {rayleigh:.4g} s of the smallest particle; use "
+                             f"<= {0.2 * rayleigh:.4g} s (0.2 T_R) or set numerics.force_dt")
+    if h_min is None:  # DEM only: the DEM step is the step
+        return TimeSteps(dt_dem, None, None, "", None, None, dt_dem, rayleigh, 1,
+                         math.ceil(t_end / dt_dem - 1e-9), "0.2 Rayleigh time"
+                         if numerics["dem_dt"] is None else "numerics.dem_dt")
+    if numerics["velocity_scale"] is not None:
+        speed, what = numerics["velocity_scale"], "numerics.velocity_scale"
+    elif max(boundary_speed, settling_speed) > 0:
+        speed = max(boundary_speed, settling_speed)
+        what = ("boundary velocities" if boundary_speed >= settling_speed
+                else settling_label)
+    else:
+        speed, what = None, ""
+    dt_cfl = numerics["cfl"] * h_min / speed if speed else None
+    limits = [(v, k) for v, k in ((dt_cfl, "CFL target"), (tau, "relaxation time"))
+              if v is not None]
+    if numerics["dt"] is not None:
+        dt, why = numerics["dt"], "numerics.dt"
+        if not numerics["force_dt"]:
+            if dt_cfl is not None and dt * speed / h_min > 1.0:
+                raise InputError(
+                    f"{source}: key 'numerics.dt': {dt:.4g} s gives CFL {dt * speed / h_min:.3g}"
+                    f" > 1 (U {speed:.4g} m/s from {what}, h_min {h_min:.4g} m); use dt <= "
+                    f"{dt_cfl:.4g} s (CFL target {numerics['cfl']}), or set numerics.force_dt")
+            if tau is not None and dt > tau:
+                raise InputError(
+                    f"{source}: key 'numerics.dt': {dt:.4g} s exceeds the particle relaxation "
+                    f"time tau = rho_p d^2/(18 mu) = {tau:.4g} s; use dt <= {tau:.4g} s, or "
+                    "set numerics.force_dt")
+    elif limits:
+        dt, why = min(limits)
+    else:
+        raise InputError(f"{source}: key 'numerics.dt': nothing moves the fluid at the start, "
+                         "so the CFL target gives no step; set numerics.dt or "
+                         "numerics.velocity_scale")
+    steps = math.ceil(t_end / dt - 1e-9)  # the last step may end up to dt after t_end
+    substeps = max(1, math.ceil(dt / dt_dem - 1e-9)) if dt_dem else 1
+    return TimeSteps(dt, dt_cfl, speed, what, h_min, tau, dt_dem, rayleigh, substeps, steps, why)
+
+
+def relaxation_time(radius: np.ndarray, density: np.ndarray, mu: float) -> float:
+    """Smallest Stokes relaxation time rho_p d^2 / (18 mu) of the particles."""
+    return float(np.min(density * (2 * radius) ** 2 / (18.0 * mu)))

@@ -1,0 +1,26 @@
+# SPDX-License-Identifier: MIT
+"""Small scenes for the tests (dicts with the layout of the TOML files)."""
+
+import copy
+
+#: a disk falling onto the floor of a small closed box: coupling, contact, free flight
+BOUNCING_DISK = {
+    "gravity": [0.0, -10.0],
+    "domain": {"builder": "box", "lower": [0.0, 0.0], "upper": [1.5, 1.5], "h": 0.25,
+               "refine_path": {"start": [0.75, 0.25], "end": [0.75, 0.8], "radius": 0.4,
+                               "h": 0.1, "transition": 0.2}},
+    "fluid": {"density": 1.0, "viscosity": 0.05},
+    "materials": {"disk": {"young": 1e4, "restitution": 0.5, "friction": 0.3}},
+    "particles": [{"radius": 0.25, "density": 3.0, "positions": [[0.78, 0.38]]}],
+    "numerics": {"t_end": 0.5, "dt": 0.01},
+    "output": {"fields_every": 0.1, "checkpoint_every": 0.25},
+}
+
+
+def scene(base: dict = BOUNCING_DISK, **changes) -> dict:
+    """A copy of ``base`` with ``section.key=value`` changes (``numerics__t_end=1``)."""
+    doc = copy.deepcopy(base)
+    for key, value in changes.items():
+        section, name = key.split("__")
+        doc.setdefault(section, {})[name] = value
+    return doc

@@ -1,0 +1,197 @@
+# SPDX-License-Identifier: MIT
+"""The runner: parts built only when needed, restart = uninterrupted, signals, MPI."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from fdcoupling.scene import Scene, Simulation
+
+from .scenes import BOUNCING_DISK, scene
+
+SCENES = Path(__file__).parents[2] / "demos" / "scenes"
+serial_only = pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="launches its own processes")
+
+#: a DEM-only scene with contacts (and their history) all the time
+PILE = {
+    "gravity": [0.0, 0.0, -9.81],
+    "domain": {"builder": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.02, 0.02, 0.05],
+               "h": 0.01},
+    "materials": {"glass": {"young": 5e6, "poisson": 0.45, "restitution": 0.5,
+                            "friction": 0.5}},
+    "particles": [{"radius": 1.5e-3, "density": 2500.0, "generate": "random", "count": 60,
+                   "lower": [0.0, 0.0, 0.0], "upper": [0.02, 0.02, 0.04], "seed": 3}],
+    "numerics": {"t_end": 0.06},
+    "output": {"particles_every": 0.01, "checkpoint_every": 0.03},
+}
+
+
+def tracks(folder) -> np.ndarray:
+    return np.loadtxt(Path(folder) / "tracks.csv", delimiter=",", skiprows=1, ndmin=2)
+
+
+def test_every_demo_has_a_scene_and_every_scene_plans(shared_tmp):
+    demos = {p.stem for p in SCENES.parent.glob("*.py")} - {"stokes_drag_convergence"}
+    scenes = {p.stem for p in SCENES.glob("*.toml")}
+    assert demos <= scenes, f"demos without a scene: {demos - scenes}"
+    for path in sorted(SCENES.glob("*.toml")):
+        plan = Simulation(Scene.from_toml(path), out=shared_tmp / path.stem).plan()
+        assert plan.steps.dt > 0 and plan.steps.steps > 0
+        assert not (shared_tmp / path.stem).exists()  # planning writes nothing
+
+
+def test_only_the_needed_parts_are_built(shared_tmp):
+    dem_only = Simulation(Scene.from_dict(PILE), out=shared_tmp / "a", quiet=True)
+    dem_only.build()
+    assert dem_only.solver is None and dem_only.domain is None and dem_only.dem is not None
+    fluid = Scene.from_toml(SCENES / "lid_driven_cavity.toml")
+    fluid_only = Simulation(fluid, out=shared_tmp / "b", quiet=True)
+    fluid_only.build()
+    assert fluid_only.dem is None and fluid_only.forcing is None
+    assert "not built" in dict(fluid_only.plan().models)["DEM"]
+    fixed = Simulation(Scene.from_toml(SCENES / "stokes_drag_2d.toml"), out=shared_tmp / "c")
+    fixed.build()
+    assert fixed.dem is None and fixed.forcing is not None
+
+
+def test_fixed_particle_feels_the_exact_stokes_drag(shared_tmp):
+    """The stokes_drag_2d scene: drag of the translating cylinder in its fixed annulus
+    against the exact value (reference README §3)."""
+    from fdcoupling.verify.stokes_drag import exact_2d
+
+    sim = Simulation(Scene.from_toml(SCENES / "stokes_drag_2d.toml"), out=shared_tmp / "s",
+                     quiet=True)
+    sim.run()
+    if MPI.COMM_WORLD.rank == 0:
+        fx = tracks(shared_tmp / "s")[-1, 11]
+        assert fx == pytest.approx(exact_2d(0.01, 0.0)[0], rel=0.03)
+
+
+@pytest.mark.parametrize("doc", [BOUNCING_DISK, PILE], ids=["coupled", "dem"])
+def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
+    t_end = doc["numerics"]["t_end"]
+    whole, first = shared_tmp / "whole", shared_tmp / "part"
+    Simulation(Scene.from_dict(doc), out=whole, quiet=True).run()
+    half = scene(doc, numerics__t_end=t_end / 2)
+    Simulation(Scene.from_dict(half), out=first, quiet=True).run()
+    summary = Simulation(Scene.from_dict(doc), out=first, restart=first, quiet=True).run()
+    assert summary["status"] == "completed"
+    assert summary["restarted_from_t"] == pytest.approx(t_end / 2, rel=0.01)
+    if MPI.COMM_WORLD.rank == 0:
+        a, b = tracks(whole), tracks(first)
+        assert a.shape == b.shape  # no row lost or written twice
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-15)
+        pvd = (first / "particles.pvd").read_text()
+        assert pvd.count("<DataSet") == (whole / "particles.pvd").read_text().count("<DataSet")
+
+
+def test_restart_refuses_another_scene(shared_tmp):
+    from fdcoupling.errors import InputError
+
+    Simulation(Scene.from_dict(scene(PILE, numerics__t_end=0.01)), out=shared_tmp / "r",
+               quiet=True).run()
+    other = scene(PILE, numerics__t_end=0.02)
+    other["particles"][0]["density"] = 2000.0
+    with pytest.raises(InputError, match="another version of the scene"):
+        Simulation(Scene.from_dict(other), out=shared_tmp / "r", restart=shared_tmp / "r",
+                   quiet=True).run()
+
+
+def _write_toml(doc: dict, path: Path) -> Path:
+    """A scene dict as TOML (enough of TOML for the test scenes)."""
+    def value(v):
+        if isinstance(v, bool):
+            return "true" if v else "false"
+        if isinstance(v, str):
+            return json.dumps(v)
+        if isinstance(v, dict):
+            return "{ " + ", ".join(f"{k} = {value(x)}" for k, x in v.items()) + " }"
+        if isinstance(v, list):
+            return "[" + ", ".join(value(x) for x in v) + "]"
+        return repr(v)
+
+    lines = [f"{k} = {value(v)}" for k, v in doc.items() if not isinstance(v, (dict, list))
+             or (isinstance(v, list) and not isinstance(v[0], dict))]
+    for k, v in doc.items():
+        if isinstance(v, list) and v and isinstance(v[0], dict):
+            for item in v:
+                lines += [f"[[{k}]]"] + [f"{a} = {value(b)}" for a, b in item.items()]
+        elif isinstance(v, dict):
+            flat = {a: b for a, b in v.items() if not (isinstance(b, dict) and k == "materials")}
+            if flat:
+                lines += [f"[{k}]"] + [f"{a} = {value(b)}" for a, b in flat.items()]
+            for a, b in v.items():
+                if isinstance(b, dict) and k == "materials":
+                    lines += [f"[{k}.{a}]"] + [f"{c} = {value(d)}" for c, d in b.items()]
+    path.write_text("\n".join(lines) + "\n")
+    assert tomllib.loads(path.read_text()) == doc
+    return path
+
+
+@serial_only
+def test_sigint_checkpoints_and_the_restart_continues_the_same_run(tmp_path):
+    exe = Path(sys.executable).with_name("fdcoupling")
+    doc = scene(PILE, numerics__t_end=0.3)
+    path = _write_toml(doc, tmp_path / "pile.toml")
+    whole = tmp_path / "whole"
+    done = subprocess.run([exe, "run", path, "--out", whole, "--quiet"], capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    out = tmp_path / "cut"
+    proc = subprocess.Popen([exe, "run", path, "--out", out], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline:  # interrupt once it has written a few outputs
+        if (out / "tracks.csv").is_file() and len((out / "tracks.csv").read_text().splitlines()) > 180:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=300)
+    assert proc.returncode == 128 + signal.SIGINT, stderr[-2000:]
+    assert "Traceback" not in stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["t"] < 0.3
+    assert "--restart" in stdout
+    resumed = subprocess.run([exe, "run", path, "--out", out, "--restart", out, "--quiet"],
+                             capture_output=True, text=True, timeout=600)
+    assert resumed.returncode == 0, resumed.stderr[-2000:]
+    np.testing.assert_allclose(tracks(out), tracks(whole), rtol=1e-12, atol=1e-15)
+
+
+@serial_only
+def test_two_ranks_give_the_serial_trajectory(tmp_path):
+    """Coupled scene under mpiexec -n 2 against the serial run: 1e-8 relative.
+
+    The partition changes the rounding of every sum, and an iterative solve stops anywhere
+    within its tolerance, so the two runs agree to about the solver tolerance amplified by
+    the penalty (the force is kappa (u - U) with u - U ~ 1/kappa): with the default
+    rtol 1e-8 they differ by ~1e-5; with solver_rtol 1e-12 (as here) by much less.
+    """
+    exe = Path(sys.executable).with_name("fdcoupling")
+    doc = scene(numerics__t_end=0.2, numerics__solver_rtol=1e-12)
+    path = _write_toml(doc, tmp_path / "disk.toml")
+    results = []
+    for n in (1, 2):
+        launch = [str(Path(sys.executable).with_name("mpiexec")), "-n", "2"] if n == 2 else []
+        run = subprocess.run([*launch, exe, "run", path, "--out", tmp_path / f"n{n}",
+                              "--quiet"], capture_output=True, text=True, timeout=600,
+                             env={**os.environ, "OMP_NUM_THREADS": "1"})
+        assert run.returncode == 0, run.stderr[-2000:]
+        results.append(tracks(tmp_path / f"n{n}"))
+        assert json.loads((tmp_path / f"n{n}" / "summary.json").read_text())["ranks"] == n
+    scale = np.abs(results[0]).max(axis=0)  # per column: x, v, omega, F
+    worst = (np.abs(results[1] - results[0]) / (scale + 1e-300)).max(axis=0)
+    print("largest difference per column:", dict(zip(
+        ("t", "id", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "Fx", "Fy", "Fz"),
+        worst.round(16).tolist(), strict=True)))
+    worst = worst.max()
+    assert worst < 1e-8, f"largest difference {worst:.2e} of the column's scale"
