@@ -40,7 +40,9 @@ def tracks(folder) -> np.ndarray:
 
 
 def test_every_demo_has_a_scene_and_every_scene_plans(shared_tmp):
-    demos = {p.stem for p in SCENES.parent.glob("*.py")} - {"stokes_drag_convergence"}
+    # the convergence study runs many scenes' worth of meshes; scene_api loads a scene
+    demos = {p.stem for p in SCENES.parent.glob("*.py")} - {"stokes_drag_convergence",
+                                                              "scene_api"}
     scenes = {p.stem for p in SCENES.glob("*.toml")}
     assert demos <= scenes, f"demos without a scene: {demos - scenes}"
     for path in sorted(SCENES.glob("*.toml")):
@@ -195,3 +197,19 @@ def test_two_ranks_give_the_serial_trajectory(tmp_path):
         worst.round(16).tolist(), strict=True)))
     worst = worst.max()
     assert worst < 1e-8, f"largest difference {worst:.2e} of the column's scale"
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("path", sorted(SCENES.glob("*.toml")), ids=lambda p: p.stem)
+def test_every_demo_scene_runs_a_few_steps(path, shared_tmp):
+    """Each scene of demos/scenes/ runs (two steps; on 2 ranks in the MPI session)."""
+    doc = tomllib.loads(path.read_text())
+    sim = Simulation(Scene.from_dict(doc, str(path), path.parent), out=shared_tmp / "x",
+                     quiet=True)
+    dt = sim.plan().steps.dt
+    doc["numerics"]["t_end"] = 2 * dt
+    doc.setdefault("output", {})["checkpoint_every"] = 0.0
+    summary = Simulation(Scene.from_dict(doc, str(path), path.parent), out=shared_tmp / "y",
+                         quiet=True).run()
+    assert summary["status"] == "completed" and summary["ranks"] == MPI.COMM_WORLD.size
+    assert (shared_tmp / "y" / "summary.json").is_file()
