@@ -23,6 +23,8 @@ REDUCED = {  # demo: (arguments, outputs, ranks)
                               ["velocity.bp", "particles.pvd", "ten_cate_E1_velocity.png"], 2),
     "stokes_drag_convergence.py": (["--sizes", "8"],
                                    ["errors.csv", "stokes_drag_convergence.png"], 2),
+    "dkt_2d.py": (["--t-end", "0.03", "--d-over-h", "5"],
+                  ["velocity.bp", "particles.pvd", "tracks.csv", "dkt_2d_trajectories.png"], 2),
     "scene_api.py": (["--t-end", "0.05"], ["velocity.bp", "particles.pvd", "tracks.csv",
                                             "summary.json", "particles_velocity.png"], 2),
     "sedimenting_disk_2d.py": (["--d-over-h", "5", "--t-end", "0.1"],

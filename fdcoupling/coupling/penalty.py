@@ -85,7 +85,7 @@ class PenaltyForcing:
         self._dofs = self.chi.function_space.dofmap.list  # (ncells, nq)
         self._points = pts
         self._touched = np.empty(0, dtype=np.int64)
-        self._near: list[np.ndarray] = []
+        self._cells = self._owner = np.empty(0, np.int64)
         self.kappa = 0.0
         self.force = np.zeros((0, 3))
         self.torque = np.zeros((0, 3))
@@ -113,69 +113,73 @@ class PenaltyForcing:
         refuse_under_resolved(radius, self.h_min, self.min_cells_per_diameter,
                               "penalty")
 
-    def _rigid(self, p: int, rel: np.ndarray) -> np.ndarray:
+    def _rigid(self, owner: np.ndarray, rel: np.ndarray) -> np.ndarray:
+        """Rigid-body velocity U + omega x r at the points ``rel`` of particles ``owner``."""
         b = self.bodies
+        v = b.v[owner][:, None, :]
+        w = b.omega[owner][:, None, :]
         if self.gdim == 2:
-            w = b.omega[p, 2]
-            return b.v[p, :2] + w * np.stack([-rel[..., 1], rel[..., 0]], axis=-1)
-        return b.v[p] + np.cross(b.omega[p], rel)
-
-    def _fraction(self, rel: np.ndarray, radius: float, cells: np.ndarray) -> np.ndarray:
-        h = self.h[cells][:, None]
-        return solid_fraction(np.linalg.norm(rel, axis=2), radius - self.retraction * h, h,
-                              self.indicator, self.width)
+            return v[..., :2] + w[..., 2:3] * np.stack([-rel[..., 1], rel[..., 0]], axis=-1)
+        return v + np.cross(w, rel)
 
     def update(self, bodies: RigidBodies) -> None:
-        """Set kappa chi and kappa chi U at the quadrature points near the particles."""
+        """Set kappa chi and kappa chi U at the quadrature points near the particles.
+
+        All particles at once: one k-d tree query for every centre, then the cells near
+        every particle as one array (``owner`` says whose they are).
+        """
         self.bodies = bodies
         chi = self.chi.x.array
         chi_u = self.chi_u.x.array.reshape(-1, self.gdim)
         chi[self._touched] = 0.0
         chi_u[self._touched] = 0.0
         margin = self.h_max * (1.0 + (self.width if self.indicator == "smoothed" else 0.0))
-        touched, self._near, self._fractions = [], [], []
-        for p in range(len(bodies.radius)):
-            X = bodies.x[p, : self.gdim]
-            R = float(bodies.radius[p])
-            cells = np.asarray(self.tree.query_ball_point(X, R + margin), dtype=np.int32)
-            rel = self.qx[cells] - X
-            frac = self._fraction(rel, R, cells)
-            self._near.append(cells)
-            self._fractions.append(frac)  # reused when the force is measured
-            if not len(cells):
-                continue
-            dofs = self._dofs[cells]
-            chi[dofs] = np.minimum(chi[dofs] + self.kappa * frac, self.kappa)
-            chi_u[dofs] += self.kappa * frac[..., None] * self._rigid(p, rel)
-            touched.append(dofs.ravel())
-        self._touched = np.concatenate(touched) if touched else np.empty(0, np.int64)
+        n = len(bodies.radius)
+        centres = bodies.x[:, : self.gdim]
+        near = (self.tree.query_ball_point(centres, bodies.radius + margin) if n
+                else np.empty(0, dtype=object))
+        counts = np.fromiter((len(c) for c in near), dtype=np.int64, count=n)
+        cells = (np.concatenate([np.asarray(c, dtype=np.int32) for c in near]) if counts.sum()
+                 else np.empty(0, np.int32))
+        owner = np.repeat(np.arange(n), counts)
+        rel = self.qx[cells] - centres[owner][:, None, :]
+        h = self.h[cells][:, None]
+        radius = bodies.radius[owner][:, None] - self.retraction * h
+        frac = solid_fraction(np.linalg.norm(rel, axis=2), radius, h, self.indicator,
+                              self.width)
+        self._cells, self._owner, self._frac, self._rel = cells, owner, frac, rel
+        dofs = self._dofs[cells]
+        np.add.at(chi, dofs, self.kappa * frac)
+        np.minimum(chi, self.kappa, out=chi)
+        np.add.at(chi_u, dofs, self.kappa * frac[..., None] * self._rigid(owner, rel))
+        self._touched = dofs.ravel()
 
     def _measure_force(self, solver) -> None:
         b = self.bodies
         n = 0 if b is None else len(b.radius)
         force, torque = np.zeros((n, 3)), np.zeros((n, 3))
         momentum, angular = np.zeros((n, 3)), np.zeros((n, 3))
-        for p in range(n):
-            owned = self._near[p] < self.num_owned_cells
-            cells, frac = self._near[p][owned], self._fractions[p][owned]
-            if not len(cells):
-                continue
-            rel = self.qx[cells] - b.x[p, : self.gdim]
+        keep = self._cells < self.num_owned_cells if n else np.zeros(0, bool)
+        if keep.any():
+            cells, owner = self._cells[keep], self._owner[keep]
+            frac, rel = self._frac[keep], self._rel[keep]
             u = self._u_at_q.eval(self.mesh, cells).reshape(len(cells), self.nq, self.gdim)
-            # the fluid feels -kappa chi (u - U); the particle the opposite
-            density = self.kappa * frac[..., None] * (u - self._rigid(p, rel))
             wts = self.qw[cells][..., None]
-            force[p, : self.gdim] = (density * wts).sum(axis=(0, 1))
+            # the fluid feels -kappa chi (u - U); the particle the opposite
+            density = self.kappa * frac[..., None] * (u - self._rigid(owner, rel)) * wts
             # momentum of the fluid the penalty holds (the indicator's volume, band included)
             mom = solver.density * frac[..., None] * u * wts
-            momentum[p, : self.gdim] = mom.sum(axis=(0, 1))
-            if self.gdim == 2:
-                torque[p, 2] = np.sum((rel[..., 0] * density[..., 1]
-                                       - rel[..., 1] * density[..., 0]) * wts[..., 0])
-                angular[p, 2] = np.sum(rel[..., 0] * mom[..., 1] - rel[..., 1] * mom[..., 0])
+            g = self.gdim
+            np.add.at(force[:, :g], owner, density.sum(axis=1))
+            np.add.at(momentum[:, :g], owner, mom.sum(axis=1))
+            if g == 2:
+                np.add.at(torque[:, 2], owner, (rel[..., 0] * density[..., 1]
+                                                - rel[..., 1] * density[..., 0]).sum(axis=1))
+                np.add.at(angular[:, 2], owner, (rel[..., 0] * mom[..., 1]
+                                                 - rel[..., 1] * mom[..., 0]).sum(axis=1))
             else:
-                torque[p] = (np.cross(rel, density) * wts).sum(axis=(0, 1))
-                angular[p] = np.cross(rel, mom).sum(axis=(0, 1))
+                np.add.at(torque, owner, np.cross(rel, density).sum(axis=1))
+                np.add.at(angular, owner, np.cross(rel, mom).sum(axis=1))
         self.force = solver.comm.allreduce(force, op=MPI.SUM)
         self.torque = solver.comm.allreduce(torque, op=MPI.SUM)
         #: momentum and angular momentum of the fluid inside each particle (u* at the

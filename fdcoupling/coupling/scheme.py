@@ -112,8 +112,8 @@ class CoupledSimulation:
         """One coupled step of length ``solver.dt``."""
         p, dt = self.dem.particles, self.solver.dt
         start = time.perf_counter()
-        v_old, w_old = p.v.copy(), p.omega.copy()
-        self.dem.advance(dt, *self._stabilised())
+        force, torque = self._stabilised()
+        self.dem.advance(dt, force, torque)
         t_dem = time.perf_counter()
         self._forcing_time = 0.0
         self._timed(self.forcing.update, RigidBodies(p.x, p.v, p.omega, p.radius))
@@ -123,8 +123,11 @@ class CoupledSimulation:
         self.hydro_force = self.forcing.force + (momentum - self._momentum) / dt
         self.hydro_torque = self.forcing.torque + (angular - self._angular) / dt
         self._momentum, self._angular = momentum, angular
-        self._a_prev = (p.v - v_old) / dt
-        self._alpha_prev = (p.omega - w_old) / dt
+        # the acceleration the held forces gave (contacts excluded: a collision's impulse
+        # must not come back as a virtual-mass force in the next step; without contacts
+        # it is exactly the velocity change over the step)
+        self._a_prev = (force + self.dem.m_eff[:, None] * self.dem.gravity[None, :]) / p.mass[:, None]
+        self._alpha_prev = torque / p.inertia[:, None]
         if p.dim == 2:
             self.hydro_force[:, 2] = 0.0
             self.hydro_torque[:, :2] = 0.0

@@ -187,7 +187,8 @@ SCHEMA = Section({
                                positive=True),
         "quadrature_degree": Key("int", None, doc="quadrature of the indicator (default 6 in "
                                  "2D, 4 in 3D)", low=1, high=10),
-        "virtual_mass": Key("float", 1.0, doc="added-mass stabilisation (x rho_f V)", low=0.0),
+        "virtual_mass": Key("float", None, doc="added-mass stabilisation (x rho_f V); default "
+                            "max(1, 1 / density ratio^2)", low=0.0),
         "dem_dt": Key("float", None, "s", "DEM step (default 0.2 of the Rayleigh time)",
                       positive=True),
         "dem_skin": Key("float", None, "m", "Verlet skin (default 0.1 of the smallest radius)",

@@ -178,6 +178,16 @@ class Simulation:
             self._fail("particles", f"particle {i} at {x[i, :mesh.geometry.dim].tolist()} lies "
                        "outside the fluid domain")
 
+    def _virtual_mass(self) -> float:
+        """The scene's virtual mass, or max(1, 1 / r^2) for the lightest particle r: at
+        density ratio 0.5 a disk oscillated with 2 and 3 and settled with 4, at 1.15 the
+        ten Cate sphere is stable with 1 (density-ratio, ten-cate)."""
+        value = self.scene.data["numerics"]["virtual_mass"]
+        if value is not None:
+            return value
+        ratio = float(self.particles.density.min()) / self.scene.data["fluid"]["density"]
+        return max(1.0, 1.0 / ratio**2)
+
     def _check_resolution(self, h_min: float, forcing: str) -> None:
         from fdcoupling.coupling.indicator import refuse_under_resolved
 
@@ -260,8 +270,9 @@ class Simulation:
                            + (f"; no-slip (not named): {', '.join(rest)}" if rest else "")))
         else:
             models.append(("fluid", "not built: the scene has no [fluid] section (DEM only)"))
-        settling = tau = rayleigh = None
-        settling_label = "terminal velocity, Schiller-Naumann"
+        settling = tau = rayleigh = nu = None
+        settling_label = ("terminal velocity, Schiller-Naumann" if dim == 3 else
+                          "terminal velocity, cylinder drag (White)")
         n_particles = 0
         if scene.has_particles:
             self.particles, self.fixed = scene.particles(dim)
@@ -297,19 +308,31 @@ class Simulation:
                     fluid = data["fluid"]
                     g = float(np.linalg.norm(gravity))
                     settling = max(terminal_velocity(2 * r, rho, fluid["density"],
-                                                     fluid["viscosity"], g)
+                                                     fluid["viscosity"], g, dim)
                                    for r, rho in zip(p.radius, p.density, strict=True))
                     tau = relaxation_time(p.radius, p.density, fluid["viscosity"])
+                    nu = fluid["viscosity"] / fluid["density"]
             if scene.has_fluid:
+                vm = ""
+                if not self.fixed.all():
+                    self.virtual_mass = self._virtual_mass()
+                    vm = f", virtual mass {self.virtual_mass:.3g} rho_f V" + (
+                        " (auto: max(1, 1 / density ratio^2))"
+                        if numerics["virtual_mass"] is None else "")
                 models.append(("forcing", f"{numerics['forcing']}, {numerics['indicator']} "
                                "indicator" + (f", penalty {numerics['penalty']:g}"
-                                              if numerics["forcing"] == "penalty" else "")))
+                                              if numerics["forcing"] == "penalty" else "") + vm))
         else:
             models.append(("DEM", "not built: the scene has no particles (fluid only)"))
         steps = choose_time_steps(scene.source, numerics, h_min=h_min,
                                   boundary_speed=self._boundary_speed(dim) if scene.has_fluid
                                   else 0.0, settling_speed=settling or 0.0, tau=tau,
-                                  rayleigh=rayleigh, settling_label=settling_label)
+                                  rayleigh=rayleigh, nu=nu, settling_label=settling_label)
+        if (numerics["dt"] is not None and steps.dt_viscous is not None
+                and numerics["dt"] > steps.dt_viscous):
+            models.append(("warning", f"numerics.dt = {numerics['dt']:.4g} s gives nu dt / h_min^2 "
+                           f"= {numerics['dt'] * nu / h_min**2:.3g} > 10: the coupled motion "
+                           "loses accuracy there (Verification: density-ratio)"))
         self._plan = Plan(models, dim, dofs, cells, n_particles, steps, self.out)
         return self._plan
 
@@ -330,7 +353,7 @@ class Simulation:
                 from fdcoupling.coupling import CoupledSimulation
 
                 self.coupled = CoupledSimulation(self.solver, self.dem, self.forcing,
-                                                 virtual_mass=numerics["virtual_mass"])
+                                                 virtual_mass=self.virtual_mass)
             elif self.forcing is not None:
                 self.forcing.check_resolution(self.particles.radius)
                 self.forcing.attach(self.solver)

@@ -3,7 +3,7 @@
 
     fluid:     dt <= CFL h_min / U       (U: boundary velocities, terminal velocities)
     DEM:       dt_DEM = 0.2 T_R          (Rayleigh time of the smallest particle)
-    coupling:  dt <= tau = rho_p d^2 / (18 mu)   (Stokes relaxation time)
+    coupling:  dt <= tau = rho_p d^2 / (18 mu)   (Stokes relaxation time; default tau / 2)
 """
 
 from __future__ import annotations
@@ -15,23 +15,35 @@ import numpy as np
 
 from fdcoupling.errors import InputError
 
-__all__ = ["TimeSteps", "choose_time_steps", "terminal_velocity"]
+__all__ = ["TAU_FRACTION", "TimeSteps", "choose_time_steps", "terminal_velocity"]
+
+#: the default coupling step, as a fraction of the particle relaxation time
+TAU_FRACTION = 0.5
+#: the default coupling step keeps nu dt / h_min^2 below this: a disk settling at density
+#: ratio 1000 (Ga = 1, d/h = 6) had a terminal velocity 42 % too high at 43 and 3 % at 11
+VISCOUS_LIMIT = 10.0
 
 
-def terminal_velocity(diameter: float, rho_p: float, rho_f: float, mu: float, g: float) -> float:
-    """Terminal speed of a sphere from the Schiller–Naumann drag law (Re < 800).
+def terminal_velocity(diameter: float, rho_p: float, rho_f: float, mu: float, g: float,
+                      dim: int = 3) -> float:
+    """Terminal speed of an unbounded sphere (dim 3: Schiller–Naumann, Re < 800) or circular
+    cylinder (dim 2: C_D = 1 + 10 Re^(-2/3), White 1991, 1 < Re < 1e5).
 
-    Fixed-point iteration on U = sqrt(4 g d |rho_p - rho_f| / (3 rho_f C_D(Re))); used as
-    the velocity scale of the CFL estimate (also for disks: an estimate, not a result).
+    Fixed-point iteration on the force balance; the velocity scale of the CFL estimate
+    (an estimate, not a result: walls slow particles down).
     """
     if rho_p == rho_f or g == 0:
         return 0.0
     drho = abs(rho_p - rho_f)
-    u = drho * g * diameter**2 / (18 * mu)  # Stokes
-    for _ in range(100):
+    u = drho * g * diameter**2 / (18 * mu)  # Stokes, as a start
+    for _ in range(200):
         re = max(rho_f * u * diameter / mu, 1e-12)
-        cd = 24.0 / re * (1.0 + 0.15 * re**0.687)
-        new = math.sqrt(4.0 * g * diameter * drho / (3.0 * rho_f * cd))
+        if dim == 3:
+            cd = 24.0 / re * (1.0 + 0.15 * re**0.687)
+            new = math.sqrt(4.0 * g * diameter * drho / (3.0 * rho_f * cd))
+        else:  # weight pi d^2/4 drho g = drag 0.5 rho_f U^2 C_D d, per unit length
+            cd = 1.0 + 10.0 * re ** (-2.0 / 3.0)
+            new = math.sqrt(math.pi * g * diameter * drho / (2.0 * rho_f * cd))
         if abs(new - u) < 1e-10 * new:
             return new
         u = 0.5 * (u + new)
@@ -47,6 +59,7 @@ class TimeSteps(typing.NamedTuple):
     velocity_source: str
     h_min: float | None
     tau: float | None  # smallest particle relaxation time
+    dt_viscous: float | None  # VISCOUS_LIMIT h_min^2 / nu (coupled runs)
     dt_dem: float | None
     rayleigh: float | None
     substeps: int
@@ -59,8 +72,12 @@ class TimeSteps(typing.NamedTuple):
         if self.dt_cfl is not None:
             out.append(f"fluid:    CFL target -> dt <= {self.dt_cfl:.4g} s (h_min {self.h_min:.4g} m, "
                        f"U {self.velocity_scale:.4g} m/s from {self.velocity_source})")
+        if self.dt_viscous is not None:
+            out.append(f"coupling: nu dt / h_min^2 <= {VISCOUS_LIMIT:g} (accuracy) -> dt <= "
+                       f"{self.dt_viscous:.4g} s")
         if self.tau is not None:
-            out.append(f"coupling: particle relaxation time tau = {self.tau:.4g} s -> dt <= tau")
+            out.append(f"coupling: particle relaxation time tau = {self.tau:.4g} s -> dt <= tau "
+                       f"(default {TAU_FRACTION} tau)")
         if self.rayleigh is not None:
             sub = f" ({self.substeps} sub-step(s) per fluid step)" if self.h_min else ""
             out.append(f"DEM:      Rayleigh time {self.rayleigh:.4g} s -> dt_DEM = "
@@ -71,7 +88,7 @@ class TimeSteps(typing.NamedTuple):
 
 def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
                       boundary_speed: float, settling_speed: float, tau: float | None,
-                      rayleigh: float | None,
+                      rayleigh: float | None, nu: float | None = None,
                       settling_label: str = "terminal velocity, Schiller-Naumann") -> TimeSteps:
     """Apply the three constraints; a user dt that violates one is refused unless
     ``numerics.force_dt``.
@@ -84,6 +101,7 @@ def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
         settling_speed: largest estimated terminal (or imposed) speed of the particles.
         tau: smallest particle relaxation time (None: no coupling).
         rayleigh: smallest Rayleigh time (None: no DEM).
+        nu: kinematic viscosity, for the viscous limit of coupled runs (None: no limit).
     """
     t_end = numerics["t_end"]
     dt_dem = None
@@ -94,7 +112,7 @@ def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
                              f"Rayleigh time {rayleigh:.4g} s of the smallest particle; use "
                              f"<= {0.2 * rayleigh:.4g} s (0.2 T_R) or set numerics.force_dt")
     if h_min is None:  # DEM only: the DEM step is the step
-        return TimeSteps(dt_dem, None, None, "", None, None, dt_dem, rayleigh, 1,
+        return TimeSteps(dt_dem, None, None, "", None, None, None, dt_dem, rayleigh, 1,
                          math.ceil(t_end / dt_dem - 1e-9), "0.2 Rayleigh time"
                          if numerics["dem_dt"] is None else "numerics.dem_dt")
     if numerics["velocity_scale"] is not None:
@@ -106,8 +124,14 @@ def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
     else:
         speed, what = None, ""
     dt_cfl = numerics["cfl"] * h_min / speed if speed else None
-    limits = [(v, k) for v, k in ((dt_cfl, "CFL target"), (tau, "relaxation time"))
-              if v is not None]
+    # half the relaxation time by default: at dt = tau the explicit coupling of a disk at
+    # density ratio 2 and Ga = 1 (density-ratio case) grew an oscillation; at tau / 2 its
+    # terminal velocity is within 1.2 % of Faxén's
+    dt_viscous = VISCOUS_LIMIT * h_min**2 / nu if nu else None
+    limits = [(v, k) for v, k in ((dt_cfl, "CFL target"),
+                                  (None if tau is None else TAU_FRACTION * tau,
+                                   f"{TAU_FRACTION} relaxation time"),
+                                  (dt_viscous, "viscous limit")) if v is not None]
     if numerics["dt"] is not None:
         dt, why = numerics["dt"], "numerics.dt"
         if not numerics["force_dt"]:
@@ -129,7 +153,8 @@ def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
                          "numerics.velocity_scale")
     steps = math.ceil(t_end / dt - 1e-9)  # the last step may end up to dt after t_end
     substeps = max(1, math.ceil(dt / dt_dem - 1e-9)) if dt_dem else 1
-    return TimeSteps(dt, dt_cfl, speed, what, h_min, tau, dt_dem, rayleigh, substeps, steps, why)
+    return TimeSteps(dt, dt_cfl, speed, what, h_min, tau, dt_viscous, dt_dem, rayleigh, substeps,
+                     steps, why)
 
 
 def relaxation_time(radius: np.ndarray, density: np.ndarray, mu: float) -> float:

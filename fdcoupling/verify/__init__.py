@@ -43,6 +43,15 @@ CASES: dict[str, Entry] = {
                             "resolved sphere in a box carrying the exact Stokes flow: drag"),
     "ten-cate": Entry("fdcoupling.verify.ten_cate:ten_cate",
                       "sphere settling in a box, case E1 (ten Cate et al. 2002): u_max"),
+    "settling-disk-2d": Entry("fdcoupling.verify.settling_disk:settling_disk_2d",
+                              "disk settling in a W = 4 d channel, density ratio 1.5 (Wachs "
+                              "2009): terminal Re, migration to the centre line"),
+    "density-ratio": Entry("fdcoupling.verify.settling_disk:density_ratio",
+                           "disk in a channel at Ga = 1, density ratio 0.5 ... 1000: terminal "
+                           "velocity against Faxén's confined Stokes drag; neutral at rest"),
+    "dkt-2d": Entry("fdcoupling.verify.dkt:dkt_2d",
+                    "two disks drafting, kissing and tumbling (Glowinski et al. 2001): "
+                    "kiss and tumble times, trajectories"),
 }
 
 BENCHES: dict[str, Entry] = {

@@ -73,3 +73,26 @@ def test_ten_cate(capsys, shared_tmp):
     assert code == 0
     _check(record, "ten-cate", ["u_max"])
     assert (shared_tmp / "ten_cate_E1_velocity.png").is_file()
+
+
+def test_settling_disk_2d(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "settling-disk-2d", "--json", "--out",
+                               str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "settling-disk-2d", ["Re_terminal", "x_final_over_d"])
+    assert MPI.COMM_WORLD.rank != 0 or (shared_tmp / "settling_disk_2d_trajectory.png").is_file()
+
+
+@pytest.mark.slow
+def test_density_ratio(capsys):
+    code, record, _ = run_cli(["verify", "density-ratio", "--json"], capsys)
+    assert code == 0
+    _check(record, "density-ratio", ["speed_r1", "u_r2", "u_r10"])
+
+
+@pytest.mark.slow
+def test_dkt_2d(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "dkt-2d", "--json", "--out", str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "dkt-2d", ["dkt_in_order"])
+    assert MPI.COMM_WORLD.rank != 0 or (shared_tmp / "dkt_2d_trajectories.png").is_file()
