@@ -47,7 +47,61 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("scene", type=Path)
     check.add_argument("--out", type=Path, default=None)
     check.add_argument("--json", action="store_true", help="the plan as JSON on the last line")
+    check.add_argument("--target-error", default=None, metavar="E",
+                       help="propose the cheapest resolution for this drag error (5%%)")
+    study = sub.add_parser("study", help="measure the speed-accuracy trade or the stability map")
+    study.add_argument("kind", choices=("tradeoff", "stability"))
+    study.add_argument("--quick", action="store_true", help="tiny sizes (what CI runs)")
+    study.add_argument("--json", action="store_true", help="the rows as JSON on the last line")
+    study.add_argument("--out", type=Path, default=None, help="default results/study-KIND")
     return p
+
+
+def _study(args, comm) -> int:
+    import csv
+
+    out = args.out if args.out is not None else Path("results") / f"study-{args.kind}"
+
+    def show(i, row):
+        keys = ("case", "d_over_h", "elements", "indicator", "forcing", "penalty", "dt",
+                "error", "wall_s") if args.kind == "tradeoff" else (
+                "sweep", "ratio", "galileo", "dt_over_tau", "cfl", "d_over_h", "young",
+                "verdict", "error")
+        _say(comm, f"{i + 1:3d}: " + ", ".join(
+            f"{k} {row[k]:.3g}" if isinstance(row[k], float) else f"{k} {row[k]}"
+            for k in keys if row.get(k) is not None))
+
+    if args.kind == "tradeoff":
+        from fdcoupling.study import tradeoff
+
+        rows = tradeoff.run_matrix(comm, args.quick, out, progress=show)
+        fits = tradeoff.plot(rows, out) if comm.rank == 0 else None
+        fits = comm.bcast(fits, root=0)
+        if comm.rank == 0:
+            tradeoff.write_fit(out / "tradeoff_fit.toml", fits, quick=args.quick)
+        for case, f in fits.items():
+            _say(comm, f"{case}: error {f['error_C']:.3g} (d/h)^-{f['error_order']:.2f}, "
+                       f"cost (d/h)^{f['cost_exponent']:.2f}")
+        _say(comm, f"output: {out}/ (tradeoff.csv, tradeoff_error_vs_wall.png, "
+                   "tradeoff_resolution.png, tradeoff_fit.toml: copy it to fdcoupling/data/ to "
+                   "update what check --target-error uses)")
+        record = {"rows": rows, "fits": fits}
+    else:
+        from fdcoupling.study import stability
+
+        rows = stability.run_map(comm, args.quick, progress=show)
+        if comm.rank == 0:
+            out.mkdir(parents=True, exist_ok=True)
+            with (out / "stability.csv").open("w", newline="") as handle:
+                writer = csv.DictWriter(handle, fieldnames=stability.COLUMNS,
+                                        extrasaction="ignore")
+                writer.writeheader()
+                writer.writerows(rows)
+        _say(comm, f"output: {out}/stability.csv")
+        record = {"rows": rows}
+    if args.json:
+        _say(comm, json.dumps(record, default=float))
+    return 0
 
 
 def _scene(args, comm) -> int:
@@ -59,6 +113,11 @@ def _scene(args, comm) -> int:
         plan = sim.plan()
         for line in plan.lines():
             _say(comm, line)
+        if args.target_error is not None:
+            from fdcoupling.study.advice import advise, parse_target
+
+            for line in advise(sim, parse_target(args.target_error)):
+                _say(comm, line)
         if args.json:
             _say(comm, json.dumps({"models": dict(plan.models), "dim": plan.dim,
                                    "dofs": plan.dofs, "cells": plan.cells,
@@ -151,6 +210,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command in ("run", "check"):
             return _scene(args, comm)
+        if args.command == "study":
+            return _study(args, comm)
         return _cases(args, comm)
     except FdcError as exc:
         if comm.rank == 0:

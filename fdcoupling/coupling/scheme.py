@@ -70,6 +70,22 @@ class CoupledSimulation:
         self._momentum, self._angular = self._rigid_momentum()
         self._a_prev = self._alpha_prev = None  # accelerations of the last step
 
+    def grow(self, n_old: int) -> None:
+        """Particles were added to the DEM after the first ``n_old``: extend the coupling's
+        per-particle state (no hydrodynamic force yet; rigid inner momentum)."""
+        grow = len(self.dem.particles) - n_old
+        pad = np.zeros((grow, 3))
+        self.hydro_force = np.concatenate([self.hydro_force, pad])
+        self.hydro_torque = np.concatenate([self.hydro_torque, pad])
+        momentum, angular = self._rigid_momentum()
+        self._momentum = np.concatenate([self._momentum, momentum[n_old:]])
+        self._angular = np.concatenate([self._angular, angular[n_old:]])
+        if self._a_prev is not None:
+            gravity = np.tile(self.dem.gravity, (grow, 1))
+            self._a_prev = np.concatenate([self._a_prev, gravity * 0.0])
+            self._alpha_prev = np.concatenate([self._alpha_prev, pad])
+        self.forcing.check_resolution(self.dem.particles.radius)
+
     def _stabilised(self):
         """External force and torque for the DEM that realise the virtual-mass scheme.
 

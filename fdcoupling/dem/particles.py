@@ -86,6 +86,21 @@ class Particles:
     def __len__(self) -> int:
         return len(self.x)
 
+    def append(self, other: Particles) -> None:
+        """Add ``other``'s particles in place (new ids after the largest; every holder of
+        this object sees them)."""
+        if other.dim != self.dim:
+            raise InputError(f"particles: cannot add {other.dim}D particles to {self.dim}D ones")
+        start = int(self.ids.max()) + 1 if len(self) else 0
+        for name in ("x", "v", "omega", "radius", "density", "material"):
+            setattr(self, name, np.concatenate([getattr(self, name), getattr(other, name)]))
+        self.ids = np.concatenate([self.ids, start + np.arange(len(other), dtype=np.int64)])
+        if self.charge is not None or other.charge is not None:
+            mine = self.charge if self.charge is not None else np.zeros(len(self) - len(other))
+            theirs = other.charge if other.charge is not None else np.zeros(len(other))
+            self.charge = np.concatenate([mine, theirs])
+        self.__post_init__()
+
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy."""
         return float(0.5 * np.sum(self.mass * np.sum(self.v**2, axis=1))

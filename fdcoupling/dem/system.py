@@ -138,6 +138,7 @@ class DEM:
         if p.dim == 2 and g[2] != 0:
             raise InputError("dem: 2D disks need gravity in the x-y plane")
         volume = p.mass / p.density
+        self.fluid_density = fluid_density
         self.m_eff = p.mass - (fluid_density * volume if fluid_density else 0.0)
 
         shear = np.array([m.shear_modulus for m in self.materials])[p.material]
@@ -153,6 +154,8 @@ class DEM:
                 f"the smallest particle; use dt <= {0.2 * self.rayleigh_time:.3g} s "
                 "(0.2 T_R) or set allow_large_dt")
         self.dt = float(dt)
+        self.allow_large_dt = allow_large_dt
+        self.overlap_tolerance = overlap_tolerance
         self.skin = float(skin if skin is not None else 0.1 * p.radius.min())
         self.reach = self.skin + self.interactions.reach(models)
 
@@ -195,11 +198,46 @@ class DEM:
         self._rebuild()
         self._compute_forces()
 
+    def add(self, new: Particles) -> None:
+        """Insert particles (pouring): they join with no contacts and no history.
+
+        Raises:
+            InputError: a new particle overlaps a wall or another particle, or is smaller
+                than the DEM time step allows.
+        """
+        p = self.particles
+        n_old = len(p)
+        p.append(new)
+        n = len(p)
+        shear = np.array([m.shear_modulus for m in self.materials])[p.material]
+        nu = np.array([m.poisson for m in self.materials])[p.material]
+        t_r = rayleigh_time(p.radius, p.density, shear, nu)
+        if self.dt > t_r and not self.allow_large_dt:
+            raise InputError(f"dem: the inserted particles' Rayleigh time {t_r:.3g} s is below "
+                             f"the DEM step {self.dt:.3g} s")
+        volume = p.mass / p.density
+        self.m_eff = p.mass - (self.fluid_density * volume if self.fluid_density else 0.0)
+        grow = n - n_old
+        for name in ("force", "torque", "external_force", "external_torque"):
+            setattr(self, name, np.concatenate([getattr(self, name), np.zeros((grow, 3))]))
+        self.wall_history = np.concatenate(
+            [self.wall_history, np.zeros((grow,) + self.wall_history.shape[1:])])
+        self.charge = p.charge if p.charge is not None else np.zeros(n)
+        self._check_initial(self.overlap_tolerance, first=n_old)
+        self._rebuild()
+        # gravity (and buoyancy) act on the new particles from their first step
+        self.force[n_old:] = self.m_eff[n_old:, None] * self.gravity[None, :]
+        if p.dim == 2:
+            self.force[:, 2] = 0.0
+
     # -- set-up checks --------------------------------------------------------------------
-    def _check_initial(self, tolerance: float) -> None:
+    def _check_initial(self, tolerance: float, first: int = 0) -> None:
+        """Refuse particles (from index ``first`` on) outside or in a wall, or overlapping
+        another particle by more than ``tolerance`` of the smaller radius."""
         p = self.particles
         if len(self.walls):
             dist = self.walls.distances(p.x)
+            dist[:first] = np.inf
             outside = dist < 0
             if outside.any():
                 i, k = np.argwhere(outside)[0]
@@ -212,7 +250,7 @@ class DEM:
                                  f"{p.radius[i] - dist[i, k]:.3g} m (> {tolerance:g} r)")
         if len(self.walls.triangles):
             ip, it, dist = self.walls.mesh_distances(p.x, p.radius, 0.0)
-            over = p.radius[ip] - dist > tolerance * p.radius[ip]
+            over = (p.radius[ip] - dist > tolerance * p.radius[ip]) & (ip >= first)
             if over.any():
                 k = int(np.argmax(over))
                 name = self.walls.names[self.walls.num_primitives
@@ -224,7 +262,7 @@ class DEM:
             d = np.linalg.norm(p.x[pi] - p.x[pj], axis=1)
             overlap = p.radius[pi] + p.radius[pj] - d
             limit = tolerance * np.minimum(p.radius[pi], p.radius[pj])
-            bad = overlap > limit
+            bad = (overlap > limit) & (np.maximum(pi, pj) >= first)
             if bad.any():
                 k = int(np.argmax(bad))
                 raise InputError(f"dem: particles {pi[k]} and {pj[k]} overlap by "

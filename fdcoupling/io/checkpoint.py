@@ -28,13 +28,15 @@ _DEM_ARRAYS = ("force", "torque", "external_force", "external_torque", "wall_for
                "_x_build")
 _DEM_SCALARS = ("time", "_time_build", "step_count", "contacts", "free_flight_steps")
 _PARTICLE_ARRAYS = ("x", "v", "omega", "ids")
+_PARTICLE_PROPERTIES = ("radius", "density", "material")
 _FLUID = ("u", "u_n", "u_nm1", "p")
 _COUPLING = ("hydro_force", "hydro_torque", "_momentum", "_angular", "_a_prev", "_alpha_prev")
 
 
 def _dem_state(dem) -> dict:
     state = {f"dem.{k}": np.asarray(getattr(dem, k)) for k in _DEM_ARRAYS + _DEM_SCALARS}
-    state.update({f"particles.{k}": getattr(dem.particles, k) for k in _PARTICLE_ARRAYS})
+    state.update({f"particles.{k}": getattr(dem.particles, k)
+                  for k in _PARTICLE_ARRAYS + _PARTICLE_PROPERTIES})
     state["dem.pairs_i"], state["dem.pairs_j"] = dem.pairs
     state["dem.mesh_pairs_p"], state["dem.mesh_pairs_t"] = dem.mesh_pairs
     state["walls.plane_array"] = dem.walls.plane_array
@@ -44,6 +46,16 @@ def _dem_state(dem) -> dict:
 
 def _set_dem_state(dem, state: dict) -> None:
     p = dem.particles
+    n = len(p)
+    if len(state["particles.x"]) > n and "particles.radius" in state:  # poured since
+        from fdcoupling.dem import Particles
+
+        for k in ("x", "v", "omega"):  # the first ones where they were, then the others
+            getattr(p, k)[...] = state[f"particles.{k}"][:n]
+        extra = slice(n, None)
+        dem.add(Particles.create(state["particles.x"][extra], state["particles.radius"][extra],
+                                 state["particles.density"][extra],
+                                 material=state["particles.material"][extra], dim=p.dim))
     if len(state["particles.x"]) != len(p) or np.any(state["particles.ids"] != p.ids):
         raise InputError("restart: the checkpoint holds other particles than the scene")
     for k in _PARTICLE_ARRAYS:

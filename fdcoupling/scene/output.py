@@ -184,7 +184,8 @@ class RunOutput:
             "t": sim.time, "t_end": scene.data["numerics"]["t_end"], "steps": sim.steps_done,
             "dt": plan.steps.dt, "wall_s": wall, "core_s": wall * comm_size(sim),
             "peak_memory_mb": peak, "dofs": plan.dofs, "cells": plan.cells,
-            "particles": plan.particles, "models": dict(plan.models),
+            "particles": 0 if sim.particles is None else len(sim.particles),
+            "models": dict(plan.models),
             "time_steps": plan.steps._asdict(),
         }
         if self.restart_time is not None:

@@ -19,7 +19,7 @@ import numpy as np
 from fdcoupling.errors import InputError
 from fdcoupling.scene.schema import validate
 
-__all__ = ["Scene"]
+__all__ = ["Scene", "pour_positions"]
 
 _DIM = {"disk": 2, "dfg_channel_2d": 2, "tube": 3, "dfg_channel_3d": 3}
 _BUILDER_KEYS = {
@@ -32,6 +32,33 @@ _BUILDER_KEYS = {
 }
 DEFAULT_MATERIAL = {"young": 1e7, "poisson": 0.3, "restitution": 0.9, "friction": 0.3,
                     "rolling_friction": 0.0}
+
+
+def pour_positions(group: dict, batch: int, k: int, x: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Up to ``k`` centres in the group's region that overlap neither each other nor the
+    particles at ``x`` (radii ``r``); random with the seed (group seed, batch)."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng([group["seed"], batch])
+    radius, gap = group["radius"], group["gap"]
+    lo = np.asarray(group["lower"], float) + radius
+    hi = np.asarray(group["upper"], float) - radius
+    if np.any(hi < lo):
+        return np.zeros((0, len(lo)))
+    tree = cKDTree(x[:, : len(lo)]) if len(x) else None
+    reach = radius + (float(r.max()) if len(r) else radius) + gap
+    chosen: list[np.ndarray] = []
+    for c in rng.uniform(lo, hi, size=(20 * k, len(lo))):
+        if tree is not None:
+            near = tree.query_ball_point(c, reach)
+            if any(np.linalg.norm(x[j, : len(lo)] - c) < radius + r[j] + gap for j in near):
+                continue
+        if any(np.linalg.norm(q - c) < 2 * radius + gap for q in chosen):
+            continue
+        chosen.append(c)
+        if len(chosen) == k:
+            break
+    return np.array(chosen).reshape(-1, len(lo))
 
 
 class Scene:
@@ -190,8 +217,9 @@ class Scene:
             if (group["positions"] is None) == (group["generate"] is None):
                 self._fail(f"{key}.positions", "give exactly one of positions or generate")
             if group["generate"] is not None:
-                for k in ("lower", "upper") + (("spacing",) if group["generate"] == "lattice"
-                                                else ("count",)):
+                needs = {"lattice": ("spacing",), "random": ("count",),
+                         "poured": ("count", "rate")}[group["generate"]]
+                for k in ("lower", "upper") + needs:
                     if group[k] is None:
                         self._fail(f"{key}.{k}", f"required by generate = {group['generate']!r}")
             if group["material"] is not None and group["material"] not in names:
@@ -207,6 +235,8 @@ class Scene:
                     self._vector(f"{key}.positions", p, dim)
             if group["omega"] is not None and len(group["omega"]) != 3:
                 self._fail(f"{key}.omega", f"needs 3 components, got {group['omega']}")
+            if group["generate"] == "poured" and group["motion"] == "fixed":
+                self._fail(f"{key}.motion", "poured particles are free")
         motions = {g["motion"] for g in self.data["particles"]}
         if motions == {"free", "fixed"}:
             self._fail("particles.motion", "mixing fixed and free particles in one scene is "
@@ -252,6 +282,10 @@ class Scene:
             key = f"particles[{i}]"
             if g["positions"] is not None:
                 pos = np.asarray(g["positions"], float)
+            elif g["generate"] == "poured":  # the first one now, the others while running
+                pos = pour_positions(g, 0, 1, np.zeros((0, dim)), np.zeros(0))
+                if len(pos) == 0:
+                    self._fail(f"{key}.lower", "the pouring region cannot take one particle")
             elif g["generate"] == "lattice":
                 pos = lattice(g["lower"], g["upper"], g["spacing"])
                 if len(pos) == 0:

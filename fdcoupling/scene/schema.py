@@ -123,14 +123,18 @@ SCHEMA = Section({
                       doc="free (DEM, coupled) or fixed (held in place, moving at `velocity` "
                           "and `omega`: a drag measurement)"),
         "positions": Key("vectors", None, "m", "explicit centres (list of points)"),
-        "generate": Key("str", None, choices=("lattice", "random"),
-                        doc="or generated centres: a lattice or a random non-overlapping packing"),
+        "generate": Key("str", None, choices=("lattice", "random", "poured"),
+                        doc="or generated centres: a lattice, a random non-overlapping packing, "
+                            "or poured (inserted over time at random in the region)"),
         "lower": Key("vector", None, "m", "generate: lower corner of the region"),
         "upper": Key("vector", None, "m", "generate: upper corner of the region"),
         "spacing": Key("float", None, "m", "lattice: centre spacing", positive=True),
-        "count": Key("int", None, doc="random: number of particles", low=1),
-        "seed": Key("int", 0, doc="random: seed of the generator", low=0),
-        "gap": Key("float", 0.0, "m", "random: smallest surface gap", low=0.0),
+        "count": Key("int", None, doc="random, poured: number of particles", low=1),
+        "rate": Key("float", None, "1/s", "poured: particles inserted per second (the first "
+                    "at t = 0; a particle that does not fit is tried again later)",
+                    positive=True),
+        "seed": Key("int", 0, doc="random, poured: seed of the generator", low=0),
+        "gap": Key("float", 0.0, "m", "random, poured: smallest surface gap", low=0.0),
         "velocity": Key("vector", None, "m/s", "initial (or, fixed: imposed) velocity"),
         "omega": Key("vector", None, "rad/s", "initial (or imposed) angular velocity "
                                               "(3 components; 2D: only z)"),

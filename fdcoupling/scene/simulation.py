@@ -99,6 +99,7 @@ class Simulation:
         self.quiet = quiet
         self.solver = self.dem = self.forcing = self.coupled = None
         self.particles = self.fixed = None
+        self.pours: list[list[int]] = []
         self.domain = None
         self._plan: Plan | None = None
         self._built = False
@@ -171,7 +172,7 @@ class Simulation:
         x = np.ascontiguousarray(self.particles.x)
         cand = geometry.compute_collisions_points(tree, x)
         cells = geometry.compute_colliding_cells(mesh, cand, x)
-        found = np.array([len(cells.links(i)) > 0 for i in range(len(x))])
+        found = np.diff(cells.offsets) > 0
         found = self.comm.allreduce(found.astype(int), op=_sum_op()) > 0
         if not found.all():
             i = int(np.argmin(found))
@@ -276,6 +277,8 @@ class Simulation:
         n_particles = 0
         if scene.has_particles:
             self.particles, self.fixed = scene.particles(dim)
+            self.pours = [[i, 1] for i, g in enumerate(data["particles"])
+                          if g["generate"] == "poured"]  # [group, inserted so far]
             n_particles = len(self.particles)
             p = self.particles
             if scene.has_fluid:
@@ -526,8 +529,38 @@ class Simulation:
     def steps_done(self) -> int:
         return self.solver.step_count if self.solver is not None else self.dem.step_count
 
+    def _pour(self) -> None:
+        """Insert the poured particles that are due (rate x t, the first at t = 0)."""
+        from fdcoupling.dem import Particles
+        from fdcoupling.scene.scene import pour_positions
+
+        for pour in self.pours:
+            group = self.scene.data["particles"][pour[0]]
+            due = min(group["count"], int(np.floor(group["rate"] * self.time + 1e-9)) + 1)
+            if due <= pour[1]:
+                continue
+            p = self.particles
+            pos = pour_positions(group, pour[1], due - pour[1], p.x, p.radius)
+            if not len(pos):
+                continue
+            names = self.scene.material_names()
+            mat = names.index(group["material"]) if group["material"] is not None else 0
+            velocity = np.zeros((len(pos), 3))
+            if group["velocity"] is not None:
+                velocity[:, : self.dim] = group["velocity"]
+            new = Particles.create(pos, group["radius"], group["density"], velocities=velocity,
+                                   material=mat, dim=self.dim)
+            n_old = len(p)
+            self.dem.add(new)
+            self.fixed = np.concatenate([self.fixed, np.zeros(len(pos), bool)])
+            if self.coupled is not None:
+                self.coupled.grow(n_old)
+            pour[1] += len(pos)
+
     def _advance(self, dt: float, t_end: float) -> None:
         """One fluid step, or (DEM only) the DEM steps to the next output time."""
+        if self.pours:
+            self._pour()
         if self.coupled is not None:
             self.coupled.step()
         elif self.solver is not None:
@@ -556,6 +589,7 @@ class Simulation:
         from fdcoupling.io.checkpoint import write_checkpoint
 
         meta = {"t": t, "step": self.steps_done, "dt": self.plan().steps.dt,
+                "poured": [list(p) for p in self.pours],
                 "scene": str(self.scene.source),
                 "physics_hash": self.scene.physics_hash, "fdcoupling": __version__}
         write_checkpoint(self.comm, folder, meta, solver=self.solver, dem=self.dem,
@@ -579,8 +613,13 @@ class Simulation:
     def _restore(self, meta: dict) -> None:
         from fdcoupling.io.checkpoint import restore
 
+        if self.pours:
+            self.pours = [list(p) for p in meta["poured"]]
         restore(self.comm, meta["folder"], solver=self.solver, dem=self.dem,
                 coupling=self.coupled, particles=self.particles)
+        if self.fixed is not None and len(self.fixed) < len(self.particles):
+            self.fixed = np.concatenate([self.fixed, np.zeros(len(self.particles)
+                                                              - len(self.fixed), bool)])
         if self.dem is not None and self.solver is None:
             self.dem.time = meta["t"]
         self.log(f"restarted from {meta['folder']} at t = {meta['t']:.6g} s (step {meta['step']})")

@@ -44,7 +44,8 @@ def faxen_velocity(ratio: float, nu: float, width: float = WIDTH, d: float = D,
 def settling_disk_run(comm: MPI.Comm, *, ratio: float, nu: float, height: float,
                       d_over_h: float, t_end: float, x0: float, y0: float,
                       dt: float | None = None, far_h: float | None = None,
-                      numerics: dict | None = None, out: Path | None = None):
+                      numerics: dict | None = None, young: float = 1e5,
+                      out: Path | None = None):
     """Run one disk as a scene; returns the track (t, x, y, vx, vy) and the summary."""
     from fdcoupling.scene import Scene, Simulation
 
@@ -56,6 +57,8 @@ def settling_disk_run(comm: MPI.Comm, *, ratio: float, nu: float, height: float,
     doc = {
         "gravity": [0.0, -G], "domain": domain,
         "fluid": {"density": 1.0, "viscosity": nu},
+        "materials": {"disk": {"young": young, "poisson": 0.3, "restitution": 0.5,
+                               "friction": 0.3}},
         "particles": [{"radius": D / 2, "density": ratio, "positions": [[x0, y0]]}],
         "numerics": {"t_end": t_end, **({"dt": dt} if dt else {}), **(numerics or {})},
         "output": {"fields_every": 0.0, "particles_every": 0.0, "checkpoint_every": 0.0,
@@ -123,7 +126,9 @@ def plot_trajectory(out: Path, x, y) -> None:
     fig, ax = plt.subplots(figsize=(4, 6))
     ax.plot(xr, yr[0] - yr, "o", mfc="none", ms=3, label="Wachs 2009 (digitised)")
     ax.plot(x, y[0] - y, label="fdcoupling")
-    ax.set(xlabel="x / d (wall at 0)", ylabel="distance fallen / d", xlim=(0, WIDTH))
+    fallen = float(y[0] - np.min(y))
+    ax.set(xlabel="x / d (wall at 0)", ylabel="distance fallen / d", xlim=(0, WIDTH),
+           ylim=(0, 1.5 * fallen))
     ax.invert_yaxis()
     ax.legend(fontsize=8)
     fig.tight_layout()

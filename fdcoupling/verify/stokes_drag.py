@@ -15,7 +15,7 @@ import numpy as np
 
 from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
-from fdcoupling.coupling import PenaltyForcing, RigidBodies
+from fdcoupling.coupling import DirectForcing, PenaltyForcing, RigidBodies
 from fdcoupling.fluid import NoSlip, ProjectionSolver
 from fdcoupling.verify.report import CaseResult, Metric
 
@@ -37,14 +37,21 @@ def stokes_drag_2d_run(comm: MPI.Comm, d_over_h: float, *, u: float = 0.0, omega
                        dt: float = 0.05, steady_tol: float = 1e-5, t_max: float = 10.0):
     """March to steady state with the particle's motion prescribed.
 
-    Returns (force_x, torque_z, dofs, steps).
+    ``forcing_options`` go to the forcing; ``kind = "direct"`` in them selects the direct
+    forcing instead of the penalty. Returns (force_x, torque_z, dofs, steps).
     """
     h = 2 * R1 / d_over_h
     domain = meshing.disk(comm, R2, max(h, 0.1), refinements=[
         meshing.Refinement((0.0, 0.0), 1.5 * R1, h, 0.25)])
-    forcing = PenaltyForcing(domain.mesh, **(forcing_options or {}))
-    solver = ProjectionSolver(domain, [NoSlip("wall")], density=RHO, viscosity=MU, dt=dt,
-                              elements=elements, extra_terms=forcing.terms)
+    options = dict(forcing_options or {})
+    if options.pop("kind", "penalty") == "direct":
+        solver = ProjectionSolver(domain, [NoSlip("wall")], density=RHO, viscosity=MU, dt=dt,
+                                  elements=elements)
+        forcing = DirectForcing(solver, **options)
+    else:
+        forcing = PenaltyForcing(domain.mesh, **options)
+        solver = ProjectionSolver(domain, [NoSlip("wall")], density=RHO, viscosity=MU, dt=dt,
+                                  elements=elements, extra_terms=forcing.terms)
     forcing.attach(solver)
     forcing.check_resolution(np.array([R1]))
     bodies = RigidBodies(np.zeros((1, 3)), np.array([[u, 0.0, 0.0]]),

@@ -34,6 +34,20 @@ PILE = {
     "output": {"particles_every": 0.01, "checkpoint_every": 0.03},
 }
 
+#: particles poured into a small box over time (DEM only)
+POUR = {
+    "gravity": [0.0, 0.0, -9.81],
+    "domain": {"builder": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.02, 0.02, 0.06],
+               "h": 0.01},
+    "materials": {"glass": {"young": 5e6, "poisson": 0.45, "restitution": 0.5,
+                            "friction": 0.5}},
+    "particles": [{"radius": 1.5e-3, "density": 2500.0, "generate": "poured", "count": 30,
+                   "rate": 400.0, "lower": [0.0, 0.0, 0.045], "upper": [0.02, 0.02, 0.06],
+                   "seed": 1, "velocity": [0.0, 0.0, -0.2]}],
+    "numerics": {"t_end": 0.12},
+    "output": {"particles_every": 0.01, "checkpoint_every": 0.06},
+}
+
 
 def tracks(folder) -> np.ndarray:
     return np.loadtxt(Path(folder) / "tracks.csv", delimiter=",", skiprows=1, ndmin=2)
@@ -78,8 +92,10 @@ def test_fixed_particle_feels_the_exact_stokes_drag(shared_tmp):
         assert fx == pytest.approx(exact_2d(0.01, 0.0)[0], rel=0.03)
 
 
-@pytest.mark.parametrize("doc", [BOUNCING_DISK, PILE], ids=["coupled", "dem"])
+@pytest.mark.mpi
+@pytest.mark.parametrize("doc", [BOUNCING_DISK, PILE, POUR], ids=["coupled", "dem", "poured"])
 def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
+    """Interrupted at t_end / 2 and restarted = uninterrupted, to 1e-12 (also on 2 ranks)."""
     t_end = doc["numerics"]["t_end"]
     whole, first = shared_tmp / "whole", shared_tmp / "part"
     Simulation(Scene.from_dict(doc), out=whole, quiet=True).run()
@@ -213,3 +229,18 @@ def test_every_demo_scene_runs_a_few_steps(path, shared_tmp):
                          quiet=True).run()
     assert summary["status"] == "completed" and summary["ranks"] == MPI.COMM_WORLD.size
     assert (shared_tmp / "y" / "summary.json").is_file()
+
+
+def test_pouring_inserts_particles_at_the_rate_without_overlap(shared_tmp):
+    summary = Simulation(Scene.from_dict(POUR), out=shared_tmp / "pour", quiet=True).run()
+    rate, count = POUR["particles"][0]["rate"], POUR["particles"][0]["count"]
+    expected = min(count, int(rate * summary["t"]) + 1)
+    assert expected - 3 <= summary["particles"] <= expected  # a particle that does not fit waits
+    if MPI.COMM_WORLD.rank == 0:
+        rows = tracks(shared_tmp / "pour")
+        last = rows[rows[:, 0] == rows[-1, 0]]
+        x = last[:, 2:5]
+        dist = np.linalg.norm(x[:, None] - x[None, :], axis=2) + np.eye(len(x))
+        # contacts, no interpenetration (impacts of this soft material overlap by ~5 %)
+        assert dist.min() > 2 * 1.5e-3 * 0.9
+        assert x[:, 2].min() > 1.5e-3 * 0.9  # nothing through the floor

@@ -1,0 +1,40 @@
+"""Markdown tables for docs/accuracy.md from a study's CSV files.
+
+    python docs/benchmarks/accuracy_tables.py results/study-tradeoff/tradeoff.csv \
+        [results/study-stability/stability.csv]
+"""
+
+import csv
+import sys
+
+
+def tradeoff(path):
+    rows = list(csv.DictReader(open(path)))
+    print("| case | d/h | elements | indicator (width) | forcing | penalty | dt | dofs | steps "
+          "| wall (s) | error |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        ind = r["indicator"] + (f" ({float(r['width']):g})" if r["indicator"] == "smoothed" else "")
+        pen = f"{float(r['penalty']):g}" if r["forcing"] == "penalty" else "—"
+        print(f"| {r['case']} | {float(r['d_over_h']):g} | {r['elements']} | {ind} | "
+              f"{r['forcing']} | {pen} | {float(r['dt']):.3g} | {r['dofs']} | {r['steps']} | "
+              f"{float(r['wall_s']):.1f} | {100 * float(r['error']):.2f} % |")
+
+
+def stability(path):
+    rows = list(csv.DictReader(open(path)))
+    print("| sweep | r | Ga | Re | dt/tau | CFL | d/h | gap/d | Y (Pa) | verdict | error | detail |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        def g(k):
+            return "" if r[k] in ("", "None", "nan") else f"{float(r[k]):.3g}"
+        err = "" if r["error"] in ("", "nan") else f"{100 * float(r['error']):.2f} %"
+        print(f"| {r['sweep']} | {g('ratio')} | {g('galileo')} | {g('reynolds')} | "
+              f"{g('dt_over_tau')} | {g('cfl')} | {g('d_over_h')} | {g('gap_over_d')} | "
+              f"{g('young')} | {r['verdict']} | {err} | {r['detail'][:80]} |")
+
+
+tradeoff(sys.argv[1])
+if len(sys.argv) > 2:
+    print()
+    stability(sys.argv[2])

@@ -1,0 +1,102 @@
+# SPDX-License-Identifier: MIT
+"""What the measured trade says about a scene: ``fdcoupling check --target-error``.
+
+The model: the drag error of a resolved particle falls as C (d/h)^-p with the cells per
+diameter d/h, and the cost of a run grows as (d/h)^q; C, p and q are fitted to the
+baseline runs of ``fdcoupling study tradeoff`` (stokes-drag-2d for 2D scenes,
+stokes-drag-3d for 3D) and shipped in ``data/tradeoff_fit.toml`` with the date of the
+study. The stability warnings are the measured limits of ``fdcoupling study stability``
+and of the verification cases (docs: Accuracy and cost).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib.resources import files
+
+__all__ = ["advise", "load_fit", "parse_target"]
+
+
+def load_fit() -> dict:
+    """The fitted model (``data/tradeoff_fit.toml``)."""
+    return tomllib.loads(files("fdcoupling.data").joinpath("tradeoff_fit.toml").read_text())
+
+
+def parse_target(text: str) -> float:
+    """``"5%"`` or ``"0.05"`` -> 0.05."""
+    from fdcoupling.errors import InputError
+
+    try:
+        value = float(text[:-1]) / 100 if text.endswith("%") else float(text)
+    except ValueError:
+        raise InputError(f"--target-error: expected a number or a percentage (5%), got "
+                         f"{text!r}") from None
+    if not 0 < value < 1:
+        raise InputError(f"--target-error: must lie between 0 and 100 %, got {text!r}")
+    return value
+
+
+def advise(sim, target: float) -> list[str]:
+    """Lines of advice for the planned simulation ``sim`` and a target drag error."""
+    plan = sim.plan()
+    scene = sim.scene
+    lines = []
+    if sim.particles is None or not scene.has_fluid:
+        return ["no resolved particles in a fluid: the target error applies to nothing here"]
+    fit = load_fit()
+    case = "stokes-drag-2d" if plan.dim == 2 else "stokes-drag-3d"
+    model = fit[case]
+    c, p, q = model["error_C"], model["error_order"], model["cost_exponent"]
+    d = 2 * float(sim.particles.radius.min())
+    h_min = plan.steps.h_min
+    now = d / h_min
+    needed = (c / target) ** (1.0 / p)
+    lines.append(f"model ({case}, fitted {model['date']} on d/h = {model['d_over_h']}): drag "
+                 f"error = {c:.3g} (d/h)^-{p:.2f}, cost ~ (d/h)^{q:.2f}")
+    lines.append(f"this scene: d/h = {now:.3g} on the finest cells -> predicted drag error "
+                 f"{c * now**-p:.2%}")
+    lo, hi = min(model["d_over_h"]), max(model["d_over_h"])
+    beyond = "" if lo <= needed <= hi else (f" (outside the measured range {lo}-{hi}: an "
+                                            "extrapolation)")
+    if needed <= now:
+        lines.append(f"target {target:.1%}: met; the cheapest resolution for it is d/h = "
+                     f"{needed:.3g} (h = {d / needed:.3g} m near the particles), about "
+                     f"{(needed / now) ** q:.2g} x this scene's cost{beyond}")
+    else:
+        lines.append(f"target {target:.1%}: needs d/h = {needed:.3g}: set the refined h to "
+                     f"{d / needed:.3g} m (domain.refine_path.h or domain.refine[].h), about "
+                     f"{(needed / now) ** q:.2g} x this scene's cost{beyond}")
+    lines += warnings(sim)
+    return lines
+
+
+def warnings(sim) -> list[str]:
+    """The scene's settings that lie where the measured map says unstable or inaccurate."""
+    plan, numerics = sim.plan(), sim.scene.data["numerics"]
+    out = []
+    steps = plan.steps
+    if sim.particles is None or sim.fixed is None or sim.fixed.all() or not sim.scene.has_fluid:
+        return out
+    ratio = float(sim.particles.density.min()) / sim.scene.data["fluid"]["density"]
+    vm = getattr(sim, "virtual_mass", None)
+    if vm is not None and ratio < 1.0 and vm < 1.0 / ratio**2:
+        out.append(f"warning: density ratio {ratio:.3g} with virtual mass {vm:.3g} < 1/r^2 = "
+                   f"{1 / ratio**2:.3g}: unstable in the map (r = 0.5 oscillated with 2 and 3)")
+    if steps.tau is not None and steps.dt > 0.5 * steps.tau:
+        out.append(f"warning: dt = {steps.dt:.3g} s > tau / 2 = {0.5 * steps.tau:.3g} s: at "
+                   "dt = tau the map's disk (r = 2, Ga = 1) oscillated")
+    if steps.dt_viscous is not None and steps.dt > steps.dt_viscous:
+        out.append(f"warning: nu dt / h^2 > 10: inaccurate in the map (terminal velocity +42 % "
+                   "at 43)")
+    if steps.dt_cfl is not None and steps.velocity_scale:
+        cfl = steps.dt * steps.velocity_scale / steps.h_min
+        if cfl > 1.0:
+            out.append(f"warning: estimated CFL {cfl:.2g} > 1: the semi-implicit scheme is "
+                       "stable there but wrong for unsteady flow (DFG 2D-2: C_D,max 5 for 3.23)")
+    if len(sim.particles) > 1 and (numerics["virtual_mass"] or vm or 1.0) < 2.0 and ratio < 1.5:
+        out.append("warning: several particles near neutral buoyancy with virtual mass < 2: "
+                   "the dkt-2d pair oscillated before the kiss with 1 and was stable with 2")
+    if not out:
+        out.append("no setting of this scene lies in an unstable or inaccurate region of the "
+                   "measured map")
+    return out

@@ -1,0 +1,132 @@
+# SPDX-License-Identifier: MIT
+"""Where the coupled method stops being stable: a map over density ratio, Reynolds number,
+time step, resolution, contact with a wall, and DEM stiffness.
+
+Every cell is a disk settling (or rising) in the closed channel of ``density-ratio``
+(W = 4 d) run through the scene runner, and is classified:
+
+- ``refused``: the runner refused the scene up front (the reason is kept);
+- ``unstable``: the run stopped (NaN, blow-up) or the velocity oscillates step to step by
+  more than 20 % of its mean over the last half of the run;
+- ``inaccurate``: stable, but the terminal velocity is off Faxén's confined Stokes value
+  by more than 5 % (only where that reference holds, Re < 1);
+- ``accurate``: stable and within 5 %; ``stable`` where there is no reference (Re > 1,
+  contact cases).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fdcoupling._dolfinx import MPI
+from fdcoupling.errors import InputError, SimulationError
+
+__all__ = ["COLUMNS", "classify", "map_cells", "run_map"]
+
+COLUMNS = ("sweep", "ratio", "galileo", "reynolds", "dt_over_tau", "cfl", "d_over_h",
+           "gap_over_d", "young", "verdict", "error", "detail")
+
+
+def map_cells(quick: bool) -> list[dict]:
+    """The cells of the map (each a dict of its knobs)."""
+    base = {"ratio": 2.0, "galileo": 1.0, "dt_over_tau": None, "cfl": 0.5, "d_over_h": 6.0,
+            "gap_over_d": None, "young": 1e5}
+    cells = []
+
+    def add(sweep, **knobs):
+        cells.append({"sweep": sweep, **base, **knobs})
+
+    if quick:
+        add("density ratio", ratio=0.5)
+        add("time step", dt_over_tau=1.0)
+        add("resolution", d_over_h=2.0)
+        add("wall contact", gap_over_d=0.02, ratio=1.5)
+        return cells
+    for r in (0.1, 0.5, 1.0, 1.1, 1.5, 2.0, 10.0, 100.0, 1000.0):
+        add("density ratio", ratio=r)
+    for ga in (0.1, 10.0, 50.0, 150.0, 300.0):
+        add("Reynolds number", galileo=ga, ratio=1.5)
+    for f in (0.25, 1.0, 2.0):
+        add("time step", dt_over_tau=f)
+    for cfl in (0.1, 1.0, 2.0):
+        add("CFL", cfl=cfl, galileo=50.0, ratio=1.5)
+    for n in (1.0, 2.0, 4.0, 8.0, 16.0):
+        add("resolution", d_over_h=n)
+    add("wall contact", gap_over_d=0.02, ratio=1.5)
+    add("wall contact", gap_over_d=0.02, ratio=1.5, galileo=50.0)
+    for young in (1e3, 1e5, 1e7):
+        add("DEM stiffness", young=young, ratio=1.5, galileo=50.0, gap_over_d=0.5)
+    return cells
+
+
+def classify(track: np.ndarray, reference: float | None, reynolds: float) -> tuple[str, float]:
+    """Verdict and error of a finished run from its vertical velocity history."""
+    vy = track[:, 4]
+    half = vy[len(vy) // 2:]
+    mean = float(np.mean(half))
+    jumps = np.abs(np.diff(half))
+    if not np.all(np.isfinite(vy)) or (abs(mean) > 0 and np.max(jumps, initial=0.0)
+                                       > 0.2 * abs(mean)):
+        return "unstable", float("nan")
+    if reference is None or reynolds > 1.0:
+        return "stable", float("nan")
+    if reference == 0.0:
+        err = float(np.abs(vy).max())
+        return ("accurate" if err < 1e-8 else "inaccurate"), err
+    err = abs(float(vy[-1]) / reference - 1.0)
+    return ("accurate" if err <= 0.05 else "inaccurate"), err
+
+
+def _run(comm: MPI.Comm, cell: dict) -> dict:
+    from fdcoupling.verify.settling_disk import (D, G, WIDTH, faxen_velocity,
+                                                 settling_disk_run)
+
+    r, ga = cell["ratio"], cell["galileo"]
+    delta = abs(r - 1.0) if r != 1.0 else 1.0
+    nu = np.sqrt(delta * G * D**3) / ga
+    per_unit = abs(faxen_velocity(2.0, nu))
+    reference = faxen_velocity(r, nu) if r != 1.0 else 0.0
+    reynolds = abs(reference) * D / nu if r != 1.0 else 0.0
+    tau = r * D**2 / (18 * nu)
+    if ga <= 1.0:  # viscous: the relaxation of the disk and of the confined flow
+        t_end = max(6.0 * max(r, 1.0) * per_unit / G, WIDTH**2 / nu)
+    else:  # inertial: a fall of about 10 d at the speed sqrt(|r - 1| g d)
+        t_end = 10.0 * D / np.sqrt(delta * G * D)
+    numerics = {"cfl": cell["cfl"]}
+    dt = None
+    if cell["dt_over_tau"] is not None:
+        dt = cell["dt_over_tau"] * tau
+    height = 20.0
+    if cell["sweep"] == "wall contact":  # released next to the left wall
+        x0, y0 = D / 2 + cell["gap_over_d"] * D, 0.5 * height
+    elif cell["sweep"] == "DEM stiffness":  # released just above the floor: it bounces
+        x0, y0 = WIDTH / 2, D / 2 + cell["gap_over_d"] * D
+    else:
+        x0, y0 = WIDTH / 2, (0.8 if r >= 1.0 else 0.2) * height
+    result = {**cell, "reynolds": reynolds, "verdict": "", "error": float("nan"), "detail": ""}
+    try:
+        track, summary = settling_disk_run(
+            comm, ratio=r, nu=nu, height=height, d_over_h=cell["d_over_h"], t_end=t_end,
+            x0=x0, y0=y0, dt=dt, far_h=max(4.0 / cell["d_over_h"], 1.0 / cell["d_over_h"]),
+            numerics=numerics, young=cell["young"])
+    except InputError as err:
+        result.update(verdict="refused", detail=str(err).split(": ", 1)[-1][:200])
+        return result
+    except SimulationError as err:
+        result.update(verdict="unstable", detail=str(err)[:200])
+        return result
+    contact = cell["sweep"] in ("wall contact", "DEM stiffness")
+    verdict, error = classify(track, None if contact else reference, reynolds)
+    result.update(verdict=verdict, error=error,
+                  detail=f"{summary['steps']} steps, dt {summary['dt']:.3g} s")
+    return result
+
+
+def run_map(comm: MPI.Comm, quick: bool, progress=None) -> list[dict]:
+    """Every cell of the map, run one after the other."""
+    rows = []
+    for i, cell in enumerate(map_cells(quick)):
+        rows.append(_run(comm, cell))
+        if progress is not None:
+            progress(i, rows[-1])
+    return rows

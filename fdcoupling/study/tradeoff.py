@@ -1,0 +1,214 @@
+# SPDX-License-Identifier: MIT
+"""The speed–accuracy trade: one run per combination of the knobs that change the cost,
+on cases with an exact or measured answer.
+
+Cases: ``stokes-drag-2d`` (translating cylinder in a cylinder, exact drag),
+``stokes-drag-3d`` (sphere with the exact Stokes flow on the box, 6 pi mu R U) and
+``ten-cate`` E1 (u_max against the experiment). Knobs: cells per particle diameter on the
+refined region, element pair, indicator (sharp; smoothed with its width), forcing (penalty
+and its parameter; direct at nu dt / h^2 = 0.5), and the coupling step of the settling
+sphere. Each run is one CSV row with its cost (dofs, steps, wall and core seconds, the
+process's peak memory so far) and its error.
+"""
+
+from __future__ import annotations
+
+import csv
+import resource
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fdcoupling._dolfinx import MPI
+
+__all__ = ["COLUMNS", "fit_power", "matrix", "pareto", "plot", "run_matrix"]
+
+COLUMNS = ("case", "d_over_h", "elements", "indicator", "width", "forcing", "penalty", "dt",
+           "dofs", "steps", "wall_s", "core_s", "peak_rss_mb", "value", "reference", "error")
+
+
+def matrix(quick: bool) -> list[dict]:
+    """The runs of the study (the quick one keeps every case and knob type, tiny sizes)."""
+    base = {"elements": "P2/P1", "indicator": "sharp", "width": 0.5, "forcing": "penalty",
+            "penalty": 1e4, "dt": 0.05}
+    runs = []
+
+    def add(case, **knobs):
+        runs.append({"case": case, **base, **knobs})
+
+    if quick:
+        for n in (6, 8):
+            add("stokes-drag-2d", d_over_h=n)
+        add("stokes-drag-2d", d_over_h=8, elements="P1/P1")
+        add("stokes-drag-2d", d_over_h=8, indicator="smoothed", width=1.0)
+        add("stokes-drag-2d", d_over_h=8, penalty=1e3)
+        add("stokes-drag-3d", d_over_h=4, dt=0.1)
+        return runs
+    for n in (6, 8, 12, 16, 24, 32):
+        add("stokes-drag-2d", d_over_h=n)
+    for n in (8, 16, 32):
+        add("stokes-drag-2d", d_over_h=n, elements="P1/P1")
+        for width in (0.5, 1.0):
+            add("stokes-drag-2d", d_over_h=n, indicator="smoothed", width=width)
+        add("stokes-drag-2d", d_over_h=n, penalty=1e3)
+        add("stokes-drag-2d", d_over_h=n, penalty=1e5)
+    for n in (8, 16):
+        h = 0.5 / n
+        add("stokes-drag-2d", d_over_h=n, forcing="direct", dt=0.5 * h * h)
+    for n in (4, 6, 8, 12):
+        add("stokes-drag-3d", d_over_h=n, dt=0.1)
+    add("stokes-drag-3d", d_over_h=8, dt=0.1, elements="P1/P1")
+    add("stokes-drag-3d", d_over_h=8, dt=0.1, indicator="smoothed", width=1.0)
+    for n in (4, 5, 6, 8):
+        add("ten-cate", d_over_h=n, dt=0.01, penalty=1e3)
+    for dt in (0.005, 0.02):
+        add("ten-cate", d_over_h=5, dt=dt, penalty=1e3)
+    return runs
+
+
+def _one(comm: MPI.Comm, run: dict) -> dict:
+    from fdcoupling.verify import stokes_drag, ten_cate
+
+    forcing = {"indicator": run["indicator"], "width": run["width"]}
+    if run["forcing"] == "direct":
+        forcing["kind"] = "direct"
+    else:
+        forcing["penalty"] = run["penalty"]
+    n = run["d_over_h"]
+    start = time.perf_counter()
+    if run["case"] == "stokes-drag-2d":
+        u = 1e-2
+        value, _, dofs, steps = stokes_drag.stokes_drag_2d_run(
+            comm, n, u=u, forcing_options=forcing, elements=run["elements"], dt=run["dt"])
+        reference = stokes_drag.exact_2d(u, 0.0)[0]
+    elif run["case"] == "stokes-drag-3d":
+        value, reference, dofs, steps = stokes_drag.stokes_drag_3d_run(
+            comm, n, elements=run["elements"], forcing_options=forcing, dt=run["dt"])
+    else:
+        times, vel, sim = ten_cate.settling_sphere(
+            comm, "E1", d_over_h=n, elements=run["elements"], dt=run["dt"], t_end=1.5,
+            penalty=run["penalty"], indicator=run["indicator"])
+        value, reference = float(vel.max()), ten_cate.cases()["E1"]["u_max_exp_m_s"]
+        dofs, steps = sim.solver.num_dofs, sim.solver.step_count
+    wall = comm.allreduce(time.perf_counter() - start, op=MPI.MAX)
+    peak = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, op=MPI.MAX)
+    return {**run, "dofs": dofs, "steps": steps, "wall_s": wall, "core_s": wall * comm.size,
+            "peak_rss_mb": peak, "value": value, "reference": reference,
+            "error": abs(value / reference - 1.0)}
+
+
+def run_matrix(comm: MPI.Comm, quick: bool, out: Path, progress=None) -> list[dict]:
+    """Run the study, writing ``tradeoff.csv`` row by row (a partial study stays readable)."""
+    rows = []
+    out = Path(out)
+    if comm.rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+        handle = (out / "tradeoff.csv").open("w", newline="")
+        writer = csv.DictWriter(handle, fieldnames=COLUMNS)
+        writer.writeheader()
+    for i, run in enumerate(matrix(quick)):
+        row = _one(comm, run)
+        rows.append(row)
+        if comm.rank == 0:
+            writer.writerow({k: row[k] for k in COLUMNS})
+            handle.flush()
+        if progress is not None:
+            progress(i, row)
+    if comm.rank == 0:
+        handle.close()
+    return rows
+
+
+def pareto(rows: list[dict]) -> list[dict]:
+    """The runs no other run beats in both wall time and error."""
+    ordered = sorted(rows, key=lambda r: (r["wall_s"], r["error"]))
+    front, best = [], np.inf
+    for r in ordered:
+        if r["error"] < best:
+            front.append(r)
+            best = r["error"]
+    return front
+
+
+def fit_power(x, y) -> tuple[float, float]:
+    """(C, p) of y = C x^p, least squares in log-log."""
+    p, logc = np.polyfit(np.log(np.asarray(x, float)), np.log(np.asarray(y, float)), 1)
+    return float(np.exp(logc)), float(p)
+
+
+def baseline(rows: list[dict], case: str) -> list[dict]:
+    """The runs of ``case`` with every knob at its default but the resolution."""
+    keep = [r for r in rows if r["case"] == case and r["elements"] == "P2/P1"
+            and r["indicator"] == "sharp" and r["forcing"] == "penalty"]
+    if case == "ten-cate":
+        keep = [r for r in keep if r["dt"] == 0.01]
+    else:
+        keep = [r for r in keep if r["penalty"] == 1e4]
+    return sorted(keep, key=lambda r: r["d_over_h"])
+
+
+def plot(rows: list[dict], out: Path) -> dict:
+    """The three figures; returns the fitted orders and cost exponents per case."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fits = {}
+    cases = sorted({r["case"] for r in rows})
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for case in cases:
+        sub = [r for r in rows if r["case"] == case]
+        ax.loglog([r["wall_s"] for r in sub], [r["error"] for r in sub], "o", mfc="none",
+                  label=case)
+    front = pareto(rows)
+    ax.loglog([r["wall_s"] for r in front], [r["error"] for r in front], "k-", lw=1,
+              label="Pareto front")
+    ax.set(xlabel="wall time (s)", ylabel="relative error", title="error against cost")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(Path(out) / "tradeoff_error_vs_wall.png", dpi=120)
+    plt.close(fig)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+    for case in cases:
+        sub = baseline(rows, case)
+        if len(sub) < 2:
+            continue
+        n = [r["d_over_h"] for r in sub]
+        c_err, p_err = fit_power(n, [max(r["error"], 1e-12) for r in sub])
+        c_cost, p_cost = fit_power(n, [r["core_s"] for r in sub])
+        fits[case] = {"error_C": c_err, "error_order": -p_err, "cost_C": c_cost,
+                      "cost_exponent": p_cost, "d_over_h": n}
+        ax1.loglog(n, [r["error"] for r in sub], "o-", label=f"{case}: order {-p_err:.2f}")
+        ax2.loglog(n, [r["core_s"] for r in sub], "o-", label=f"{case}: (d/h)^{p_cost:.2f}")
+    ax1.set(xlabel="cells per diameter d/h", ylabel="relative error",
+            title="error against resolution")
+    ax2.set(xlabel="cells per diameter d/h", ylabel="core-seconds",
+            title="cost against resolution")
+    for a in (ax1, ax2):
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(Path(out) / "tradeoff_resolution.png", dpi=120)
+    plt.close(fig)
+    return fits
+
+
+def write_fit(path: Path, fits: dict, quick: bool) -> None:
+    """The fitted model in the layout of ``data/tradeoff_fit.toml``."""
+    import datetime
+    import platform
+
+    lines = ["# Fitted by `fdcoupling study tradeoff" + (" --quick" if quick else "") + "` on "
+             f"{datetime.date.today().isoformat()} ({platform.node() or 'this machine'}):",
+             "# drag error = error_C (d/h)^-error_order, cost = cost_C (d/h)^cost_exponent",
+             "# (core-seconds), over the baseline runs (P2/P1, sharp, penalty 1e4) at d_over_h.",
+             ""]
+    for case, f in fits.items():
+        lines.append(f"[{case}]")
+        lines.append(f'date = "{datetime.date.today().isoformat()}"')
+        for key in ("error_C", "error_order", "cost_C", "cost_exponent"):
+            lines.append(f"{key} = {f[key]:.6g}")
+        lines.append(f"d_over_h = {[float(n) for n in f['d_over_h']]}")
+        lines.append("")
+    Path(path).write_text("\n".join(lines))

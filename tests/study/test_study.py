@@ -1,0 +1,84 @@
+# SPDX-License-Identifier: MIT
+"""The quick study and the quick stability map keep running; the advice uses the fit."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import run_cli
+from mpi4py import MPI
+
+from fdcoupling.study import stability, tradeoff
+
+SCENES = Path(__file__).parents[2] / "demos" / "scenes"
+
+
+@pytest.mark.slow
+def test_quick_tradeoff_study(capsys, shared_tmp):
+    code, record, _ = run_cli(["study", "tradeoff", "--quick", "--json", "--out",
+                               str(shared_tmp)], capsys)
+    assert code == 0
+    if MPI.COMM_WORLD.rank == 0:
+        rows = record["rows"]
+        assert len(rows) == len(tradeoff.matrix(quick=True))
+        assert {r["case"] for r in rows} == {"stokes-drag-2d", "stokes-drag-3d"}
+        assert all(np.isfinite(r["error"]) and r["wall_s"] > 0 and r["dofs"] > 0 for r in rows)
+        # the finer 2D run is the more accurate (first order or better)
+        two = {r["d_over_h"]: r["error"] for r in tradeoff.baseline(rows, "stokes-drag-2d")}
+        assert two[8] < two[6]
+        assert record["fits"]["stokes-drag-2d"]["error_order"] > 0
+        for name in ("tradeoff.csv", "tradeoff_error_vs_wall.png", "tradeoff_resolution.png"):
+            assert (shared_tmp / name).is_file()
+
+
+def test_pareto_front_keeps_only_undominated_runs():
+    rows = [{"wall_s": 1.0, "error": 0.1}, {"wall_s": 2.0, "error": 0.2},
+            {"wall_s": 3.0, "error": 0.01}, {"wall_s": 0.5, "error": 0.5}]
+    front = tradeoff.pareto(rows)
+    assert [r["wall_s"] for r in front] == [0.5, 1.0, 3.0]
+    c, p = tradeoff.fit_power([2, 4, 8], [0.4, 0.1, 0.025])
+    assert p == pytest.approx(-2.0) and c == pytest.approx(1.6)
+
+
+def test_classifier_of_the_map():
+    t = np.linspace(0, 1, 40)
+    smooth = np.column_stack([t, t, t, t, -1.0 + 0.0 * t])
+    assert stability.classify(smooth, -1.0, 0.1) == ("accurate", 0.0)
+    assert stability.classify(smooth, -1.1, 0.1)[0] == "inaccurate"
+    saw = smooth.copy()
+    saw[::2, 4] = -0.5
+    assert stability.classify(saw, -1.0, 0.1)[0] == "unstable"
+    bad = smooth.copy()
+    bad[-1, 4] = np.nan
+    assert stability.classify(bad, -1.0, 0.1)[0] == "unstable"
+    assert stability.classify(smooth, -1.0, 50.0)[0] == "stable"  # no reference at Re 50
+
+
+@pytest.mark.slow
+def test_quick_stability_map(capsys, shared_tmp):
+    code, record, _ = run_cli(["study", "stability", "--quick", "--json", "--out",
+                               str(shared_tmp)], capsys)
+    assert code == 0
+    if MPI.COMM_WORLD.rank == 0:
+        verdicts = {r["sweep"]: r for r in record["rows"]}
+        assert verdicts["resolution"]["verdict"] == "refused"
+        assert "cells per diameter" in verdicts["resolution"]["detail"]
+        for row in record["rows"]:
+            assert row["verdict"] in ("accurate", "inaccurate", "stable", "unstable", "refused")
+        # the light disk, stabilised by the default virtual mass, rises at Faxén's speed
+        assert verdicts["density ratio"]["verdict"] == "accurate"
+        assert (shared_tmp / "stability.csv").is_file()
+
+
+def test_check_proposes_a_resolution_for_a_target_error(capsys, shared_tmp):
+    from fdcoupling.cli import main
+
+    scene = str(SCENES / "sedimenting_sphere.toml")
+    code = main(["check", scene, "--out", str(shared_tmp / "x"), "--target-error", "2%"])
+    out = capsys.readouterr().out
+    assert code == 0
+    if MPI.COMM_WORLD.rank == 0:
+        assert "predicted drag error" in out
+        assert "target 2.0%: needs d/h" in out  # the scene runs at d/h = 5
+    code, _, err = run_cli(["check", scene, "--target-error", "lots"], capsys)
+    assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "--target-error" in err)
