@@ -54,6 +54,8 @@ def _parser() -> argparse.ArgumentParser:
     study.add_argument("--quick", action="store_true", help="tiny sizes (what CI runs)")
     study.add_argument("--json", action="store_true", help="the rows as JSON on the last line")
     study.add_argument("--out", type=Path, default=None, help="default results/study-KIND")
+    study.add_argument("--case", action="append", default=None,
+                       help="tradeoff: only this case (repeatable)")
     return p
 
 
@@ -74,7 +76,7 @@ def _study(args, comm) -> int:
     if args.kind == "tradeoff":
         from fdcoupling.study import tradeoff
 
-        rows = tradeoff.run_matrix(comm, args.quick, out, progress=show)
+        rows = tradeoff.run_matrix(comm, args.quick, out, progress=show, cases=args.case)
         fits = tradeoff.plot(rows, out) if comm.rank == 0 else None
         fits = comm.bcast(fits, root=0)
         if comm.rank == 0:

@@ -14,7 +14,8 @@ def tradeoff(path):
           "| wall (s) | error |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        ind = r["indicator"] + (f" ({float(r['width']):g})" if r["indicator"] == "smoothed" else "")
+        smoothed = r["indicator"] == "smoothed"
+        ind = r["indicator"] + (f" ({float(r['width']):g})" if smoothed else "")
         pen = f"{float(r['penalty']):g}" if r["forcing"] == "penalty" else "—"
         print(f"| {r['case']} | {float(r['d_over_h']):g} | {r['elements']} | {ind} | "
               f"{r['forcing']} | {pen} | {float(r['dt']):.3g} | {r['dofs']} | {r['steps']} | "
@@ -23,15 +24,18 @@ def tradeoff(path):
 
 def stability(path):
     rows = list(csv.DictReader(open(path)))
-    print("| sweep | r | Ga | Re | dt/tau | CFL | d/h | gap/d | Y (Pa) | verdict | error | detail |")
+    print("| sweep | r | Ga | Re | dt/tau | CFL | d/h | gap/d | Y (Pa) | verdict | error "
+          "| detail |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    def g(r, k):
+        return "" if r[k] in ("", "None", "nan") else f"{float(r[k]):.3g}"
+
     for r in rows:
-        def g(k):
-            return "" if r[k] in ("", "None", "nan") else f"{float(r[k]):.3g}"
         err = "" if r["error"] in ("", "nan") else f"{100 * float(r['error']):.2f} %"
-        print(f"| {r['sweep']} | {g('ratio')} | {g('galileo')} | {g('reynolds')} | "
-              f"{g('dt_over_tau')} | {g('cfl')} | {g('d_over_h')} | {g('gap_over_d')} | "
-              f"{g('young')} | {r['verdict']} | {err} | {r['detail'][:80]} |")
+        print(f"| {r['sweep']} | {g(r, 'ratio')} | {g(r, 'galileo')} | {g(r, 'reynolds')} | "
+              f"{g(r, 'dt_over_tau')} | {g(r, 'cfl')} | {g(r, 'd_over_h')} | "
+              f"{g(r, 'gap_over_d')} | {g(r, 'young')} | {r['verdict']} | {err} | "
+              f"{r['detail'][:80]} |")
 
 
 tradeoff(sys.argv[1])

@@ -13,7 +13,6 @@ import platform
 import resource
 import time
 from importlib.resources import files
-from pathlib import Path
 
 import numpy as np
 

@@ -150,7 +150,8 @@ class Scene:
         """Hash of everything but the output and the end time (what a restart may change)."""
         data = {k: v for k, v in self.data.items() if k != "output"}
         data["numerics"] = {k: v for k, v in data["numerics"].items() if k != "t_end"}
-        return hashlib.sha256(json.dumps(data, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        text = json.dumps(data, sort_keys=True, default=str)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     # -- checks without a mesh ----------------------------------------------------------
     def _fail(self, key: str, message: str):

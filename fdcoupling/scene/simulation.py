@@ -22,8 +22,12 @@ import numpy as np
 
 from fdcoupling.errors import InputError, SimulationError
 from fdcoupling.scene.scene import Scene
-from fdcoupling.scene.timesteps import (TimeSteps, choose_time_steps, relaxation_time,
-                                        terminal_velocity)
+from fdcoupling.scene.timesteps import (
+    TimeSteps,
+    choose_time_steps,
+    relaxation_time,
+    terminal_velocity,
+)
 
 __all__ = ["Plan", "Simulation"]
 
@@ -259,7 +263,8 @@ class Simulation:
             mesh = self.domain.mesh
             tdim = mesh.topology.dim
             ncells = mesh.topology.index_map(tdim).size_local
-            h_local = float(mesh.h(tdim, np.arange(ncells, dtype=np.int32)).min()) if ncells else np.inf
+            cells_local = np.arange(ncells, dtype=np.int32)
+            h_local = float(mesh.h(tdim, cells_local).min()) if ncells else np.inf
             h_min = self.comm.allreduce(h_local, op=_min_op())
             cells = mesh.topology.index_map(tdim).size_global
             k_u, k_p = (2, 1) if numerics["elements"] == "P2/P1" else (1, 1)
@@ -345,7 +350,7 @@ class Simulation:
         if self._built:
             return
         plan = self.plan()
-        scene, data, numerics = self.scene, self.scene.data, self.scene.data["numerics"]
+        scene = self.scene
         dt = plan.steps.dt
         try:
             if scene.has_fluid:
@@ -368,8 +373,14 @@ class Simulation:
 
     def _build_fluid(self, dt: float) -> None:
         from fdcoupling.coupling import DirectForcing, PenaltyForcing
-        from fdcoupling.fluid import (MovingWall, NoSlip, Outflow, ProjectionSolver,
-                                      SolverOptions, Velocity)
+        from fdcoupling.fluid import (
+            MovingWall,
+            NoSlip,
+            Outflow,
+            ProjectionSolver,
+            SolverOptions,
+            Velocity,
+        )
 
         data, numerics, dim = self.scene.data, self.scene.data["numerics"], self.dim
         bcs = []

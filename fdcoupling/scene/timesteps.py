@@ -70,8 +70,9 @@ class TimeSteps(typing.NamedTuple):
         """The constraints as printable lines."""
         out = []
         if self.dt_cfl is not None:
-            out.append(f"fluid:    CFL target -> dt <= {self.dt_cfl:.4g} s (h_min {self.h_min:.4g} m, "
-                       f"U {self.velocity_scale:.4g} m/s from {self.velocity_source})")
+            out.append(f"fluid:    CFL target -> dt <= {self.dt_cfl:.4g} s (h_min "
+                       f"{self.h_min:.4g} m, U {self.velocity_scale:.4g} m/s from "
+                       f"{self.velocity_source})")
         if self.dt_viscous is not None:
             out.append(f"coupling: nu dt / h_min^2 <= {VISCOUS_LIMIT:g} (accuracy) -> dt <= "
                        f"{self.dt_viscous:.4g} s")

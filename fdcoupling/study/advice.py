@@ -14,7 +14,24 @@ from __future__ import annotations
 import tomllib
 from importlib.resources import files
 
-__all__ = ["advise", "load_fit", "parse_target"]
+__all__ = ["advise", "load_fit", "nominal_h", "parse_target"]
+
+#: the resolution below which the forcing refuses a particle
+MIN_CELLS_PER_DIAMETER = 4.0
+
+
+def nominal_h(domain: dict) -> float:
+    """The finest mesh size a scene asks for (as the study's d/h counts it)."""
+    sizes = [domain["h"]] if domain["h"] is not None else []
+    if domain["n"] is not None and domain["lower"] is not None:
+        sizes.append(min((u - lo) / k for lo, u, k in
+                         zip(domain["lower"], domain["upper"], domain["n"], strict=True)))
+    sizes += [r["h"] for r in domain["refine"]]
+    if domain["refine_path"] is not None:
+        sizes.append(domain["refine_path"]["h"])
+    if domain.get("h_cylinder") is not None:
+        sizes.append(domain["h_cylinder"])
+    return min(sizes) if sizes else float("nan")
 
 
 def load_fit() -> dict:
@@ -48,19 +65,20 @@ def advise(sim, target: float) -> list[str]:
     model = fit[case]
     c, p, q = model["error_C"], model["error_order"], model["cost_exponent"]
     d = 2 * float(sim.particles.radius.min())
-    h_min = plan.steps.h_min
-    now = d / h_min
-    needed = (c / target) ** (1.0 / p)
+    now = d / nominal_h(scene.data["domain"])
+    needed = max((c / target) ** (1.0 / p), MIN_CELLS_PER_DIAMETER)
     lines.append(f"model ({case}, fitted {model['date']} on d/h = {model['d_over_h']}): drag "
                  f"error = {c:.3g} (d/h)^-{p:.2f}, cost ~ (d/h)^{q:.2f}")
-    lines.append(f"this scene: d/h = {now:.3g} on the finest cells -> predicted drag error "
-                 f"{c * now**-p:.2%}")
+    lines.append(f"this scene: d/h = {now:.3g} (its finest mesh size h) -> predicted drag "
+                 f"error {c * now**-p:.2%}")
     lo, hi = min(model["d_over_h"]), max(model["d_over_h"])
     beyond = "" if lo <= needed <= hi else (f" (outside the measured range {lo}-{hi}: an "
                                             "extrapolation)")
+    floor = (" (the smallest the forcing accepts)" if needed == MIN_CELLS_PER_DIAMETER
+             else "")
     if needed <= now:
         lines.append(f"target {target:.1%}: met; the cheapest resolution for it is d/h = "
-                     f"{needed:.3g} (h = {d / needed:.3g} m near the particles), about "
+                     f"{needed:.3g}{floor} (h = {d / needed:.3g} m near the particles), about "
                      f"{(needed / now) ** q:.2g} x this scene's cost{beyond}")
     else:
         lines.append(f"target {target:.1%}: needs d/h = {needed:.3g}: set the refined h to "
@@ -86,7 +104,7 @@ def warnings(sim) -> list[str]:
         out.append(f"warning: dt = {steps.dt:.3g} s > tau / 2 = {0.5 * steps.tau:.3g} s: at "
                    "dt = tau the map's disk (r = 2, Ga = 1) oscillated")
     if steps.dt_viscous is not None and steps.dt > steps.dt_viscous:
-        out.append(f"warning: nu dt / h^2 > 10: inaccurate in the map (terminal velocity +42 % "
+        out.append("warning: nu dt / h^2 > 10: inaccurate in the map (terminal velocity +42 % "
                    "at 43)")
     if steps.dt_cfl is not None and steps.velocity_scale:
         cfl = steps.dt * steps.velocity_scale / steps.h_min

@@ -78,8 +78,7 @@ def classify(track: np.ndarray, reference: float | None, reynolds: float) -> tup
 
 
 def _run(comm: MPI.Comm, cell: dict) -> dict:
-    from fdcoupling.verify.settling_disk import (D, G, WIDTH, faxen_velocity,
-                                                 settling_disk_run)
+    from fdcoupling.verify.settling_disk import WIDTH, D, G, faxen_velocity, settling_disk_run
 
     r, ga = cell["ratio"], cell["galileo"]
     delta = abs(r - 1.0) if r != 1.0 else 1.0

@@ -25,7 +25,8 @@ from fdcoupling._dolfinx import MPI
 __all__ = ["COLUMNS", "fit_power", "matrix", "pareto", "plot", "run_matrix"]
 
 COLUMNS = ("case", "d_over_h", "elements", "indicator", "width", "forcing", "penalty", "dt",
-           "dofs", "steps", "wall_s", "core_s", "peak_rss_mb", "value", "reference", "error")
+           "dofs", "steps", "wall_s", "core_s", "peak_rss_mb", "value", "reference", "error",
+           "note")
 
 
 def matrix(quick: bool) -> list[dict]:
@@ -60,7 +61,7 @@ def matrix(quick: bool) -> list[dict]:
         add("stokes-drag-3d", d_over_h=n, dt=0.1)
     add("stokes-drag-3d", d_over_h=8, dt=0.1, elements="P1/P1")
     add("stokes-drag-3d", d_over_h=8, dt=0.1, indicator="smoothed", width=1.0)
-    for n in (4, 5, 6, 8):
+    for n in (5, 6, 8):
         add("ten-cate", d_over_h=n, dt=0.01, penalty=1e3)
     for dt in (0.005, 0.02):
         add("ten-cate", d_over_h=5, dt=dt, penalty=1e3)
@@ -68,6 +69,17 @@ def matrix(quick: bool) -> list[dict]:
 
 
 def _one(comm: MPI.Comm, run: dict) -> dict:
+    from fdcoupling.errors import InputError
+
+    try:
+        return _measure(comm, run)
+    except InputError as err:  # refused: a row that says why, no numbers
+        nan = float("nan")
+        return {**run, "dofs": 0, "steps": 0, "wall_s": nan, "core_s": nan, "peak_rss_mb": nan,
+                "value": nan, "reference": nan, "error": nan, "note": f"refused: {err}"}
+
+
+def _measure(comm: MPI.Comm, run: dict) -> dict:
     from fdcoupling.verify import stokes_drag, ten_cate
 
     forcing = {"indicator": run["indicator"], "width": run["width"]}
@@ -95,11 +107,13 @@ def _one(comm: MPI.Comm, run: dict) -> dict:
     peak = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, op=MPI.MAX)
     return {**run, "dofs": dofs, "steps": steps, "wall_s": wall, "core_s": wall * comm.size,
             "peak_rss_mb": peak, "value": value, "reference": reference,
-            "error": abs(value / reference - 1.0)}
+            "error": abs(value / reference - 1.0), "note": ""}
 
 
-def run_matrix(comm: MPI.Comm, quick: bool, out: Path, progress=None) -> list[dict]:
-    """Run the study, writing ``tradeoff.csv`` row by row (a partial study stays readable)."""
+def run_matrix(comm: MPI.Comm, quick: bool, out: Path, progress=None,
+               cases: list[str] | None = None) -> list[dict]:
+    """Run the study (only ``cases`` if given), writing ``tradeoff.csv`` row by row (a
+    partial study stays readable)."""
     rows = []
     out = Path(out)
     if comm.rank == 0:
@@ -107,7 +121,7 @@ def run_matrix(comm: MPI.Comm, quick: bool, out: Path, progress=None) -> list[di
         handle = (out / "tradeoff.csv").open("w", newline="")
         writer = csv.DictWriter(handle, fieldnames=COLUMNS)
         writer.writeheader()
-    for i, run in enumerate(matrix(quick)):
+    for i, run in enumerate(r for r in matrix(quick) if cases is None or r["case"] in cases):
         row = _one(comm, run)
         rows.append(row)
         if comm.rank == 0:
@@ -122,7 +136,8 @@ def run_matrix(comm: MPI.Comm, quick: bool, out: Path, progress=None) -> list[di
 
 def pareto(rows: list[dict]) -> list[dict]:
     """The runs no other run beats in both wall time and error."""
-    ordered = sorted(rows, key=lambda r: (r["wall_s"], r["error"]))
+    done = [r for r in rows if np.isfinite(r["error"]) and np.isfinite(r["wall_s"])]
+    ordered = sorted(done, key=lambda r: (r["wall_s"], r["error"]))
     front, best = [], np.inf
     for r in ordered:
         if r["error"] < best:
@@ -140,7 +155,8 @@ def fit_power(x, y) -> tuple[float, float]:
 def baseline(rows: list[dict], case: str) -> list[dict]:
     """The runs of ``case`` with every knob at its default but the resolution."""
     keep = [r for r in rows if r["case"] == case and r["elements"] == "P2/P1"
-            and r["indicator"] == "sharp" and r["forcing"] == "penalty"]
+            and r["indicator"] == "sharp" and r["forcing"] == "penalty"
+            and np.isfinite(r["error"])]
     if case == "ten-cate":
         keep = [r for r in keep if r["dt"] == 0.01]
     else:
@@ -159,7 +175,7 @@ def plot(rows: list[dict], out: Path) -> dict:
     cases = sorted({r["case"] for r in rows})
     fig, ax = plt.subplots(figsize=(6, 4.5))
     for case in cases:
-        sub = [r for r in rows if r["case"] == case]
+        sub = [r for r in rows if r["case"] == case and np.isfinite(r["error"])]
         ax.loglog([r["wall_s"] for r in sub], [r["error"] for r in sub], "o", mfc="none",
                   label=case)
     front = pareto(rows)

@@ -169,7 +169,8 @@ def test_sigint_checkpoints_and_the_restart_continues_the_same_run(tmp_path):
                             stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 300
     while time.time() < deadline:  # interrupt once it has written a few outputs
-        if (out / "tracks.csv").is_file() and len((out / "tracks.csv").read_text().splitlines()) > 180:
+        csv = out / "tracks.csv"
+        if csv.is_file() and len(csv.read_text().splitlines()) > 180:
             break
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
