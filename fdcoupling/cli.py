@@ -34,6 +34,8 @@ def _parser() -> argparse.ArgumentParser:
                        help="print the result as one JSON object on the last line")
         s.add_argument("--out", type=Path, default=None,
                        help="folder for plots and fields (default: results/NAME)")
+        s.add_argument("--case", default=None,
+                       help="a sub-case, for the cases that have them (ten-cate: E1, E2, E3)")
         if name == "verify":
             s.add_argument("--all", action="store_true", help="run every case")
     run = sub.add_parser("run", help="run a scene (TOML)")
@@ -130,8 +132,13 @@ def _scene(args, comm) -> int:
     summary = sim.run()
     if not args.quiet:
         _say(comm, f"{summary['status']}: t = {summary['t']:.6g} s, {summary['steps']} steps, "
-                   f"{summary['wall_s']:.1f} s wall on {summary['ranks']} rank(s); output in "
-                   f"{sim.out}")
+                   f"{summary['wall_s']:.1f} s wall on {summary['ranks']} rank(s), "
+                   f"{summary['dofs']} dofs, peak memory {summary['peak_memory_mb']:.0f} MB "
+                   "per rank; output in " + str(sim.out))
+        if "time_shares" in summary:
+            _say(comm, "time per step: " + ", ".join(
+                f"{part} {share:.1%}" for part, share in summary["time_shares"].items())
+                 + " (forcing: locating, indicator, forces and torques)")
     return sim.exit_code
 
 
@@ -146,7 +153,15 @@ def _run_case(comm, registry: dict, name: str, args) -> dict:
     entry = get(name, registry)
     out = args.out if args.out is not None else Path("results") / name
     start = time.perf_counter()
-    result = entry.load()(comm, level=args.level, out=out)
+    func = entry.load()
+    kwargs = {}
+    if getattr(args, "case", None) is not None:
+        import inspect
+
+        if "case" not in inspect.signature(func).parameters:
+            raise _usage(f"{name} has no sub-cases (--case)")
+        kwargs["case"] = args.case
+    result = func(comm, level=args.level, out=out, **kwargs)
     wall = comm.allreduce(time.perf_counter() - start, op=_max_op())
     record = {
         "case": name,

@@ -21,10 +21,13 @@ parser.add_argument("--repeat", type=int, default=3)
 args = parser.parse_args()
 
 
-def run(name: str, **numerics) -> dict:
+def run(name: str, young: float | None = None, **numerics) -> dict:
     path = root / f"{name}.toml"
     doc = tomllib.loads(path.read_text())
     doc["numerics"].update(t_end=args.t_end, **numerics)
+    if young is not None:
+        for material in doc["materials"].values():
+            material["young"] = young
     doc["output"] = {"fields_every": 0.0, "particles_every": 0.0, "checkpoint_every": 0.0,
                      "plots": False}
     sim = Simulation(Scene.from_dict(doc, str(path), path.parent), out="/tmp/scene_savings",
@@ -35,11 +38,14 @@ def run(name: str, **numerics) -> dict:
             "dem_steps": summary["dem"]["steps"], "final": summary["results"]["final_position"][0]}
 
 
-print("| scene | free flight | DEM steps | wall (s) | DEM share | final z (m) |")
-print("|---|---|---|---|---|---|")
-for flight in (True, False):
-    runs = [run("sedimenting_sphere", free_flight=flight) for _ in range(args.repeat)]
-    wall = statistics.median(r["wall"] for r in runs)
-    r = runs[0]
-    print(f"| sedimenting_sphere, t = {args.t_end} s | {'on' if flight else 'off'} | "
-          f"{r['dem_steps']} | {wall:.2f} | {r['dem_share']:.1%} | {r['final'][2]:.9f} |")
+print("| scene | Young (Pa) | free flight | DEM steps | wall (s) | DEM share | final z (m) |")
+print("|---|---|---|---|---|---|---|")
+for young in (None, 6e10):
+    for flight in (True, False):
+        runs = [run("sedimenting_sphere", young, free_flight=flight)
+                for _ in range(args.repeat)]
+        wall = statistics.median(r["wall"] for r in runs)
+        r = runs[0]
+        print(f"| sedimenting_sphere, t = {args.t_end} s | {young or 1e7:g} | "
+              f"{'on' if flight else 'off'} | {r['dem_steps']} | {wall:.2f} | "
+              f"{r['dem_share']:.2%} | {r['final'][2]:.12f} |", flush=True)

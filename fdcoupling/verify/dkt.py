@@ -100,9 +100,18 @@ def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> Cas
     doc = dkt_scene(d_over_h, t_end)
     doc["output"] = {"fields_every": 0.0, "particles_every": 0.0, "checkpoint_every": 0.0,
                      "plots": False}
+    from fdcoupling.errors import SimulationError
+
+    failure = None
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(comm.bcast(tmp if comm.rank == 0 else None))
-        summary = Simulation(Scene.from_dict(doc, "dkt-2d"), comm, out=folder, quiet=True).run()
+        sim = Simulation(Scene.from_dict(doc, "dkt-2d"), comm, out=folder, quiet=True)
+        try:
+            summary = sim.run()
+        except SimulationError as err:  # report what happened up to the failure
+            failure = str(err)
+            summary = {"core_s": float("nan"), "dofs": sim.plan().dofs, "dt": sim.plan().steps.dt,
+                       "steps": sim.steps_done}
         track = (np.loadtxt(folder / "tracks.csv", delimiter=",", skiprows=1, ndmin=2)
                  if comm.rank == 0 else None)
     track = comm.bcast(track, root=0)
@@ -111,6 +120,9 @@ def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> Cas
              and result["t_tumble"] is not None and result["t_kiss"] < result["t_tumble"])
     metrics = {
         "dkt_in_order": Metric(float(order), 1.0, 0.0, mode="abs"),
+        # the run must also reach t_end (the coupling of touching disks can blow up)
+        "t_reached": Metric(float(track[-1, 0]), [t_end * (1 - 1e-9), 2 * t_end], mode="range",
+                            unit="s"),
         "t_kiss": Metric(result["t_kiss"] if result["t_kiss"] is not None else float("nan"),
                          mode="info", unit="s"),
         "t_tumble": Metric(result["t_tumble"] if result["t_tumble"] is not None
@@ -121,5 +133,7 @@ def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> Cas
     }
     if out is not None and comm.rank == 0:
         plot_tracks(Path(out), track, result)
-    return CaseResult(metrics, summary["dofs"], {"t_end": t_end, "dt": summary["dt"],
-                                                 "steps": summary["steps"]})
+    notes = {"t_end": t_end, "dt": summary["dt"], "steps": summary["steps"]}
+    if failure:
+        notes["failure"] = failure
+    return CaseResult(metrics, summary["dofs"], notes)

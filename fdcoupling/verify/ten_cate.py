@@ -34,6 +34,15 @@ def cases() -> dict[str, dict]:
     return {c: {k: data[k][i] for k in data if k != "case"} for i, c in enumerate(data["case"])}
 
 
+def experiment_gap(case: str) -> tuple[np.ndarray, np.ndarray]:
+    """Digitised gap between the sphere and the bottom over D against time (Fig. 5a)."""
+    name = {"E1": "E1_Re1.5", "E2": "E2_Re4.1", "E3": "E3_Re11.6"}[case]
+    data = read_csv(files("fdcoupling.data").joinpath(
+        f"tencate2002_{name}_gap_over_D_basilisk.csv").read_text())
+    keys = list(data)
+    return data[keys[0]], data[keys[1]]
+
+
 def experiment(case: str) -> tuple[np.ndarray, np.ndarray]:
     """Digitised settling velocity (m/s, downward positive) against time (Fig. 5b)."""
     name = {"E1": "E1_Re1.5", "E2": "E2_Re4.1", "E3": "E3_Re11.6"}[case]
@@ -62,27 +71,36 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
               walls=box_walls((0.0, 0.0, 0.0), BOX), gravity=(0.0, 0.0, -G),
               fluid_density=fluid["rho_f_kg_m3"])
     sim = CoupledSimulation(solver, dem, forcing)
-    times, vel = [0.0], [0.0]
+    times, vel, gap = [0.0], [0.0], [(Z0 - D / 2) / D]
     while solver.t < t_end - 1e-12:
         sim.step()
         times.append(solver.t)
         vel.append(-particles.v[0, 2])
+        gap.append((particles.x[0, 2] - D / 2) / D)
         if progress is not None:
             progress(sim)
+    sim.gap_over_d = np.array(gap)
     return np.array(times), np.array(vel), sim
 
 
-#: level -> (d/h, far cells per d, dt, t_end)
-_LEVELS = {"quick": (5.0, 1.0, 0.02, 0.6), "full": (8.0, 1.5, 0.01, 1.5)}
+#: level -> (d/h, far cells per d, dt, t_end, bottom of the refined path). Following the
+#: sphere to the bottom (t = 4 s, the whole gap curve of Fig. 5a) is not part of the full
+#: level: a particle within about a cell of a wall destabilises the explicit coupling
+#: (stability map, "wall contact"), and that run has not been made.
+_LEVELS = {"quick": (5.0, 1.0, 0.02, 0.6, 0.05), "full": (8.0, 1.5, 0.01, 1.5, 0.05)}
 
 
 def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
              case: str = "E1") -> CaseResult:
     """u_max within 5 % of the experiment (full level); the quick level reports it."""
-    d_over_h, far, dt, t_end = _LEVELS[level]
+    if case not in cases():
+        from fdcoupling.errors import InputError
+
+        raise InputError(f"ten-cate: --case must be one of {sorted(cases())}, got {case!r}")
+    d_over_h, far, dt, t_end, bottom = _LEVELS[level]
     start = time.perf_counter()
     times, vel, sim = settling_sphere(comm, case, d_over_h=d_over_h, far_cells_per_d=far,
-                                      dt=dt, t_end=t_end)
+                                      dt=dt, t_end=t_end, path_bottom=bottom)
     wall = comm.allreduce(time.perf_counter() - start, op=MPI.MAX)
     ref = cases()[case]["u_max_exp_m_s"]
     u_max = float(vel.max())
@@ -93,9 +111,30 @@ def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
     }
     for part, share in sim.times.shares().items():
         metrics[f"share_{part}"] = Metric(share, mode="info")
+    metrics["gap_min_over_d"] = Metric(float(sim.gap_over_d.min()), mode="info")
     if out is not None and comm.rank == 0:
         plot_velocity(Path(out), case, times, vel)
+        plot_gap(Path(out), case, times, sim.gap_over_d)
     return CaseResult(metrics, sim.solver.num_dofs, {"case": case, "t_end": t_end, "dt": dt})
+
+
+def plot_gap(out: Path, case: str, times, gap) -> None:
+    """Gap to the bottom over D against the experiment, as a PNG in ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    te, ge = experiment_gap(case)
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.plot(times, gap, label="fdcoupling")
+    ax.plot(te, ge, "o", mfc="none", ms=4, label="ten Cate et al. 2002 (digitised)")
+    ax.set(xlabel="t (s)", ylabel="gap / D", title=f"case {case}", yscale="log")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / f"ten_cate_{case}_gap.png", dpi=120)
+    plt.close(fig)
 
 
 def plot_velocity(out: Path, case: str, times, vel) -> None:

@@ -73,6 +73,7 @@ def test_ten_cate(capsys, shared_tmp):
     assert code == 0
     _check(record, "ten-cate", ["u_max"])
     assert (shared_tmp / "ten_cate_E1_velocity.png").is_file()
+    assert (shared_tmp / "ten_cate_E1_gap.png").is_file()
 
 
 def test_settling_disk_2d(capsys, shared_tmp):
@@ -96,3 +97,10 @@ def test_dkt_2d(capsys, shared_tmp):
     assert code == 0
     _check(record, "dkt-2d", ["dkt_in_order"])
     assert MPI.COMM_WORLD.rank != 0 or (shared_tmp / "dkt_2d_trajectories.png").is_file()
+
+
+def test_ten_cate_case_option_is_checked(capsys):
+    code, _, err = run_cli(["verify", "ten-cate", "--case", "E9"], capsys)
+    assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "E1" in err)
+    code, _, err = run_cli(["verify", "cavity", "--case", "E1"], capsys)
+    assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "no sub-cases" in err)
