@@ -12,6 +12,9 @@ Every cell is a disk settling (or rising) in the closed channel of ``density-rat
   by more than 5 % (only where that reference holds, Re < 1);
 - ``accurate``: stable and within 5 %; ``stable`` where there is no reference (Re > 1,
   contact cases).
+
+The Reynolds number of a row is measured (mean speed over the second half of the run)
+when the run finished, else Faxén's Stokes estimate.
 """
 
 from __future__ import annotations
@@ -116,6 +119,9 @@ def _run(comm: MPI.Comm, cell: dict) -> dict:
         return result
     contact = cell["sweep"] in ("wall contact", "DEM stiffness")
     verdict, error = classify(track, None if contact else reference, reynolds)
+    vy = track[len(track) // 2:, 4]
+    if np.all(np.isfinite(vy)):  # measured over the second half of the run
+        result["reynolds"] = float(abs(np.mean(vy)) * D / nu)
     result.update(verdict=verdict, error=error,
                   detail=f"{summary['steps']} steps, dt {summary['dt']:.3g} s")
     return result
