@@ -45,9 +45,9 @@ class SolverOptions(typing.NamedTuple):
 
     The defaults: GMRES + block-Jacobi/ILU for the momentum step (its matrix changes
     every step; modified Gram–Schmidt, whose dot products round the same way in every run,
-    so that a restarted run repeats an uninterrupted one), CG + GAMG for the pressure Poisson problem (matrix and preconditioner
-    built once), and for the constant mass matrix of the velocity correction a Cholesky
-    factorisation computed once (MUMPS) in 2D, CG + Jacobi in 3D.
+    so that a restarted run repeats an uninterrupted one), CG + GAMG for the pressure
+    Poisson problem (matrix and preconditioner built once), and CG + Jacobi for the constant
+    mass matrix of the velocity correction.
     """
 
     momentum: dict
@@ -57,12 +57,11 @@ class SolverOptions(typing.NamedTuple):
     @classmethod
     def default(cls, gdim: int) -> SolverOptions:
         """The default options for a mesh of geometric dimension ``gdim``."""
-        if gdim == 2:
-            correction = {"ksp_type": "preonly", "pc_type": "cholesky",
-                          "pc_factor_mat_solver_type": "mumps"}
-        else:
-            correction = {"ksp_type": "cg", "pc_type": "jacobi", "ksp_rtol": 1e-9,
-                          "ksp_atol": 1e-14}
+        # CG + Jacobi on the mass matrix (well conditioned): unlike a parallel MUMPS
+        # factorisation (dynamic scheduling) it rounds the same way in every run, so runs
+        # and restarts on several ranks repeat exactly
+        correction = {"ksp_type": "cg", "pc_type": "jacobi", "ksp_rtol": 1e-12 if gdim == 2
+                      else 1e-9, "ksp_atol": 1e-14}
         return cls(
             momentum={"ksp_type": "gmres", "ksp_gmres_restart": 60, "pc_type": "bjacobi",
                       "sub_pc_type": "ilu", "ksp_gmres_modifiedgramschmidt": None,

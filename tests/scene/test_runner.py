@@ -95,10 +95,7 @@ def test_fixed_particle_feels_the_exact_stokes_drag(shared_tmp):
 @pytest.mark.mpi
 @pytest.mark.parametrize("doc", [BOUNCING_DISK, PILE, POUR], ids=["coupled", "dem", "poured"])
 def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
-    """Interrupted at t_end / 2 and restarted = uninterrupted, to 1e-12 serially and for
-    the DEM. A coupled run on 2 ranks agrees to 8e-10 (measured): something of the parallel
-    fluid state or solve is not repeated exactly after a restart (not found yet), so that
-    case is held to 1e-8."""
+    """Interrupted at t_end / 2 and restarted = uninterrupted, to 1e-12 (also on 2 ranks)."""
     t_end = doc["numerics"]["t_end"]
     whole, first = shared_tmp / "whole", shared_tmp / "part"
     Simulation(Scene.from_dict(doc), out=whole, quiet=True).run()
@@ -110,8 +107,7 @@ def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
     if MPI.COMM_WORLD.rank == 0:
         a, b = tracks(whole), tracks(first)
         assert a.shape == b.shape  # no row lost or written twice
-        coupled_parallel = "fluid" in doc and MPI.COMM_WORLD.size > 1
-        np.testing.assert_allclose(b, a, rtol=1e-8 if coupled_parallel else 1e-12, atol=1e-15)
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-15)
         pvd = (first / "particles.pvd").read_text()
         assert pvd.count("<DataSet") == (whole / "particles.pvd").read_text().count("<DataSet")
 
