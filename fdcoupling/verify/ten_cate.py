@@ -118,39 +118,31 @@ def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
     return CaseResult(metrics, sim.solver.num_dofs, {"case": case, "t_end": t_end, "dt": dt})
 
 
-def plot_gap(out: Path, case: str, times, gap) -> None:
-    """Gap to the bottom over D against the experiment, as a PNG in ``out``."""
+def _plot_against(out: Path, case: str, times, values, reference, ylabel: str, name: str,
+                  **axes) -> None:
+    """One simulated curve against the digitised experiment, as ``ten_cate_CASE_NAME.png``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)
-    te, ge = experiment_gap(case)
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    ax.plot(times, gap, label="fdcoupling")
-    ax.plot(te, ge, "o", mfc="none", ms=4, label="ten Cate et al. 2002 (digitised)")
-    ax.set(xlabel="t (s)", ylabel="gap / D", title=f"case {case}", yscale="log")
+    ax.plot(times, values, label="fdcoupling")
+    ax.plot(*reference, "o", mfc="none", ms=4, label="ten Cate et al. 2002 (digitised)")
+    ax.set(xlabel="t (s)", ylabel=ylabel, title=f"case {case}", **axes)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(out / f"ten_cate_{case}_gap.png", dpi=120)
+    fig.savefig(out / f"ten_cate_{case}_{name}.png", dpi=120)
     plt.close(fig)
+
+
+def plot_gap(out: Path, case: str, times, gap) -> None:
+    """Gap to the bottom over D against the experiment (Fig. 5a), as a PNG in ``out``."""
+    _plot_against(out, case, times, gap, experiment_gap(case), "gap / D", "gap", yscale="log")
 
 
 def plot_velocity(out: Path, case: str, times, vel) -> None:
-    """Settling velocity against the experiment, as a PNG in ``out``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out.mkdir(parents=True, exist_ok=True)
-    te, ve = experiment(case)
-    fig, ax = plt.subplots(figsize=(5, 3.5))
-    ax.plot(times, vel, label="fdcoupling")
-    ax.plot(te, ve, "o", mfc="none", ms=4, label="ten Cate et al. 2002 (digitised)")
-    ax.set(xlabel="t (s)", ylabel="settling velocity (m/s)", title=f"case {case}")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(out / f"ten_cate_{case}_velocity.png", dpi=120)
-    plt.close(fig)
+    """Settling velocity against the experiment (Fig. 5b), as a PNG in ``out``."""
+    _plot_against(out, case, times, vel, experiment(case), "settling velocity (m/s)",
+                  "velocity")
