@@ -47,7 +47,8 @@ class SolverOptions(typing.NamedTuple):
     every step; modified Gram–Schmidt, whose dot products round the same way in every run,
     so that a restarted run repeats an uninterrupted one), CG + GAMG for the pressure
     Poisson problem (matrix and preconditioner built once), and CG + Jacobi for the constant
-    mass matrix of the velocity correction.
+    mass matrix of the velocity correction (in serial 2D a MUMPS Cholesky factorisation
+    computed once).
     """
 
     momentum: dict
@@ -55,13 +56,18 @@ class SolverOptions(typing.NamedTuple):
     correction: dict
 
     @classmethod
-    def default(cls, gdim: int) -> SolverOptions:
-        """The default options for a mesh of geometric dimension ``gdim``."""
-        # CG + Jacobi on the mass matrix (well conditioned): unlike a parallel MUMPS
-        # factorisation (dynamic scheduling) it rounds the same way in every run, so runs
-        # and restarts on several ranks repeat exactly
-        correction = {"ksp_type": "cg", "pc_type": "jacobi", "ksp_rtol": 1e-12 if gdim == 2
-                      else 1e-9, "ksp_atol": 1e-14}
+    def default(cls, gdim: int, parallel: bool = False) -> SolverOptions:
+        """The default options for a mesh of geometric dimension ``gdim`` (``parallel``:
+        distributed over several ranks)."""
+        if gdim == 2 and not parallel:  # factorised once: the cheapest in serial 2D
+            correction = {"ksp_type": "preonly", "pc_type": "cholesky",
+                          "pc_factor_mat_solver_type": "mumps"}
+        else:
+            # CG + Jacobi on the (well conditioned) mass matrix; in parallel also because
+            # MUMPS' dynamic scheduling rounds differently from run to run (a restarted
+            # 2-rank run then does not repeat an uninterrupted one)
+            correction = {"ksp_type": "cg", "pc_type": "jacobi",
+                          "ksp_rtol": 1e-12 if gdim == 2 else 1e-9, "ksp_atol": 1e-14}
         return cls(
             momentum={"ksp_type": "gmres", "ksp_gmres_restart": 60, "pc_type": "bjacobi",
                       "sub_pc_type": "ilu", "ksp_gmres_modifiedgramschmidt": None,
@@ -246,7 +252,7 @@ class ProjectionSolver:
         M = self.M = _petsc.assemble_matrix(self._a_m, bcs=bcu)
         M.assemble()
         prefix = petsc_options_prefix
-        options = options or SolverOptions.default(gdim)
+        options = options or SolverOptions.default(gdim, parallel=self.comm.size > 1)
         self.ksp_momentum = _ksp(self.comm, self.A, f"{prefix}momentum_", options.momentum)
         self.ksp_pressure = _ksp(self.comm, A_p, f"{prefix}pressure_", options.pressure)
         self.ksp_correction = _ksp(self.comm, M, f"{prefix}correction_", options.correction)

@@ -413,7 +413,7 @@ class Simulation:
         scale = self.plan().steps.velocity_scale or 1.0
         # gravity acts on the particles (net of buoyancy, in the DEM); in the fluid it
         # would only add the hydrostatic pressure, so it is left out
-        options = SolverOptions.default(dim)
+        options = SolverOptions.default(dim, parallel=self.comm.size > 1)
         for solve in options:
             if "ksp_rtol" in solve:
                 solve["ksp_rtol"] = numerics["solver_rtol"]
