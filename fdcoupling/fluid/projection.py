@@ -121,7 +121,7 @@ class ProjectionSolver:
             coefficients may change between steps.
         options: PETSc options of the three solves (default: :meth:`SolverOptions.default`).
         petsc_options_prefix: unique prefix of this solver's PETSc objects.
-        max_velocity: stop with an error when |u| exceeds this (blow-up detection).
+        max_velocity: stop with an error when max ``|u|`` exceeds this (blow-up detection).
     """
 
     def __init__(
@@ -411,7 +411,8 @@ class ProjectionSolver:
 
     # -- outputs ------------------------------------------------------------------------
     def cfl(self) -> float:
-        """The largest cell CFL number dt |u| / h_cell of the current velocity (vertex values)."""
+        """The largest cell CFL number ``dt |u| / h_cell`` of the current velocity (vertex
+        values)."""
         mesh = self.mesh
         tdim = mesh.topology.dim
         if not hasattr(self, "_h_cells"):

@@ -342,7 +342,7 @@ def schema_markdown() -> str:
 
     def table(section: Section, title: str) -> None:
         subs = []
-        lines.extend(["", f"### `{title}`", "", section.doc + ".", "",
+        lines.extend(["", f"## `{title}`", "", section.doc + ".", "",
                       "| key | type | default | unit | meaning |", "|---|---|---|---|---|"])
         for name, spec in section.keys.items():
             if isinstance(spec, Section):
