@@ -179,9 +179,9 @@ class RunOutput:
         plan = sim.plan()
         summary = {
             "scene": scene.name, "source": str(scene.source), "scene_hash": scene.hash,
-            "status": status, "ranks": comm_size(sim), "versions": versions,
+            "status": status, "ranks": sim.comm.size, "versions": versions,
             "t": sim.time, "t_end": scene.data["numerics"]["t_end"], "steps": sim.steps_done,
-            "dt": plan.steps.dt, "wall_s": wall, "core_s": wall * comm_size(sim),
+            "dt": plan.steps.dt, "wall_s": wall, "core_s": wall * sim.comm.size,
             "peak_memory_mb": peak, "dofs": plan.dofs, "cells": plan.cells,
             "particles": 0 if sim.particles is None else len(sim.particles),
             "models": dict(plan.models),
@@ -254,10 +254,6 @@ class RunOutput:
             fig.tight_layout()
             fig.savefig(self.out / f"particles_{kind}.png", dpi=110)
             plt.close(fig)
-
-
-def comm_size(sim) -> int:
-    return sim.comm.size
 
 
 def _op(name: str):

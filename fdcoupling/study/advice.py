@@ -90,7 +90,7 @@ def advise(sim, target: float) -> list[str]:
 
 def warnings(sim) -> list[str]:
     """The scene's settings that lie where the measured map says unstable or inaccurate."""
-    plan, numerics = sim.plan(), sim.scene.data["numerics"]
+    plan = sim.plan()
     out = []
     steps = plan.steps
     if sim.particles is None or sim.fixed is None or sim.fixed.all() or not sim.scene.has_fluid:
@@ -111,7 +111,7 @@ def warnings(sim) -> list[str]:
         if cfl > 1.0:
             out.append(f"warning: estimated CFL {cfl:.2g} > 1: the semi-implicit scheme is "
                        "stable there but wrong for unsteady flow (DFG 2D-2: C_D,max 5 for 3.23)")
-    if len(sim.particles) > 1 and (numerics["virtual_mass"] or vm or 1.0) < 2.0 and ratio < 1.5:
+    if len(sim.particles) > 1 and vm is not None and vm < 2.0 and ratio < 1.5:
         out.append("warning: several particles near neutral buoyancy with virtual mass < 2: "
                    "the dkt-2d pair oscillated before the kiss with 1 and was stable with 2")
     if not out:
