@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from fdcoupling._dolfinx import dolfinx
+from fdcoupling._dolfinx import MPI, dolfinx
 
-__all__ = ["DofLocator"]
+__all__ = ["DofLocator", "local_cell_size"]
 
 
 class DofLocator:
@@ -43,3 +43,29 @@ class DofLocator:
         """Indices of the local dofs within ``radius`` of ``center``."""
         return np.asarray(self.tree.query_ball_point(center[: self.points.shape[1]], radius),
                           dtype=np.int64)
+
+
+def local_cell_size(mesh: dolfinx.mesh.Mesh, centres: np.ndarray,
+                    radius: np.ndarray) -> np.ndarray:
+    """The smallest cell size (``mesh.h``) among the cells whose midpoints lie inside each
+    ball, over all ranks; the nearest cell's size for a ball that holds no midpoint."""
+    tdim, gdim = mesh.topology.dim, mesh.geometry.dim
+    cells = np.arange(mesh.topology.index_map(tdim).size_local, dtype=np.int32)
+    n = len(radius)
+    size, nearest = np.full(n, np.inf), np.full((n, 2), np.inf)
+    if len(cells) and n:
+        mid = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, :gdim]
+        h = mesh.h(tdim, cells)
+        tree = cKDTree(mid)
+        centres = np.asarray(centres)[:, :gdim]
+        for k, found in enumerate(tree.query_ball_point(centres, radius)):
+            if found:
+                size[k] = h[found].min()
+        dist, idx = tree.query(centres)
+        nearest = np.column_stack([dist, h[idx]])
+    mesh.comm.Allreduce(MPI.IN_PLACE, size, op=MPI.MIN)
+    # balls without a midpoint: the size of the cell nearest to the centre on any rank
+    everywhere = mesh.comm.allgather(nearest)
+    best = np.argmin(np.stack([e[:, 0] for e in everywhere]), axis=0)
+    fallback = np.stack([e[:, 1] for e in everywhere])[best, np.arange(n)]
+    return np.where(np.isfinite(size), size, fallback)

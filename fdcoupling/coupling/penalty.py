@@ -9,6 +9,11 @@ after the implicit solve, it holds no-slip inside the solve, so it stays right w
 viscous diffusion over one step spans several cells (nu dt / h^2 >> 1, Stokes regimes).
 The force on particle p is F_p = int kappa chi_p (u* - U_p) dx, its torque likewise,
 by quadrature over the cells near it only.
+
+chi is zero in the cells that hold a prescribed boundary velocity and in the cells within
+a cell size of another particle: one cell cannot carry two velocities, and forcing it to
+makes the force grow with kappa (a disk 0.02 d from a wall blew up in three steps). The gap
+flow below the mesh size is not resolved either way.
 """
 
 from __future__ import annotations
@@ -79,7 +84,7 @@ class PenaltyForcing:
         self.qw = detj.reshape(ncells, self.nq) * wts[None, :]
         self.h = mesh.h(tdim, cells)
         self.h_min = mesh.comm.allreduce(float(self.h.min()) if ncells else np.inf, op=MPI.MIN)
-        mid = self.qx.mean(axis=1)
+        self.midpoints = mid = self.qx.mean(axis=1)
         self.tree = cKDTree(mid)
         self.h_max = float(self.h.max()) if ncells else 0.0
         self._dofs = self.chi.function_space.dofmap.list  # (ncells, nq)
@@ -91,6 +96,8 @@ class PenaltyForcing:
         self.torque = np.zeros((0, 3))
         self.bodies: RigidBodies | None = None
         self.fluid_momentum = self.fluid_angular_momentum = None
+        self.cell_size = np.zeros(0)
+        self._free = np.ones(ncells)  # cells free of prescribed velocities (set by attach)
 
     def measure(self):
         return ufl.dx(domain=self.mesh, metadata={"quadrature_degree": self.degree})
@@ -106,6 +113,10 @@ class PenaltyForcing:
         self.kappa = self.penalty * max(solver.density / solver.dt,
                                         solver.viscosity / self.h_min**2)
         self._u_at_q = dolfinx.fem.Expression(solver.u_star, self._points)
+        # no forcing in the cells that hold a prescribed velocity dof: a particle next to
+        # a wall would ask one cell to carry both the wall's and the particle's velocity
+        # (penalty locking: the force then grows with kappa, not with the viscosity)
+        self._free = (~solver.prescribed_velocity_cells()).astype(float)
         solver.pre_projection_hooks.append(self._measure_force)
 
     def check_resolution(self, radius: np.ndarray) -> None:
@@ -146,13 +157,32 @@ class PenaltyForcing:
         h = self.h[cells][:, None]
         radius = bodies.radius[owner][:, None] - self.retraction * h
         frac = solid_fraction(np.linalg.norm(rel, axis=2), radius, h, self.indicator,
-                              self.width)
+                              self.width) * self._free[cells][:, None]
+        if n > 1:
+            frac *= self._apart(cells, owner, bodies)[:, None]
+        #: per particle, the smallest cell carrying its forcing (all ranks; inf: none), the
+        #: local counterpart of the h_min that check_resolution uses
+        size = np.full(n, np.inf)
+        forced = frac.any(axis=1)
+        np.minimum.at(size, owner[forced], self.h[cells[forced]])
+        self.mesh.comm.Allreduce(MPI.IN_PLACE, size, op=MPI.MIN)
+        self.cell_size = size
         self._cells, self._owner, self._frac, self._rel = cells, owner, frac, rel
         dofs = self._dofs[cells]
         np.add.at(chi, dofs, self.kappa * frac)
         np.minimum(chi, self.kappa, out=chi)
         np.add.at(chi_u, dofs, self.kappa * frac[..., None] * self._rigid(owner, rel))
         self._touched = dofs.ravel()
+
+    def _apart(self, cells: np.ndarray, owner: np.ndarray, bodies: RigidBodies) -> np.ndarray:
+        """1 for the cells of a particle farther than a cell size from every other
+        particle's surface, else 0: two particles closer than a cell would ask the cells
+        between them for two rigid velocities at once (penalty locking, as at walls)."""
+        centres = bodies.x[:, : self.gdim]
+        k = min(len(centres), 3)
+        dist, near = cKDTree(centres).query(self.midpoints[cells], k=k)
+        surface = np.where(near == owner[:, None], np.inf, dist - bodies.radius[near])
+        return (surface.min(axis=1) > self.h[cells]).astype(float)
 
     def _measure_force(self, solver) -> None:
         b = self.bodies

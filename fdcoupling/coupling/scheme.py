@@ -2,8 +2,10 @@
 """The coupled time step, in the order of DESIGN.md §4.
 
 1. DEM: advance the particles over dt (sub-cycled) with the hydrodynamic force and
-   torque of the previous step held (with the virtual-mass stabilisation);
-2. pass positions, velocities and angular velocities to the forcing;
+   torque of the previous step held (with the virtual-mass stabilisation and a
+   linearised drag taken implicitly);
+2. pass positions, velocities and angular velocities to the forcing (and stop if a
+   particle has moved into cells too coarse for it);
 3. tentative velocity u* (the fluid solver) with the implicit penalty, or without
    particles for the direct forcing;
 4. locate the quadrature points (or dofs) near each particle and take the force and
@@ -22,6 +24,7 @@ import time
 import numpy as np
 
 from fdcoupling.coupling.forcing import RigidBodies
+from fdcoupling.errors import SimulationError
 
 __all__ = ["CoupledSimulation", "StepTimes"]
 
@@ -52,11 +55,20 @@ class CoupledSimulation:
             rho_f V: the particle is integrated as (m + m_v) dU/dt = F + m_v dU/dt|_previous,
             which converges to the same motion but keeps the explicit coupling stable near
             density ratio 1 (the fluid's added mass no longer outweighs the particle).
+        implicit_drag: the linearised drag -D (U^{n+1} - U^n) taken implicitly, D in units
+            of the Stokes drag, grown by R / gap near walls and particles
+            (:meth:`_drag_rates`, :meth:`_gap_factor`). The explicit force alone oscillates
+            where the drag per velocity is large against m / dt (next to a wall, near
+            density ratio 1): the default 1 removed the growing oscillation of a disk
+            released 0.02 d from a wall and the instability of a disk at density ratio 1.1
+            (stability map), and moved ten Cate's u_max by -0.8 %. 0: the explicit update.
     """
 
-    def __init__(self, solver, dem, forcing, *, virtual_mass: float = 1.0) -> None:
+    def __init__(self, solver, dem, forcing, *, virtual_mass: float = 1.0,
+                 implicit_drag: float = 1.0) -> None:
         self.solver, self.dem, self.forcing = solver, dem, forcing
         self.virtual_mass = float(virtual_mass)
+        self.implicit_drag = float(implicit_drag)
         forcing.check_resolution(dem.particles.radius)
         forcing.attach(solver)
         # time the force measurement (a hook) with the forcing, not with the fluid
@@ -86,23 +98,72 @@ class CoupledSimulation:
             self._alpha_prev = np.concatenate([self._alpha_prev, pad])
         self.forcing.check_resolution(self.dem.particles.radius)
 
-    def _stabilised(self):
-        """External force and torque for the DEM that realise the virtual-mass scheme.
+    def _drag_rates(self) -> tuple[np.ndarray, np.ndarray]:
+        """dt D / m and dt D_r / I of the semi-implicit drag, per particle.
 
-        The DEM divides by the particle mass m; the force given to it makes gravity and
-        the hydrodynamic force act on m + m_v, while contact forces keep acting on m alone
-        (the DEM's time step and contact dynamics are those of the real particle).
+        D is ``implicit_drag`` times the Stokes drag per velocity, D_r the Stokes torque per
+        angular velocity, both times :meth:`_gap_factor`: 3 pi mu d and pi mu d^3 for a
+        sphere; 18 mu V / d^2 (the relaxation time rho_p d^2 / 18 mu of the time-step
+        choice; an unbounded cylinder has no Stokes drag) and pi mu d^2 (exact) for a disk.
+        """
+        p, mu, dt = self.dem.particles, self.solver.viscosity, self.solver.dt
+        d = 2 * p.radius
+        volume = p.mass / p.density
+        if p.dim == 3:
+            drag, spin = 3 * np.pi * mu * d, np.pi * mu * d**3
+        else:
+            drag, spin = 18 * mu * volume / d**2, np.pi * mu * d**2
+        k = self.implicit_drag * dt * self._gap_factor()
+        return k * drag / p.mass, k * spin / p.inertia
+
+    def _gap_factor(self) -> np.ndarray:
+        """R / gap to the nearest wall or particle, at least 1: how the drag per velocity
+        grows near contact (the leading lubrication term of a sphere approaching a wall,
+        Brenner 1961). The gap is taken no smaller than half the smallest cell under the
+        particle: below it the mesh resolves no film, and the drag stops growing. Walls: the
+        DEM's planes and cylinders (triangle-mesh walls are not looked at)."""
+        from scipy.spatial import cKDTree
+
+        p = self.dem.particles
+        n = len(p)
+        gap = np.full(n, np.inf)
+        walls = self.dem.walls
+        if walls.num_primitives:
+            gap = np.minimum(gap, (walls.distances(p.x) - p.radius[:, None]).min(axis=1))
+        if n > 1:
+            dist, near = cKDTree(p.x).query(p.x, k=2)
+            gap = np.minimum(gap, dist[:, 1] - p.radius - p.radius[near[:, 1]])
+        size = getattr(self.forcing, "cell_size", None)
+        floor = (0.5 * size if size is not None and len(size) == n
+                 else np.full(n, 0.5 * getattr(self.forcing, "h_min", 0.0)))
+        floor = np.where(np.isfinite(floor) & (floor > 0), floor, p.radius)
+        return np.maximum(1.0, p.radius / np.maximum(gap, floor))
+
+    def _stabilised(self):
+        """External force and torque for the DEM that realise the stabilised update
+
+            (m + m_v + dt D) (U^{n+1} - U^n) / dt = F^n + W + m_v a^{n-1}
+
+        (W the buoyant weight, F^n the hydrodynamic force of the last step, a^{n-1} the
+        acceleration of the step before: virtual mass m_v; D the linearised drag taken
+        implicitly). Neither term changes a steady motion. The DEM divides by the particle
+        mass m; the force given to it makes gravity and the hydrodynamic force act on
+        m + m_v + dt D, while contact forces keep acting on m alone (the DEM's time step and
+        contact dynamics are those of the real particle).
         """
         p = self.dem.particles
-        if self.virtual_mass == 0 or self._a_prev is None:
+        first = self._a_prev is None
+        if (self.virtual_mass == 0 or first) and self.implicit_drag == 0:
             return self.hydro_force, self.hydro_torque
-        rho_f = self.solver.density
         m, inertia = p.mass[:, None], p.inertia[:, None]
-        mv = self.virtual_mass * rho_f * (p.mass / p.density)[:, None]
-        iv = self.virtual_mass * rho_f * (p.inertia / p.density)[:, None]
+        vm = 0.0 if first else self.virtual_mass * self.solver.density / p.density[:, None]
+        a_prev = 0.0 if first else self._a_prev
+        alpha_prev = 0.0 if first else self._alpha_prev
+        rate, spin_rate = (r[:, None] for r in self._drag_rates())
         weight = self.dem.m_eff[:, None] * self.dem.gravity[None, :]
-        force = (m * (self.hydro_force + mv * self._a_prev) - mv * weight) / (m + mv)
-        torque = inertia * (self.hydro_torque + iv * self._alpha_prev) / (inertia + iv)
+        force = (m * (self.hydro_force + vm * m * a_prev) - (vm + rate) * m * weight) / (
+            m * (1.0 + vm + rate))
+        torque = (self.hydro_torque + vm * inertia * alpha_prev) / (1.0 + vm + spin_rate)
         return force, torque
 
     def _rigid_momentum(self):
@@ -124,6 +185,27 @@ class CoupledSimulation:
         func(*args)
         self._forcing_time += time.perf_counter() - start
 
+    #: while running, a particle may pass cells down to this fraction of the forcing's
+    #: minimum resolution (gmsh's cells vary by about 25 % along a refined path)
+    RUNNING_RESOLUTION = 0.75
+
+    def _check_resolution(self) -> None:
+        """Stop when a particle has moved into cells too coarse for the forcing."""
+        size = getattr(self.forcing, "cell_size", None)
+        minimum = getattr(self.forcing, "min_cells_per_diameter", 0.0) * self.RUNNING_RESOLUTION
+        if size is None or len(size) != len(self.dem.particles) or not len(size):
+            return
+        p = self.dem.particles
+        per_d = 2 * p.radius / size
+        worst = int(np.argmin(per_d))
+        if per_d[worst] < minimum:
+            raise SimulationError(
+                f"coupling: particle {worst} at {np.round(p.x[worst, :p.dim], 6).tolist()} "
+                f"is resolved by {per_d[worst]:.2f} cells per diameter at t = "
+                f"{self.solver.t:.6g} s (smallest cell under it {size[worst]:.3g} m); below "
+                f"{minimum:g} the forcing is not resolved: refine the mesh along the "
+                "particle's path (domain.refine_path, meshing.Refinement)")
+
     def step(self) -> None:
         """One coupled step of length ``solver.dt``."""
         p, dt = self.dem.particles, self.solver.dt
@@ -133,6 +215,7 @@ class CoupledSimulation:
         t_dem = time.perf_counter()
         self._forcing_time = 0.0
         self._timed(self.forcing.update, RigidBodies(p.x, p.v, p.omega, p.radius))
+        self._check_resolution()
         self.solver.step()
         t_fluid = time.perf_counter()
         momentum, angular = self._inner_momentum()
@@ -142,7 +225,8 @@ class CoupledSimulation:
         # the acceleration the held forces gave (contacts excluded: a collision's impulse
         # must not come back as a virtual-mass force in the next step; without contacts
         # it is exactly the velocity change over the step)
-        self._a_prev = (force + self.dem.m_eff[:, None] * self.dem.gravity[None, :]) / p.mass[:, None]
+        weight = self.dem.m_eff[:, None] * self.dem.gravity[None, :]
+        self._a_prev = (force + weight) / p.mass[:, None]
         self._alpha_prev = torque / p.inertia[:, None]
         if p.dim == 2:
             self.hydro_force[:, 2] = 0.0

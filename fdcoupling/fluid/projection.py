@@ -279,6 +279,16 @@ class ProjectionSolver:
         """Global number of velocity plus pressure degrees of freedom."""
         return sum(S.dofmap.index_map.size_global * S.dofmap.index_map_bs for S in (self.V, self.Q))
 
+    def prescribed_velocity_cells(self) -> np.ndarray:
+        """Local cells (owned and ghost) holding a velocity dof fixed by a boundary
+        condition (no-slip, moving wall, inflow), as a boolean array."""
+        fixed = np.zeros(self.V.dofmap.index_map.size_local + self.V.dofmap.index_map.num_ghosts,
+                         dtype=bool)
+        for bc in self._velocity_bcs:
+            dofs, _ = bc.dof_indices()
+            fixed[np.asarray(dofs) // self.V.dofmap.index_map_bs] = True
+        return fixed[self.V.dofmap.list].any(axis=1)
+
     def _assemble_constant_part(self) -> None:
         self.A_const.zeroEntries()
         _petsc.assemble_matrix(self.A_const, self._a_const, bcs=self._velocity_bcs, diag=1.0)

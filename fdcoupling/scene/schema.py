@@ -193,6 +193,8 @@ SCHEMA = Section({
                                  "2D, 4 in 3D)", low=1, high=10),
         "virtual_mass": Key("float", None, doc="added-mass stabilisation (x rho_f V); default "
                             "max(1, 1 / density ratio^2)", low=0.0),
+        "implicit_drag": Key("float", 1.0, doc="linearised drag taken implicitly in the particle "
+                             "update (x the Stokes drag); 0: explicit", low=0.0, high=100.0),
         "dem_dt": Key("float", None, "s", "DEM step (default 0.2 of the Rayleigh time)",
                       positive=True),
         "dem_skin": Key("float", None, "m", "Verlet skin (default 0.1 of the smallest radius)",

@@ -193,12 +193,15 @@ class Simulation:
         ratio = float(self.particles.density.min()) / self.scene.data["fluid"]["density"]
         return max(1.0, 1.0 / ratio**2)
 
-    def _check_resolution(self, h_min: float, forcing: str) -> None:
+    def _check_resolution(self, forcing: str) -> None:
         from fdcoupling.coupling.indicator import refuse_under_resolved
+        from fdcoupling.coupling.locate import local_cell_size
 
-        d_min = 2 * float(self.particles.radius.min())
+        p = self.particles
+        d_min = 2 * float(p.radius.min())
         try:
-            refuse_under_resolved(self.particles.radius, h_min, 4.0, forcing)
+            refuse_under_resolved(p.radius, local_cell_size(self.domain.mesh, p.x, p.radius),
+                                  4.0, forcing)
         except InputError as err:
             self._fail("domain.h", f"{err}; in a scene: domain.refine or domain.refine_path "
                        f"with h <= {d_min / 4:.3g} around the particles")
@@ -288,7 +291,7 @@ class Simulation:
             p = self.particles
             if scene.has_fluid:
                 self._check_inside()
-                self._check_resolution(h_min, numerics["forcing"])
+                self._check_resolution(numerics["forcing"])
             self._check_overlaps()
             if self.fixed.all():
                 models.append(("DEM", "not built: every particle is fixed (prescribed motion)"))
@@ -326,7 +329,8 @@ class Simulation:
                     self.virtual_mass = self._virtual_mass()
                     vm = f", virtual mass {self.virtual_mass:.3g} rho_f V" + (
                         " (auto: max(1, 1 / density ratio^2))"
-                        if numerics["virtual_mass"] is None else "")
+                        if numerics["virtual_mass"] is None else "") + (
+                        f", implicit drag {numerics['implicit_drag']:g} x Stokes")
                 models.append(("forcing", f"{numerics['forcing']}, {numerics['indicator']} "
                                "indicator" + (f", penalty {numerics['penalty']:g}"
                                               if numerics["forcing"] == "penalty" else "") + vm))
@@ -360,8 +364,9 @@ class Simulation:
             if self.solver is not None and self.dem is not None:
                 from fdcoupling.coupling import CoupledSimulation
 
-                self.coupled = CoupledSimulation(self.solver, self.dem, self.forcing,
-                                                 virtual_mass=self.virtual_mass)
+                self.coupled = CoupledSimulation(
+                    self.solver, self.dem, self.forcing, virtual_mass=self.virtual_mass,
+                    implicit_drag=self.scene.data["numerics"]["implicit_drag"])
             elif self.forcing is not None:
                 self.forcing.check_resolution(self.particles.radius)
                 self.forcing.attach(self.solver)

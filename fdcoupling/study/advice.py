@@ -114,6 +114,10 @@ def warnings(sim) -> list[str]:
     if len(sim.particles) > 1 and vm is not None and vm < 2.0 and ratio < 1.5:
         out.append("warning: several particles near neutral buoyancy with virtual mass < 2: "
                    "the dkt-2d pair oscillated before the kiss with 1 and was stable with 2")
+    if sim.scene.data["numerics"]["implicit_drag"] == 0.0:
+        out.append("warning: numerics.implicit_drag = 0 (explicit particle update): a disk "
+                   "released 0.02 d from a wall oscillated with a growing amplitude, and "
+                   "r = 1.1 at Ga = 1 was unstable")
     if not out:
         out.append("no setting of this scene lies in an unstable or inaccurate region of the "
                    "measured map")

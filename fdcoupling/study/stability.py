@@ -1,13 +1,14 @@
 # SPDX-License-Identifier: MIT
 """Where the coupled method stops being stable: a map over density ratio, Reynolds number,
-time step, resolution, contact with a wall, and DEM stiffness.
+time step, resolution, contact with a wall or another particle, and DEM stiffness.
 
 Every cell is a disk settling (or rising) in the closed channel of ``density-ratio``
 (W = 4 d) run through the scene runner, and is classified:
 
 - ``refused``: the runner refused the scene up front (the reason is kept);
 - ``unstable``: the run stopped (NaN, blow-up) or the velocity oscillates step to step by
-  more than 20 % of its mean over the last half of the run;
+  more than 20 % of its mean over the last half of the run (of a tenth of the run's
+  fastest speed, for a particle that came to rest);
 - ``inaccurate``: stable, but the terminal velocity is off Faxén's confined Stokes value
   by more than 5 % (only where that reference holds, Re < 1);
 - ``accurate``: stable and within 5 %; ``stable`` where there is no reference (Re > 1,
@@ -44,6 +45,7 @@ def map_cells(quick: bool) -> list[dict]:
         add("time step", dt_over_tau=1.0)
         add("resolution", d_over_h=2.0)
         add("wall contact", gap_over_d=0.02, ratio=1.5)
+        add("particle contact", gap_over_d=0.02, ratio=1.5)
         return cells
     for r in (0.1, 0.5, 1.0, 1.1, 1.5, 2.0, 10.0, 100.0, 1000.0):
         add("density ratio", ratio=r)
@@ -57,6 +59,8 @@ def map_cells(quick: bool) -> list[dict]:
         add("resolution", d_over_h=n)
     add("wall contact", gap_over_d=0.02, ratio=1.5)
     add("wall contact", gap_over_d=0.02, ratio=1.5, galileo=50.0)
+    add("particle contact", gap_over_d=0.02, ratio=1.5)
+    add("particle contact", gap_over_d=0.02, ratio=1.5, galileo=50.0)
     for young in (1e3, 1e5, 1e7):
         add("DEM stiffness", young=young, ratio=1.5, galileo=50.0, gap_over_d=0.5)
     return cells
@@ -66,10 +70,12 @@ def classify(track: np.ndarray, reference: float | None, reynolds: float) -> tup
     """Verdict and error of a finished run from its vertical velocity history."""
     vy = track[:, 4]
     half = vy[len(vy) // 2:]
-    mean = float(np.mean(half))
-    jumps = np.abs(np.diff(half))
-    if not np.all(np.isfinite(vy)) or (abs(mean) > 0 and np.max(jumps, initial=0.0)
-                                       > 0.2 * abs(mean)):
+    if not np.all(np.isfinite(vy)):
+        return "unstable", float("nan")
+    # the velocity scale: the mean of the second half, or a tenth of the fastest speed of
+    # the run for a particle that has come to rest (on the floor)
+    scale = max(abs(float(np.mean(half))), 0.1 * float(np.abs(vy).max()))
+    if scale > 0 and np.max(np.abs(np.diff(half)), initial=0.0) > 0.2 * scale:
         return "unstable", float("nan")
     if reference is None or reynolds > 1.0:
         return "stable", float("nan")
@@ -99,8 +105,12 @@ def _run(comm: MPI.Comm, cell: dict) -> dict:
     if cell["dt_over_tau"] is not None:
         dt = cell["dt_over_tau"] * tau
     height = 20.0
+    partner = None
     if cell["sweep"] == "wall contact":  # released next to the left wall
         x0, y0 = D / 2 + cell["gap_over_d"] * D, 0.5 * height
+    elif cell["sweep"] == "particle contact":  # two disks side by side across the axis
+        x0, y0 = WIDTH / 2 - (1 + cell["gap_over_d"]) * D / 2, 0.5 * height
+        partner = (WIDTH / 2 + (1 + cell["gap_over_d"]) * D / 2, y0)
     elif cell["sweep"] == "DEM stiffness":  # released just above the floor: it bounces
         x0, y0 = WIDTH / 2, D / 2 + cell["gap_over_d"] * D
     else:
@@ -109,7 +119,9 @@ def _run(comm: MPI.Comm, cell: dict) -> dict:
     try:
         track, summary = settling_disk_run(
             comm, ratio=r, nu=nu, height=height, d_over_h=cell["d_over_h"], t_end=t_end,
-            x0=x0, y0=y0, dt=dt, far_h=max(4.0 / cell["d_over_h"], 1.0 / cell["d_over_h"]),
+            x0=x0, y0=y0, dt=dt, partner=partner,
+            far_h=None if cell["sweep"] in ("wall contact", "particle contact") else max(
+                4.0 / cell["d_over_h"], 1.0 / cell["d_over_h"]),
             numerics=numerics, young=cell["young"])
     except InputError as err:
         result.update(verdict="refused", detail=str(err).split(": ", 1)[-1][:200])
@@ -117,7 +129,7 @@ def _run(comm: MPI.Comm, cell: dict) -> dict:
     except SimulationError as err:
         result.update(verdict="unstable", detail=str(err)[:200])
         return result
-    contact = cell["sweep"] in ("wall contact", "DEM stiffness")
+    contact = cell["sweep"] in ("wall contact", "particle contact", "DEM stiffness")
     verdict, error = classify(track, None if contact else reference, reynolds)
     vy = track[len(track) // 2:, 4]
     if np.all(np.isfinite(vy)):  # measured over the second half of the run

@@ -45,21 +45,26 @@ def settling_disk_run(comm: MPI.Comm, *, ratio: float, nu: float, height: float,
                       d_over_h: float, t_end: float, x0: float, y0: float,
                       dt: float | None = None, far_h: float | None = None,
                       numerics: dict | None = None, young: float = 1e5,
-                      out: Path | None = None):
-    """Run one disk as a scene; returns the track (t, x, y, vx, vy) and the summary."""
+                      out: Path | None = None, partner: tuple[float, float] | None = None):
+    """Run one disk as a scene; returns the track (t, x, y, vx, vy) and the summary.
+
+    With ``far_h`` the mesh is refined to d / ``d_over_h`` in a tube of radius d around
+    the vertical line through the start (x0). ``partner``: a second, equal disk released
+    there (the track stays that of the first)."""
     from fdcoupling.scene import Scene, Simulation
 
     h = D / d_over_h
     domain = {"builder": "box", "lower": [0.0, 0.0], "upper": [WIDTH, height], "h": far_h or h}
     if far_h is not None:
-        domain["refine_path"] = {"start": [WIDTH / 2, 0.5], "end": [WIDTH / 2, height - 0.5],
+        domain["refine_path"] = {"start": [x0, 0.5], "end": [x0, height - 0.5],
                                  "radius": 1.0, "h": h, "transition": 0.5}
     doc = {
         "gravity": [0.0, -G], "domain": domain,
         "fluid": {"density": 1.0, "viscosity": nu},
         "materials": {"disk": {"young": young, "poisson": 0.3, "restitution": 0.5,
                                "friction": 0.3}},
-        "particles": [{"radius": D / 2, "density": ratio, "positions": [[x0, y0]]}],
+        "particles": [{"radius": D / 2, "density": ratio,
+                       "positions": [[x0, y0]] + ([list(partner)] if partner else [])}],
         "numerics": {"t_end": t_end, **({"dt": dt} if dt else {}), **(numerics or {})},
         "output": {"fields_every": 0.0, "particles_every": 0.0, "checkpoint_every": 0.0,
                    "plots": False},
@@ -71,7 +76,7 @@ def settling_disk_run(comm: MPI.Comm, *, ratio: float, nu: float, height: float,
         track = None
         if comm.rank == 0:
             data = np.loadtxt(folder / "tracks.csv", delimiter=",", skiprows=1, ndmin=2)
-            track = data[:, [0, 2, 3, 5, 6]]
+            track = data[data[:, 1] == 0][:, [0, 2, 3, 5, 6]]
         track = comm.bcast(track, root=0)
     return track, summary
 

@@ -32,24 +32,25 @@ def test_without_retraction_the_body_is_too_large():
     assert fx / exact_2d(1e-2, 0.0)[0] - 1 > 0.03
 
 
-def _settling(comm, d_over_h=5.0, t_end=0.3, x0=None, rtol=None):
+def _settling(comm, d_over_h=5.0, t_end=0.3, x0=None, rtol=None, viscosity=0.05, dt=0.01,
+              **coupling):
     d, width, height = 1.0, 4.0, 6.0
     h = d / d_over_h
+    x0 = np.array([[width / 2, height - 2]]) if x0 is None else x0
     domain = meshing.box(comm, (0.0, 0.0), (width, height), h=4 * h, refinements=[
-        meshing.Refinement((width / 2, height - 2), 1.2 * d, h, 0.5)])
+        meshing.Refinement(tuple(x0[0]), 1.2 * d, h, 0.5)])
     forcing = PenaltyForcing(domain.mesh)
     options = SolverOptions.default(2)
     if rtol is not None:  # converge the solves far enough for rank-count comparisons
         for opts in options:
             opts.update(ksp_rtol=rtol, ksp_atol=1e-20)
     solver = ProjectionSolver(domain, [NoSlip(n) for n in ("left", "right", "bottom", "top")],
-                              density=1.0, viscosity=0.05, dt=0.01, extra_terms=forcing.terms,
-                              options=options)
-    x0 = np.array([[width / 2, height - 2]]) if x0 is None else x0
+                              density=1.0, viscosity=viscosity, dt=dt,
+                              extra_terms=forcing.terms, options=options)
     p = Particles.create(x0, d / 2, 1.5, dim=2)
     dem = DEM(p, [Material(1e5, 0.3)], walls=box_walls((0, 0), (width, height)),
               gravity=(0.0, -10.0), fluid_density=1.0)
-    sim = CoupledSimulation(solver, dem, forcing)
+    sim = CoupledSimulation(solver, dem, forcing, **coupling)
     vy = []
     while solver.t < t_end - 1e-12:
         sim.step()
@@ -103,6 +104,35 @@ def test_trajectory_is_the_same_on_1_and_2_ranks(ranks, tmp_path):
     # the particle state is the same on every rank; forces are sums over ranks, whose
     # order of summation (and the iterative solvers' partitions) differ at round-off level
     assert np.allclose(outs[0], outs[1], rtol=1e-6, atol=1e-9)
+
+
+def test_disk_next_to_a_wall_settles_without_oscillating():
+    """Released 0.02 d from the left wall (Ga = 1, dt = tau / 2): the explicit update
+    oscillates with a growing amplitude (and, with the penalty in the wall's cells, blew up
+    in three steps); with the semi-implicit drag the oscillation dies out."""
+    x0 = np.array([[0.52, 4.0]])
+    growth = {}
+    for drag in (0.0, 1.0):
+        sim, vy = _settling(MPI.COMM_WORLD, d_over_h=6.0, t_end=0.5, x0=x0, viscosity=2.24,
+                            dt=0.0186, implicit_drag=drag)
+        assert np.all(np.isfinite(vy)) and vy[-1] < 0
+        growth[drag] = np.ptp(vy[-10:]) / np.ptp(vy[5:15])
+    assert growth[0.0] > 1.0 and growth[1.0] < 0.4
+    # no forcing in the cells that touch the wall, though the disk overlaps some of them
+    forcing = sim.forcing
+    wall_cells = sim.solver.prescribed_velocity_cells()
+    chi = forcing.chi.x.array[forcing._dofs]
+    assert chi[wall_cells].max() == 0.0
+    near = np.isin(np.arange(len(wall_cells)), forcing._cells[forcing._frac.sum(axis=1) == 0])
+    assert (wall_cells & near).any()
+
+
+def test_particle_leaving_the_refined_region_is_stopped():
+    """A disk pushed out of its refinement (4 cells per d) into cells of 1.25 per d."""
+    from fdcoupling.errors import SimulationError
+
+    with pytest.raises(SimulationError, match=r"cells per diameter.*refine the mesh along"):
+        _settling(MPI.COMM_WORLD, d_over_h=5.0, t_end=3.0, x0=np.array([[2.0, 4.6]]))
 
 
 def test_under_resolved_particle_is_refused():

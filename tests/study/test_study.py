@@ -52,6 +52,12 @@ def test_classifier_of_the_map():
     bad[-1, 4] = np.nan
     assert stability.classify(bad, -1.0, 0.1)[0] == "unstable"
     assert stability.classify(smooth, -1.0, 50.0)[0] == "stable"  # no reference at Re 50
+    # landed on the floor: a vibration of 0.5 % of the fall speed is rest, not an instability
+    landed = np.column_stack([t, t, t, t, np.where(t < 0.3, -t / 0.3,
+                                                   0.005 * (-1.0) ** np.arange(40))])
+    assert stability.classify(landed, None, 0.1)[0] == "stable"
+    landed[20:, 4] *= 10.0
+    assert stability.classify(landed, None, 0.1)[0] == "unstable"
 
 
 @pytest.mark.slow
@@ -67,6 +73,10 @@ def test_quick_stability_map(capsys, shared_tmp):
             assert row["verdict"] in ("accurate", "inaccurate", "stable", "unstable", "refused")
         # the light disk, stabilised by the default virtual mass, rises at Faxén's speed
         assert verdicts["density ratio"]["verdict"] == "accurate"
+        # released 0.02 d from a wall (blew up before the wall cells lost their forcing and
+        # the particle update took the drag semi-implicitly)
+        assert verdicts["wall contact"]["verdict"] == "stable"
+        assert verdicts["particle contact"]["verdict"] == "stable"  # two disks 0.02 d apart
         assert (shared_tmp / "stability.csv").is_file()
 
 
