@@ -84,9 +84,8 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
 
 
 #: level -> (d/h, far cells per d, dt, t_end, bottom of the refined path). Following the
-#: sphere to the bottom (t = 4 s, the whole gap curve of Fig. 5a) is not part of the full
-#: level: a particle within about a cell of a wall destabilises the explicit coupling
-#: (stability map, "wall contact"), and that run has not been made.
+#: sphere to the bottom (t = 4 s, the whole gap curve of Fig. 5a) is
+#: docs/benchmarks/ten_cate_bottom.py (measured at d/h = 6), not yet a level.
 _LEVELS = {"quick": (5.0, 1.0, 0.02, 0.6, 0.05), "full": (8.0, 1.5, 0.01, 1.5, 0.05)}
 
 
