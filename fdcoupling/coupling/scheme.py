@@ -199,12 +199,14 @@ class CoupledSimulation:
         per_d = 2 * p.radius / size
         worst = int(np.argmin(per_d))
         if per_d[worst] < minimum:
+            where = np.round(p.x[worst, :p.dim], 6).tolist()
+            found = (f"is resolved by {per_d[worst]:.2f} cells per diameter"
+                     f" (smallest cell under it {size[worst]:.3g} m)" if np.isfinite(size[worst])
+                     else "covers no quadrature point of the mesh")
             raise SimulationError(
-                f"coupling: particle {worst} at {np.round(p.x[worst, :p.dim], 6).tolist()} "
-                f"is resolved by {per_d[worst]:.2f} cells per diameter at t = "
-                f"{self.solver.t:.6g} s (smallest cell under it {size[worst]:.3g} m); below "
-                f"{minimum:g} the forcing is not resolved: refine the mesh along the "
-                "particle's path (domain.refine_path, meshing.Refinement)")
+                f"coupling: particle {worst} at {where} {found} at t = {self.solver.t:.6g} s; "
+                f"below {minimum:g} cells per diameter the forcing is not resolved: refine the "
+                "mesh along the particle's path (domain.refine_path, meshing.Refinement)")
 
     def step(self) -> None:
         """One coupled step of length ``solver.dt``."""
