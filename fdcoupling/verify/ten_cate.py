@@ -87,6 +87,9 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
 #: sphere to the bottom (t = 4 s, the whole gap curve of Fig. 5a) is
 #: docs/benchmarks/ten_cate_bottom.py (measured at d/h = 6), not yet a level.
 _LEVELS = {"quick": (5.0, 1.0, 0.02, 0.6, 0.05), "full": (8.0, 1.5, 0.01, 1.5, 0.05)}
+#: E3 (Re 11.6) falls fastest: at t = 1.23 s it leaves the refined path (the runner stops
+#: it), so its full level ends at 1 s, after its u_max
+_T_END_FULL = {"E3": 1.0}
 
 
 def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
@@ -97,6 +100,8 @@ def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
 
         raise InputError(f"ten-cate: --case must be one of {sorted(cases())}, got {case!r}")
     d_over_h, far, dt, t_end, bottom = _LEVELS[level]
+    if level == "full":
+        t_end = _T_END_FULL.get(case, t_end)
     start = time.perf_counter()
     times, vel, sim = settling_sphere(comm, case, d_over_h=d_over_h, far_cells_per_d=far,
                                       dt=dt, t_end=t_end, path_bottom=bottom)
