@@ -22,6 +22,7 @@ import dataclasses
 import time
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from fdcoupling.coupling.forcing import RigidBodies
 from fdcoupling.errors import SimulationError
@@ -122,8 +123,6 @@ class CoupledSimulation:
         Brenner 1961). The gap is taken no smaller than half the smallest cell under the
         particle: below it the mesh resolves no film, and the drag stops growing. Walls: the
         DEM's planes and cylinders (triangle-mesh walls are not looked at)."""
-        from scipy.spatial import cKDTree
-
         p = self.dem.particles
         n = len(p)
         gap = np.full(n, np.inf)
