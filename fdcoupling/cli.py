@@ -81,15 +81,21 @@ def _study(args, comm) -> int:
         rows = tradeoff.run_matrix(comm, args.quick, out, progress=show, cases=args.case)
         fits = tradeoff.plot(rows, out) if comm.rank == 0 else None
         fits = comm.bcast(fits, root=0)
+        time_step = tradeoff.fit_time_step(rows)
         if comm.rank == 0:
-            tradeoff.write_fit(out / "tradeoff_fit.toml", fits, quick=args.quick)
+            tradeoff.write_fit(out / "tradeoff_fit.toml", fits, quick=args.quick,
+                               time_step=time_step)
         for case, f in fits.items():
             _say(comm, f"{case}: error {f['error_C']:.3g} (d/h)^-{f['error_order']:.2f}, "
                        f"cost (d/h)^{f['cost_exponent']:.2f}")
+        if time_step is not None:
+            _say(comm, f"time step ({time_step['case']}, d/h {time_step['d_over_h']:g}): "
+                       f"signed error {time_step['offset']:+.3g} + {time_step['slope']:.3g} "
+                       "dt / tau")
         _say(comm, f"output: {out}/ (tradeoff.csv, tradeoff_error_vs_wall.png, "
                    "tradeoff_resolution.png, tradeoff_fit.toml: copy it to fdcoupling/data/ to "
                    "update what check --target-error uses)")
-        record = {"rows": rows, "fits": fits}
+        record = {"rows": rows, "fits": fits, "time_step": time_step}
     else:
         from fdcoupling.study import stability
 

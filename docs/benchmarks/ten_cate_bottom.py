@@ -1,6 +1,6 @@
 """ten Cate E1 followed to the bottom (t = 4 s): velocity and gap curves against Fig. 5.
 
-    python docs/benchmarks/ten_cate_bottom.py [D_OVER_H] [CASE]
+    python docs/benchmarks/ten_cate_bottom.py [D_OVER_H] [CASE] [LUBRICATION_RANGE]
 
 Writes results/ten-cate-bottom/ten_cate_CASE_{velocity,gap}.png and a line per 0.2 s.
 The mesh is refined to d/h along the whole path, down to the bottom.
@@ -15,6 +15,7 @@ from fdcoupling.verify.ten_cate import D, plot_gap, plot_velocity, settling_sphe
 
 d_over_h = float(sys.argv[1]) if len(sys.argv) > 1 else 6.0
 case = sys.argv[2] if len(sys.argv) > 2 else "E1"
+lubrication = float(sys.argv[3]) if len(sys.argv) > 3 else 1.0  # cells; 0: off
 comm = MPI.COMM_WORLD
 start = time.perf_counter()
 
@@ -27,7 +28,8 @@ def report(sim):
 
 
 times, vel, sim = settling_sphere(comm, case, d_over_h=d_over_h, far_cells_per_d=1.5,
-                                  dt=0.01, t_end=4.0, path_bottom=0.005, progress=report)
+                                  dt=0.01, t_end=4.0, path_bottom=0.005,
+                                  lubrication_range=lubrication, progress=report)
 if comm.rank == 0:
     out = Path("results/ten-cate-bottom")
     plot_velocity(out, case, times, vel)

@@ -3,7 +3,7 @@
 
 1. DEM: advance the particles over dt (sub-cycled) with the hydrodynamic force and
    torque of the previous step held (with the virtual-mass stabilisation and a
-   linearised drag taken implicitly);
+   linearised drag taken implicitly; the DEM adds the squeeze-film force below a cell);
 2. pass positions, velocities and angular velocities to the forcing (and stop if a
    particle has moved into cells too coarse for it);
 3. tentative velocity u* (the fluid solver) with the implicit penalty, or without
@@ -63,15 +63,26 @@ class CoupledSimulation:
             density ratio 1): the default 1 removed the growing oscillation of a disk
             released 0.02 d from a wall and the instability of a disk at density ratio 1.1
             (stability map), and moved ten Cate's u_max by -0.8 %. 0: the explicit update.
+        lubrication_range: the gap, in cells of the finest forced mesh size, from which the
+            DEM adds the squeeze-film force the mesh no longer resolves
+            (:mod:`fdcoupling.dem.contact.lubrication`); 0: off.
+        lubrication_min_gap: the gap below which that force stops growing (roughness), in
+            units of the smallest particle diameter.
     """
 
     def __init__(self, solver, dem, forcing, *, virtual_mass: float = 1.0,
-                 implicit_drag: float = 1.0) -> None:
+                 implicit_drag: float = 1.0, lubrication_range: float = 1.0,
+                 lubrication_min_gap: float = 1e-3) -> None:
         self.solver, self.dem, self.forcing = solver, dem, forcing
         self.virtual_mass = float(virtual_mass)
         self.implicit_drag = float(implicit_drag)
         forcing.check_resolution(dem.particles.radius)
         forcing.attach(solver)
+        if lubrication_range > 0:
+            h = getattr(forcing, "h_min", None)
+            h = forcing.locator.h_min if h is None else h
+            dem.enable_lubrication(solver.viscosity, lubrication_range * h,
+                                   lubrication_min_gap * 2 * float(dem.particles.radius.min()))
         # time the force measurement (a hook) with the forcing, not with the fluid
         hook = solver.pre_projection_hooks.pop()
         solver.pre_projection_hooks.append(lambda s: self._timed(hook, s))

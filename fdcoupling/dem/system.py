@@ -33,7 +33,9 @@ class Interactions:
     minimum separation and cut-off (m). Electrostatic: relative permittivity and cut-off
     (centre distance, m); charges are per particle. Capillary: surface tension (N/m),
     contact angle (rad), rupture distance (m). Repulsion: range rho (m), stiffness
-    parameters eps_p, eps_w.
+    parameters eps_p, eps_w. Lubrication: the fluid's dynamic viscosity (Pa s), the gap
+    from which the squeeze-film correction acts (m; about a fluid cell, where the resolved
+    film ends) and the gap below which it stops growing (m; roughness).
     """
 
     k_n: float = 0.0
@@ -48,6 +50,9 @@ class Interactions:
     repulsion_range: float = 0.0
     eps_particles: float = 1.0
     eps_walls: float = 1.0
+    viscosity: float = 0.0
+    lubrication_range: float = 0.0
+    lubrication_min_gap: float = 0.0
 
     def reach(self, models: Models) -> float:
         """How far beyond contact any switched-on law acts."""
@@ -58,6 +63,8 @@ class Interactions:
             ranges.append(self.rupture_distance)
         if models.repulsion:
             ranges.append(self.repulsion_range)
+        if models.lubrication:
+            ranges.append(self.lubrication_range)
         if models.electrostatic:  # a centre distance: more than enough beyond contact
             ranges.append(self.elec_cutoff)
         return max(ranges)
@@ -157,20 +164,9 @@ class DEM:
         self.allow_large_dt = allow_large_dt
         self.overlap_tolerance = overlap_tolerance
         self.skin = float(skin if skin is not None else 0.1 * p.radius.min())
-        self.reach = self.skin + self.interactions.reach(models)
 
         self._check_initial(overlap_tolerance)
-        params = np.zeros(len(PARAM))
-        it = self.interactions
-        for name in PARAM:
-            if name == "cos_theta":
-                params[PARAM[name]] = math.cos(it.contact_angle)
-            elif name != "dt":
-                params[PARAM[name]] = getattr(it, name)
-        params[PARAM["dt"]] = self.dt
-        self.params = params
-        (self._pair_kernel, self._wall_kernel, self._force_kernel, self._mesh_kernel,
-         self._run_kernel) = make_kernels(models)
+        self._set_laws(models, self.interactions)
         self._moving_walls = self.walls.moving
         self._mesh_speed = float(np.max(np.linalg.norm(self.walls.triangle_info[:, 2:5], axis=1),
                                         initial=0.0))
@@ -197,6 +193,40 @@ class DEM:
         self.contacts = 0
         self._rebuild()
         self._compute_forces()
+
+    def _set_laws(self, models: Models, it: Interactions) -> None:
+        """Check and freeze the laws and their parameters into the compiled kernels."""
+        if models.lubrication and not (it.viscosity > 0 and it.lubrication_range
+                                       > it.lubrication_min_gap > 0):
+            raise InputError(
+                "dem: lubrication needs interactions.viscosity > 0 and lubrication_range > "
+                f"lubrication_min_gap > 0; got {it.viscosity:g} Pa s, {it.lubrication_range:g} "
+                f"m, {it.lubrication_min_gap:g} m")
+        self.models, self.interactions = models, it
+        self.reach = self.skin + it.reach(models)
+        params = np.zeros(len(PARAM))
+        for name in PARAM:
+            if name == "cos_theta":
+                params[PARAM[name]] = math.cos(it.contact_angle)
+            elif name not in ("dt", "planar"):
+                params[PARAM[name]] = getattr(it, name)
+        params[PARAM["dt"]] = self.dt
+        params[PARAM["planar"]] = float(self.particles.dim == 2)
+        self.params = params
+        (self._pair_kernel, self._wall_kernel, self._force_kernel, self._mesh_kernel,
+         self._run_kernel) = make_kernels(models)
+
+    def enable_lubrication(self, viscosity: float, cutoff: float, min_gap: float) -> None:
+        """Switch the squeeze-film correction on (the coupling does, knowing the fluid and
+        its mesh): it acts from the gap ``cutoff`` (m) down and stops growing below
+        ``min_gap`` (m). The neighbour list is rebuilt with the longer reach; the forces
+        of the current step are kept (the correction enters at the next force evaluation).
+        """
+        it = dataclasses.replace(self.interactions, viscosity=float(viscosity),
+                                 lubrication_range=float(cutoff),
+                                 lubrication_min_gap=float(min_gap))
+        self._set_laws(self.models._replace(lubrication=True), it)
+        self._rebuild()
 
     def add(self, new: Particles) -> None:
         """Insert particles (pouring): they join with no contacts and no history.

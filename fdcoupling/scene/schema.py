@@ -195,6 +195,12 @@ SCHEMA = Section({
                             "max(1, 1 / density ratio^2)", low=0.0),
         "implicit_drag": Key("float", 1.0, doc="linearised drag taken implicitly in the particle "
                              "update (x the Stokes drag); 0: explicit", low=0.0, high=100.0),
+        "lubrication_range": Key("float", 1.0, doc="gap (in cells of the finest mesh size) "
+                                 "below which the DEM adds the squeeze-film force the mesh "
+                                 "does not resolve; 0: off", low=0.0, high=10.0),
+        "lubrication_min_gap": Key("float", 1e-3, doc="gap (x the smallest particle diameter) "
+                                   "below which the squeeze-film force stops growing "
+                                   "(roughness)", positive=True, high=0.1),
         "dem_dt": Key("float", None, "s", "DEM step (default 0.2 of the Rayleigh time)",
                       positive=True),
         "dem_skin": Key("float", None, "m", "Verlet skin (default 0.1 of the smallest radius)",

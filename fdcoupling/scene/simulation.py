@@ -330,7 +330,9 @@ class Simulation:
                     vm = f", virtual mass {self.virtual_mass:.3g} rho_f V" + (
                         " (auto: max(1, 1 / density ratio^2))"
                         if numerics["virtual_mass"] is None else "") + (
-                        f", implicit drag {numerics['implicit_drag']:g} x Stokes")
+                        f", implicit drag {numerics['implicit_drag']:g} x Stokes") + (
+                        f", lubrication below {numerics['lubrication_range']:g} cell(s)"
+                        if numerics["lubrication_range"] > 0 else ", no lubrication")
                 models.append(("forcing", f"{numerics['forcing']}, {numerics['indicator']} "
                                "indicator" + (f", penalty {numerics['penalty']:g}"
                                               if numerics["forcing"] == "penalty" else "") + vm))
@@ -364,9 +366,12 @@ class Simulation:
             if self.solver is not None and self.dem is not None:
                 from fdcoupling.coupling import CoupledSimulation
 
+                numerics = self.scene.data["numerics"]
                 self.coupled = CoupledSimulation(
                     self.solver, self.dem, self.forcing, virtual_mass=self.virtual_mass,
-                    implicit_drag=self.scene.data["numerics"]["implicit_drag"])
+                    implicit_drag=numerics["implicit_drag"],
+                    lubrication_range=numerics["lubrication_range"],
+                    lubrication_min_gap=numerics["lubrication_min_gap"])
             elif self.forcing is not None:
                 self.forcing.check_resolution(self.particles.radius)
                 self.forcing.attach(self.solver)

@@ -5,8 +5,11 @@ The model: the drag error of a resolved particle falls as C (d/h)^-p with the ce
 diameter d/h, and the cost of a run grows as (d/h)^q; C, p and q are fitted to the
 baseline runs of ``fdcoupling study tradeoff`` (stokes-drag-2d for 2D scenes,
 stokes-drag-3d for 3D) and shipped in ``data/tradeoff_fit.toml`` with the date of the
-study. The stability warnings are the measured limits of ``fdcoupling study stability``
-and of the verification cases (docs: Accuracy and cost).
+study. For moving particles a time-step term is added: the settling sphere's u_max error
+grows by ``slope`` dt / tau (tau = rho_p d^2 / 18 mu), fitted to ten Cate E1 at one
+resolution and several dt (the ``[time-step]`` table). The stability warnings are the
+measured limits of ``fdcoupling study stability`` and of the verification cases (docs:
+Accuracy and cost).
 """
 
 from __future__ import annotations
@@ -84,7 +87,30 @@ def advise(sim, target: float) -> list[str]:
         lines.append(f"target {target:.1%}: needs d/h = {needed:.3g}: set the refined h to "
                      f"{d / needed:.3g} m (domain.refine_path.h or domain.refine[].h), about "
                      f"{(needed / now) ** q:.2g} x this scene's cost{beyond}")
+    lines += _time_step(sim, fit.get("time-step"), target)
     lines += warnings(sim)
+    return lines
+
+
+def _time_step(sim, model: dict | None, target: float) -> list[str]:
+    """The time-step part of the error of moving particles, and the dt for the target."""
+    steps = sim.plan().steps
+    if model is None or sim.fixed is None or sim.fixed.all() or not steps.tau:
+        return []
+    slope, ratio = model["slope"], steps.dt / steps.tau
+    lines = [f"time step ({model['case']}, fitted {model['date']} at d/h = "
+             f"{model['d_over_h']:g}, dt / tau = {model['dt_over_tau']}): the error of a "
+             f"moving particle grows by {slope:.3g} dt / tau; this scene: dt / tau = "
+             f"{ratio:.3g} -> about {slope * ratio:.2%} more"]
+    # half of the target for the time step, half for the resolution
+    dt_needed = 0.5 * target / slope * steps.tau
+    if dt_needed < steps.dt:
+        lines.append(f"target {target:.1%}: keep the time-step part below half of it: set "
+                     f"numerics.dt <= {dt_needed:.3g} s (dt / tau <= {dt_needed / steps.tau:.3g}), "
+                     f"about {steps.dt / dt_needed:.2g} x this scene's steps")
+    else:
+        lines.append(f"target {target:.1%}: the time step is fine (dt <= {dt_needed:.3g} s keeps "
+                     "its part below half the target)")
     return lines
 
 

@@ -3,12 +3,15 @@
 on cases with an exact or measured answer.
 
 Cases: ``stokes-drag-2d`` (translating cylinder in a cylinder, exact drag),
-``stokes-drag-3d`` (sphere with the exact Stokes flow on the box, 6 pi mu R U) and
-``ten-cate`` E1 (u_max against the experiment). Knobs: cells per particle diameter on the
-refined region, element pair, indicator (sharp; smoothed with its width), forcing (penalty
-and its parameter; direct at nu dt / h^2 = 0.5), and the coupling step of the settling
-sphere. Each run is one CSV row with its cost (dofs, steps, wall and core seconds, the
-process's peak memory so far) and its error.
+``stokes-drag-3d`` (sphere with the exact Stokes flow on the box, 6 pi mu R U),
+``ten-cate`` E1 (u_max against the experiment) and ``settling-disk-2d`` (terminal Re
+against Wachs 2009). Knobs: cells per particle diameter on the refined region, with or
+without the local refinement (uniform h everywhere), element pair, indicator (sharp;
+smoothed with its width), forcing (penalty and its parameter; direct at nu dt / h^2 =
+0.5), the coupling step of the moving particles, and the DEM step (in units of the
+Rayleigh time; 0: free flight) with the DEM sub-steps per fluid step it gave. Each run is
+one CSV row with its cost (dofs, steps, wall and core seconds, the process's peak memory
+so far) and its error.
 """
 
 from __future__ import annotations
@@ -22,32 +25,46 @@ import numpy as np
 
 from fdcoupling._dolfinx import MPI
 
-__all__ = ["COLUMNS", "fit_power", "matrix", "pareto", "plot", "run_matrix"]
+__all__ = ["COLUMNS", "fit_power", "fit_time_step", "matrix", "pareto", "plot", "run_matrix"]
 
-COLUMNS = ("case", "d_over_h", "elements", "indicator", "width", "forcing", "penalty", "dt",
-           "dofs", "steps", "wall_s", "core_s", "peak_rss_mb", "value", "reference", "error",
-           "note")
+COLUMNS = ("case", "d_over_h", "refined", "elements", "indicator", "width", "forcing",
+           "penalty", "dt", "dem_dt", "dem_substeps", "dofs", "steps", "wall_s", "core_s",
+           "peak_rss_mb", "value", "reference", "signed_error", "error", "note")
+
+#: the settling disk of the study: Wachs (2009) in a 30 d channel (the full verify level's
+#: height and time, coarser meshes); quick: a short fall
+_DISK = {"full": (30.0, 14.0), "quick": (8.0, 1.0)}
+#: the DEM step of the baseline runs (x the Rayleigh time): the DEM's default
+DEM_DT = 0.2
 
 
 def matrix(quick: bool) -> list[dict]:
     """The runs of the study (the quick one keeps every case and knob type, tiny sizes)."""
-    base = {"elements": "P2/P1", "indicator": "sharp", "width": 0.5, "forcing": "penalty",
-            "penalty": 1e4, "dt": 0.05}
+    base = {"refined": True, "elements": "P2/P1", "indicator": "sharp", "width": 0.5,
+            "forcing": "penalty", "penalty": 1e4, "dt": 0.05, "dem_dt": None}
     runs = []
 
     def add(case, **knobs):
-        runs.append({"case": case, **base, **knobs})
+        moving = {"ten-cate": {"dem_dt": DEM_DT},
+                  # the disk crosses the channel: its mesh is uniform (as its verify case)
+                  "settling-disk-2d": {"dem_dt": DEM_DT, "refined": False}}.get(case, {})
+        runs.append({"case": case, **base, **moving, **knobs})
 
     if quick:
         for n in (6, 8):
             add("stokes-drag-2d", d_over_h=n)
+        add("stokes-drag-2d", d_over_h=8, refined=False)
         add("stokes-drag-2d", d_over_h=8, elements="P1/P1")
         add("stokes-drag-2d", d_over_h=8, indicator="smoothed", width=1.0)
         add("stokes-drag-2d", d_over_h=8, penalty=1e3)
         add("stokes-drag-3d", d_over_h=4, dt=0.1)
+        for dem_dt in (DEM_DT, 0.0):
+            add("settling-disk-2d", d_over_h=5, dt=None, dem_dt=dem_dt)
         return runs
     for n in (6, 8, 12, 16, 24, 32):
         add("stokes-drag-2d", d_over_h=n)
+    for n in (8, 16, 32):
+        add("stokes-drag-2d", d_over_h=n, refined=False)
     for n in (8, 16, 32):
         add("stokes-drag-2d", d_over_h=n, elements="P1/P1")
         for width in (0.5, 1.0):
@@ -61,25 +78,56 @@ def matrix(quick: bool) -> list[dict]:
         add("stokes-drag-3d", d_over_h=n, dt=0.1)
     add("stokes-drag-3d", d_over_h=8, dt=0.1, elements="P1/P1")
     add("stokes-drag-3d", d_over_h=8, dt=0.1, indicator="smoothed", width=1.0)
+    for n in (4, 6):
+        add("stokes-drag-3d", d_over_h=n, dt=0.1, refined=False)
     for n in (5, 6, 8):
         add("ten-cate", d_over_h=n, dt=0.01, penalty=1e3)
     for dt in (0.005, 0.02):
         add("ten-cate", d_over_h=5, dt=dt, penalty=1e3)
+    for dem_dt in (0.05, 0.0):
+        add("ten-cate", d_over_h=5, dt=0.01, penalty=1e3, dem_dt=dem_dt)
+    for n in (6, 8, 10):
+        add("settling-disk-2d", d_over_h=n, dt=None)
+    add("settling-disk-2d", d_over_h=8, dt=None, dem_dt=0.0)
     return runs
 
 
-def _one(comm: MPI.Comm, run: dict) -> dict:
+def _one(comm: MPI.Comm, run: dict, quick: bool) -> dict:
     from fdcoupling.errors import InputError
 
     try:
-        return _measure(comm, run)
+        return _measure(comm, run, quick)
     except InputError as err:  # refused: a row that says why, no numbers
         nan = float("nan")
-        return {**run, "dofs": 0, "steps": 0, "wall_s": nan, "core_s": nan, "peak_rss_mb": nan,
-                "value": nan, "reference": nan, "error": nan, "note": f"refused: {err}"}
+        return {**run, "dem_substeps": nan, "dofs": 0, "steps": 0, "wall_s": nan,
+                "core_s": nan, "peak_rss_mb": nan, "value": nan, "reference": nan,
+                "signed_error": nan, "error": nan, "note": f"refused: {err}"}
 
 
-def _measure(comm: MPI.Comm, run: dict) -> dict:
+def _settling_disk(comm: MPI.Comm, run: dict, quick: bool):
+    """Terminal Re of the Wachs (2009) disk (scene defaults but the knobs)."""
+    from fdcoupling.dem.timestep import rayleigh_time
+    from fdcoupling.verify import settling_disk as sd
+
+    height, t_end = _DISK["quick" if quick else "full"]
+    young = 1e5  # the verify case's disk material
+    numerics = {"free_flight": run["dem_dt"] == 0}
+    if run["dem_dt"]:
+        numerics["dem_dt"] = run["dem_dt"] * rayleigh_time(sd.D / 2, 1.5, young / 2.6, 0.3)
+    if run["dt"] is not None:
+        numerics["dt"] = run["dt"]
+    for key, name in (("elements", "elements"), ("indicator", "indicator"),
+                      ("width", "smoothing_width"), ("forcing", "forcing"),
+                      ("penalty", "penalty")):
+        numerics[name] = run[key]
+    track, summary = sd.settling_disk_run(
+        comm, ratio=1.5, nu=sd.NU_WACHS, height=height, d_over_h=run["d_over_h"],
+        t_end=t_end, x0=1.0, y0=height - 2.0, numerics=numerics, young=young)
+    return (sd.terminal_reynolds(track)[0], sd.RE_WACHS, summary["dofs"], summary["steps"],
+            summary["dem"]["steps"], f"dt {summary['dt']:.3g} s (the runner's, CFL 0.5)")
+
+
+def _measure(comm: MPI.Comm, run: dict, quick: bool = False) -> dict:
     from fdcoupling.verify import stokes_drag, ten_cate
 
     forcing = {"indicator": run["indicator"], "width": run["width"]}
@@ -88,26 +136,34 @@ def _measure(comm: MPI.Comm, run: dict) -> dict:
     else:
         forcing["penalty"] = run["penalty"]
     n = run["d_over_h"]
+    dem_steps, note = None, ""
     start = time.perf_counter()
     if run["case"] == "stokes-drag-2d":
         u = 1e-2
         value, _, dofs, steps = stokes_drag.stokes_drag_2d_run(
-            comm, n, u=u, forcing_options=forcing, elements=run["elements"], dt=run["dt"])
+            comm, n, u=u, forcing_options=forcing, elements=run["elements"], dt=run["dt"],
+            refined=run["refined"])
         reference = stokes_drag.exact_2d(u, 0.0)[0]
     elif run["case"] == "stokes-drag-3d":
         value, reference, dofs, steps = stokes_drag.stokes_drag_3d_run(
-            comm, n, elements=run["elements"], forcing_options=forcing, dt=run["dt"])
+            comm, n, elements=run["elements"], forcing_options=forcing, dt=run["dt"],
+            refined=run["refined"])
+    elif run["case"] == "settling-disk-2d":
+        value, reference, dofs, steps, dem_steps, note = _settling_disk(comm, run, quick)
     else:
         times, vel, sim = ten_cate.settling_sphere(
             comm, "E1", d_over_h=n, elements=run["elements"], dt=run["dt"], t_end=1.5,
-            penalty=run["penalty"], indicator=run["indicator"])
+            penalty=run["penalty"], indicator=run["indicator"], dem_dt=run["dem_dt"])
         value, reference = float(vel.max()), ten_cate.cases()["E1"]["u_max_exp_m_s"]
         dofs, steps = sim.solver.num_dofs, sim.solver.step_count
+        dem_steps = sim.dem.step_count
     wall = comm.allreduce(time.perf_counter() - start, op=MPI.MAX)
     peak = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, op=MPI.MAX)
-    return {**run, "dofs": dofs, "steps": steps, "wall_s": wall, "core_s": wall * comm.size,
+    signed = value / reference - 1.0
+    return {**run, "dem_substeps": dem_steps / steps if dem_steps else float("nan"),
+            "dofs": dofs, "steps": steps, "wall_s": wall, "core_s": wall * comm.size,
             "peak_rss_mb": peak, "value": value, "reference": reference,
-            "error": abs(value / reference - 1.0), "note": ""}
+            "signed_error": signed, "error": abs(signed), "note": note}
 
 
 def run_matrix(comm: MPI.Comm, quick: bool, out: Path, progress=None,
@@ -122,7 +178,7 @@ def run_matrix(comm: MPI.Comm, quick: bool, out: Path, progress=None,
         writer = csv.DictWriter(handle, fieldnames=COLUMNS)
         writer.writeheader()
     for i, run in enumerate(r for r in matrix(quick) if cases is None or r["case"] in cases):
-        row = _one(comm, run)
+        row = _one(comm, run, quick)
         rows.append(row)
         if comm.rank == 0:
             writer.writerow({k: row[k] for k in COLUMNS})
@@ -156,12 +212,41 @@ def baseline(rows: list[dict], case: str) -> list[dict]:
     """The runs of ``case`` with every knob at its default but the resolution."""
     keep = [r for r in rows if r["case"] == case and r["elements"] == "P2/P1"
             and r["indicator"] == "sharp" and r["forcing"] == "penalty"
-            and np.isfinite(r["error"])]
+            and r["dem_dt"] in (None, DEM_DT) and np.isfinite(r["error"])]
     if case == "ten-cate":
         keep = [r for r in keep if r["dt"] == 0.01]
+    elif case == "settling-disk-2d":
+        keep = [r for r in keep if r["dt"] is None]
     else:
-        keep = [r for r in keep if r["penalty"] == 1e4]
+        keep = [r for r in keep if r["penalty"] == 1e4 and r["refined"]]
     return sorted(keep, key=lambda r: r["d_over_h"])
+
+
+def fit_time_step(rows: list[dict]) -> dict | None:
+    """The time-step term: ten Cate E1's signed u_max error against dt / tau (tau =
+    rho_p d^2 / (18 mu), the runner's relaxation time), error = offset + slope dt / tau,
+    fitted at the resolution run with the most time steps (None without two)."""
+    from fdcoupling.scene.timesteps import relaxation_time
+    from fdcoupling.verify import ten_cate
+
+    sub = [r for r in rows if r["case"] == "ten-cate" and r["elements"] == "P2/P1"
+           and r["indicator"] == "sharp" and r["dem_dt"] == DEM_DT and r["refined"]
+           and np.isfinite(r["error"])]
+    by_n = {}
+    for r in sub:
+        by_n.setdefault(r["d_over_h"], []).append(r)
+    if not by_n:
+        return None
+    n, group = max(by_n.items(), key=lambda item: len({r["dt"] for r in item[1]}))
+    if len({r["dt"] for r in group}) < 2:
+        return None
+    mu = ten_cate.cases()["E1"]["mu_f_Pa_s"]
+    tau = relaxation_time(np.array([ten_cate.D / 2]), np.array([ten_cate.RHO_P]), mu)
+    x = np.array([r["dt"] / tau for r in group])
+    slope, offset = np.polyfit(x, [r["signed_error"] for r in group], 1)
+    return {"case": "ten-cate E1 u_max", "d_over_h": float(n), "tau": tau,
+            "slope": float(slope), "offset": float(offset),
+            "dt_over_tau": sorted(float(v) for v in x)}
 
 
 def plot(rows: list[dict], out: Path) -> dict:
@@ -210,7 +295,7 @@ def plot(rows: list[dict], out: Path) -> dict:
     return fits
 
 
-def write_fit(path: Path, fits: dict, quick: bool) -> None:
+def write_fit(path: Path, fits: dict, quick: bool, time_step: dict | None = None) -> None:
     """The fitted model in the layout of ``data/tradeoff_fit.toml``."""
     import datetime
     import platform
@@ -227,4 +312,11 @@ def write_fit(path: Path, fits: dict, quick: bool) -> None:
             lines.append(f"{key} = {f[key]:.6g}")
         lines.append(f"d_over_h = {[float(n) for n in f['d_over_h']]}")
         lines.append("")
+    if time_step is not None:
+        lines += ["# the time-step term: signed u_max error = offset + slope dt / tau at d_over_h",
+                  "[time-step]", f'date = "{datetime.date.today().isoformat()}"',
+                  f'case = "{time_step["case"]}"']
+        for key in ("d_over_h", "tau", "slope", "offset"):
+            lines.append(f"{key} = {time_step[key]:.6g}")
+        lines += [f"dt_over_tau = {[round(v, 6) for v in time_step['dt_over_tau']]}", ""]
     Path(path).write_text("\n".join(lines))

@@ -27,7 +27,8 @@ import numpy as np
 from fdcoupling._dolfinx import MPI
 from fdcoupling.verify.report import CaseResult, Metric, read_csv
 
-__all__ = ["density_ratio", "faxen_velocity", "settling_disk_2d", "settling_disk_run"]
+__all__ = ["density_ratio", "faxen_velocity", "settling_disk_2d", "settling_disk_run",
+           "terminal_reynolds"]
 
 WIDTH, D, G = 4.0, 1.0, 10.0
 
@@ -94,17 +95,23 @@ RE_WACHS = 259.5
 NU_WACHS = 0.008088
 
 
+def terminal_reynolds(track: np.ndarray) -> tuple[float, np.ndarray]:
+    """Re of the mean settling speed over the last quarter of the fall before the disk
+    feels the bottom (centre above 3 d), and that window of the track."""
+    t, y, vy = track[:, 0], track[:, 2], track[:, 4]
+    falling = y > 3.0 * D
+    window = falling & (t >= t[falling].max() - 0.25 * (t[falling].max() - t[0]))
+    return float(np.mean(-vy[window]) * D / NU_WACHS), window
+
+
 def settling_disk_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> CaseResult:
     """Terminal Reynolds number within 5 % of 259.5 (full level) and the migration to the
     centre line (plotted against Wachs 2009)."""
     d_over_h, height, t_end = _WACHS[level]
     track, summary = settling_disk_run(comm, ratio=1.5, nu=NU_WACHS, height=height,
                                        d_over_h=d_over_h, t_end=t_end, x0=1.0, y0=height - 2.0)
-    t, x, y, vy = track[:, 0], track[:, 1], track[:, 2], track[:, 4]
-    # terminal: the last quarter of the fall, before the disk feels the bottom (y > 3 d)
-    falling = y > 3.0 * D
-    window = falling & (t >= t[falling].max() - 0.25 * (t[falling].max() - t[0]))
-    re = float(np.mean(-vy[window]) * D / NU_WACHS)
+    x, y = track[:, 1], track[:, 2]
+    re, window = terminal_reynolds(track)
     metrics = {
         "Re_terminal": Metric(re, RE_WACHS, 0.05 if level == "full" else 0.5),
         "x_final_over_d": Metric(float(np.mean(x[window])), WIDTH / 2, 0.15 if level == "full"

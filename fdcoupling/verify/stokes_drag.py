@@ -19,7 +19,8 @@ from fdcoupling.coupling import DirectForcing, PenaltyForcing, RigidBodies
 from fdcoupling.fluid import NoSlip, ProjectionSolver
 from fdcoupling.verify.report import CaseResult, Metric
 
-__all__ = ["exact_2d", "stokes_drag_2d", "stokes_drag_2d_run", "stokes_drag_3d", "stokes_drag_3d_run",
+__all__ = ["exact_2d", "stokes_drag_2d", "stokes_drag_2d_run", "stokes_drag_3d",
+           "stokes_drag_3d_run",
            "stokes_flow_sphere"]
 
 R1, R2, MU, RHO = 0.25, 1.0, 1.0, 1.0
@@ -34,15 +35,17 @@ def exact_2d(u: float, omega: float) -> tuple[float, float]:
 
 def stokes_drag_2d_run(comm: MPI.Comm, d_over_h: float, *, u: float = 0.0, omega: float = 0.0,
                        forcing_options: dict | None = None, elements: str = "P2/P1",
-                       dt: float = 0.05, steady_tol: float = 1e-5, t_max: float = 10.0):
+                       dt: float = 0.05, steady_tol: float = 1e-5, t_max: float = 10.0,
+                       refined: bool = True):
     """March to steady state with the particle's motion prescribed.
 
     ``forcing_options`` go to the forcing; ``kind = "direct"`` in them selects the direct
-    forcing instead of the penalty. Returns (force_x, torque_z, dofs, steps).
+    forcing instead of the penalty. ``refined``: h = 2 R1 / d_over_h only near the cylinder
+    (else everywhere). Returns (force_x, torque_z, dofs, steps).
     """
     h = 2 * R1 / d_over_h
-    domain = meshing.disk(comm, R2, max(h, 0.1), refinements=[
-        meshing.Refinement((0.0, 0.0), 1.5 * R1, h, 0.25)])
+    domain = meshing.disk(comm, R2, max(h, 0.1) if refined else h, refinements=[
+        meshing.Refinement((0.0, 0.0), 1.5 * R1, h, 0.25)] if refined else [])
     options = dict(forcing_options or {})
     if options.pop("kind", "penalty") == "direct":
         solver = ProjectionSolver(domain, [NoSlip("wall")], density=RHO, viscosity=MU, dt=dt,
@@ -106,16 +109,18 @@ def stokes_flow_sphere(x: np.ndarray, u: np.ndarray, radius: float) -> np.ndarra
 
 def stokes_drag_3d_run(comm: MPI.Comm, d_over_h: float, *, elements: str = "P2/P1",
                        forcing_options: dict | None = None, dt: float = 0.1,
-                       steady_tol: float = 1e-3, t_max: float = 8.0):
+                       steady_tol: float = 1e-3, t_max: float = 8.0, refined: bool = True):
     """Drag of the sphere with the exact Stokes flow imposed on the box; returns
-    (force_x, exact, dofs, steps)."""
+    (force_x, exact, dofs, steps). ``refined``: h = D / d_over_h only near the sphere
+    (else everywhere)."""
     from fdcoupling.fluid import Velocity
 
     radius, u = D3 / 2, np.array([1e-2, 0.0, 0.0])
     L = HALF_WIDTH * D3
     h = D3 / d_over_h
-    domain = meshing.box(comm, (-L, -L, -L), (L, L, L), h=max(h, 0.4 * D3), refinements=[
-        meshing.Refinement((0.0, 0.0, 0.0), 0.5 * D3 + 2 * h, h, 0.5 * D3)])
+    domain = meshing.box(comm, (-L, -L, -L), (L, L, L), h=max(h, 0.4 * D3) if refined else h,
+                         refinements=[meshing.Refinement((0.0, 0.0, 0.0), 0.5 * D3 + 2 * h, h,
+                                                         0.5 * D3)] if refined else [])
     forcing = PenaltyForcing(domain.mesh, **({"quadrature_degree": 4} | (forcing_options or {})))
     bcs = [Velocity(name, lambda x, t: stokes_flow_sphere(x, u, radius), time_dependent=False)
            for name in domain.boundary_names]

@@ -18,6 +18,7 @@ from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
 from fdcoupling.coupling import CoupledSimulation, PenaltyForcing
 from fdcoupling.dem import DEM, Material, Particles, box_walls
+from fdcoupling.dem.timestep import rayleigh_time
 from fdcoupling.fluid import NoSlip, ProjectionSolver
 from fdcoupling.verify.report import CaseResult, Metric, read_csv
 
@@ -54,8 +55,13 @@ def experiment(case: str) -> tuple[np.ndarray, np.ndarray]:
 def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
                     far_cells_per_d: float = 1.5, elements: str = "P2/P1", dt: float = 0.01,
                     t_end: float = 1.5, path_bottom: float = 0.05, penalty: float = 1e3,
-                    indicator: str = "sharp", progress=None):
-    """Run the settling sphere; returns (times, velocities (downward), simulation)."""
+                    indicator: str = "sharp", dem_dt: float = 0.2,
+                    lubrication_range: float = 1.0, progress=None):
+    """Run the settling sphere; returns (times, velocities (downward), simulation).
+
+    ``dem_dt``: the DEM step in units of the sphere's Rayleigh time (0: free flight, one
+    DEM step per fluid step while the sphere is out of reach of the walls);
+    ``lubrication_range``: as :class:`~fdcoupling.coupling.CoupledSimulation`'s."""
     fluid = cases()[case]
     h = D / d_over_h
     path = [meshing.Refinement((BOX[0] / 2, BOX[1] / 2, z), 0.6 * D, h, 0.5 * D)
@@ -67,10 +73,12 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
                               density=fluid["rho_f_kg_m3"], viscosity=fluid["mu_f_Pa_s"], dt=dt,
                               elements=elements, extra_terms=forcing.terms)
     particles = Particles.create([[BOX[0] / 2, BOX[1] / 2, Z0]], D / 2, RHO_P)
-    dem = DEM(particles, [Material(1e7, 0.3, restitution=0.9, friction=0.1)],
-              walls=box_walls((0.0, 0.0, 0.0), BOX), gravity=(0.0, 0.0, -G),
-              fluid_density=fluid["rho_f_kg_m3"])
-    sim = CoupledSimulation(solver, dem, forcing)
+    material = Material(1e7, 0.3, restitution=0.9, friction=0.1)
+    rayleigh = rayleigh_time(D / 2, RHO_P, material.shear_modulus, material.poisson)
+    dem = DEM(particles, [material], walls=box_walls((0.0, 0.0, 0.0), BOX),
+              gravity=(0.0, 0.0, -G), fluid_density=fluid["rho_f_kg_m3"],
+              dt=(dem_dt or 0.2) * rayleigh, free_flight=dem_dt == 0)
+    sim = CoupledSimulation(solver, dem, forcing, lubrication_range=lubrication_range)
     times, vel, gap = [0.0], [0.0], [(Z0 - D / 2) / D]
     while solver.t < t_end - 1e-12:
         sim.step()

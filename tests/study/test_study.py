@@ -21,8 +21,17 @@ def test_quick_tradeoff_study(capsys, shared_tmp):
     if MPI.COMM_WORLD.rank == 0:
         rows = record["rows"]
         assert len(rows) == len(tradeoff.matrix(quick=True))
-        assert {r["case"] for r in rows} == {"stokes-drag-2d", "stokes-drag-3d"}
+        assert {r["case"] for r in rows} == {"stokes-drag-2d", "stokes-drag-3d",
+                                             "settling-disk-2d"}
         assert all(np.isfinite(r["error"]) and r["wall_s"] > 0 and r["dofs"] > 0 for r in rows)
+        # without the local refinement the same d/h costs more dofs
+        eight = {r["refined"]: r for r in rows if r["case"] == "stokes-drag-2d"
+                 and r["d_over_h"] == 8 and r["elements"] == "P2/P1"
+                 and r["indicator"] == "sharp" and r["penalty"] == 1e4}
+        assert eight[False]["dofs"] > 1.5 * eight[True]["dofs"]
+        # the DEM knob: sub-steps at 0.2 of the Rayleigh time, one in free flight
+        disk = {r["dem_dt"]: r for r in rows if r["case"] == "settling-disk-2d"}
+        assert disk[0.0]["dem_substeps"] == 1.0 and disk[tradeoff.DEM_DT]["dem_substeps"] > 10
         # the finer 2D run is the more accurate (first order or better)
         two = {r["d_over_h"]: r["error"] for r in tradeoff.baseline(rows, "stokes-drag-2d")}
         assert two[8] < two[6]

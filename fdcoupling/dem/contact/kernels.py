@@ -18,6 +18,7 @@ import numba
 from fdcoupling.dem.contact.cohesion import capillary, electrostatic, van_der_waals
 from fdcoupling.dem.contact.hertz import hertz
 from fdcoupling.dem.contact.linear import linear
+from fdcoupling.dem.contact.lubrication import lubrication
 from fdcoupling.dem.contact.repulsion import glowinski
 from fdcoupling.dem.integrator import final_integrate, initial_integrate
 from fdcoupling.dem.trimesh import closest_points, select_contacts
@@ -32,7 +33,7 @@ _FAST = {"contract", "arcp", "nsz", "reassoc"}
 PARAM = {name: i for i, name in enumerate((
     "dt", "k_n", "hamaker", "vdw_min_separation", "vdw_cutoff", "eps_r", "elec_cutoff",
     "surface_tension", "cos_theta", "rupture_distance", "repulsion_range", "eps_particles",
-    "eps_walls",
+    "eps_walls", "viscosity", "lubrication_range", "lubrication_min_gap", "planar",
 ))}
 
 
@@ -46,6 +47,7 @@ class Models(typing.NamedTuple):
     electrostatic: bool = False
     capillary: bool = False
     repulsion: bool = False
+    lubrication: bool = False  # normal squeeze-film force below the mesh resolution
     limit_force: bool = False  # clip an attractive (negative) normal contact force to zero
 
 
@@ -56,13 +58,15 @@ def make_kernels(models: Models):
     tangential, rolling = models.tangential, models.rolling
     vdw, elec, cap, rep = (models.van_der_waals, models.electrostatic, models.capillary,
                            models.repulsion)
-    limit = models.limit_force
+    limit, lub = models.limit_force, models.lubrication
     P = PARAM
     i_dt, i_kn = P["dt"], P["k_n"]
     i_ham, i_lmin, i_vcut = P["hamaker"], P["vdw_min_separation"], P["vdw_cutoff"]
     i_epsr, i_ecut = P["eps_r"], P["elec_cutoff"]
     i_gam, i_cos, i_rup = P["surface_tension"], P["cos_theta"], P["rupture_distance"]
     i_rho, i_epp, i_epw = P["repulsion_range"], P["eps_particles"], P["eps_walls"]
+    i_mu, i_lcut, i_lmin2, i_planar = (P["viscosity"], P["lubrication_range"],
+                                       P["lubrication_min_gap"], P["planar"])
 
     @numba.njit(inline="always")
     def normal_law(y_star, g_star, beta, k_n, r_star, m_star, delta):
@@ -165,7 +169,7 @@ def make_kernels(models: Models):
             dz = x[i, 2] - x[j, 2]
             d2 = dx * dx + dy * dy + dz * dz
             rsum = r[i] + r[j]
-            if not (vdw or cap or elec or rep):
+            if not (vdw or cap or elec or rep or lub):
                 if d2 >= rsum * rsum:  # apart, and nothing acts at a distance
                     if tangential:
                         hist[k, 0] = hist[k, 1] = hist[k, 2] = 0.0
@@ -174,7 +178,7 @@ def make_kernels(models: Models):
             fx = fy = fz = 0.0
             ti0 = ti1 = ti2 = tj0 = tj1 = tj2 = 0.0
             touching = dist < rsum
-            if touching or vdw or cap or elec or rep:
+            if touching or vdw or cap or elec or rep or lub:
                 inv = 1.0 / dist
                 nx, ny, nz = dx * inv, dy * inv, dz * inv
                 r_star = r[i] * r[j] / rsum
@@ -221,6 +225,15 @@ def make_kernels(models: Models):
                     fx += s * dx
                     fy += s * dy
                     fz += s * dz
+                if lub:
+                    vn = ((v[i, 0] - v[j, 0]) * nx + (v[i, 1] - v[j, 1]) * ny
+                          + (v[i, 2] - v[j, 2]) * nz)
+                    f = lubrication(r_star, m[i] * m[j] / (m[i] + m[j]), dist - rsum, vn,
+                                    params[i_mu], params[i_lcut], params[i_lmin2],
+                                    params[i_planar] > 0.0, params[i_dt])
+                    fx += f * nx
+                    fy += f * ny
+                    fz += f * nz
             elif tangential:
                 hist[k, 0] = hist[k, 1] = hist[k, 2] = 0.0
             F[i, 0] += fx
@@ -281,6 +294,8 @@ def make_kernels(models: Models):
                     reach = reach or sep < params[i_rup]
                 if rep:
                     reach = reach or 2.0 * dist <= 2.0 * r[i] + params[i_rho]
+                if lub:
+                    reach = reach or sep < params[i_lcut]
                 if not reach:
                     if tangential:
                         hist[i, k, 0] = hist[i, k, 1] = hist[i, k, 2] = 0.0
@@ -312,6 +327,13 @@ def make_kernels(models: Models):
                     fx += s * 2.0 * dist * nx
                     fy += s * 2.0 * dist * ny
                     fz += s * 2.0 * dist * nz
+                if lub:  # a wall: R* = R_i, m* = m_i
+                    vn = (v[i, 0] - vwx) * nx + (v[i, 1] - vwy) * ny + (v[i, 2] - vwz) * nz
+                    f = lubrication(r[i], m[i], sep, vn, params[i_mu], params[i_lcut],
+                                    params[i_lmin2], params[i_planar] > 0.0, params[i_dt])
+                    fx += f * nx
+                    fy += f * ny
+                    fz += f * nz
                 F[i, 0] += fx
                 F[i, 1] += fy
                 F[i, 2] += fz
