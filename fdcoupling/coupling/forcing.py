@@ -12,7 +12,9 @@ exchanges with the particle are exact integrals of the forced velocity field,
     T = -(rho/dt) int (x - X) x du_h dx = -(rho/dt) sum_i (c_i - X m_i) x du_i,
 
 with m_i = int phi_i dx and c_i = int x phi_i dx assembled once (the Lagrange basis
-reproduces 1 and x exactly). Only dofs near the particle are touched.
+reproduces 1 and x exactly). Only dofs near the particle are touched; as in the penalty
+forcing, never the dofs a boundary condition fixes, nor those within a cell size of another
+particle's surface (two rigid velocities asked of the same fluid).
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from __future__ import annotations
 import typing
 
 import numpy as np
+
+from scipy.spatial import cKDTree
 
 from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
 from fdcoupling.coupling.indicator import INDICATORS, refuse_under_resolved, solid_fraction
@@ -85,6 +89,7 @@ class DirectForcing:
         self.force = np.zeros((0, 3))
         self.torque = np.zeros((0, 3))
         self.forced_dofs = 0
+        self._free = ~solver.prescribed_velocity_dofs()
 
     def terms(self, u, v):
         """No extra momentum terms (the correction acts after the momentum solve)."""
@@ -114,6 +119,7 @@ class DirectForcing:
             owned = self.locator.num_owned
             gdim = self.gdim
             margin = self.width * float(h.max()) if self.indicator == "smoothed" else 0.0
+            tree = cKDTree(bodies.x[:, :gdim]) if n > 1 else None
             forced = 0
             for p in range(n):  # the work per particle is vectorised over its dofs
                 X = bodies.x[p, :gdim]
@@ -124,6 +130,13 @@ class DirectForcing:
                 rel = pts[idx] - X
                 dist = np.linalg.norm(rel, axis=1)
                 chi = solid_fraction(dist, R, h[idx], self.indicator, self.width)
+                chi *= self._free[idx]
+                if tree is not None:  # the nearest other particle's surface
+                    near_d, near = tree.query(pts[idx], k=2)
+                    other = np.where(near[:, 0] == p, 1, 0)
+                    j = near[np.arange(len(idx)), other]
+                    gap = near_d[np.arange(len(idx)), other] - bodies.radius[j]
+                    chi *= gap > h[idx]
                 w = bodies.omega[p]
                 if gdim == 2:
                     rigid = bodies.v[p, :2] + w[2] * np.column_stack([-rel[:, 1], rel[:, 0]])

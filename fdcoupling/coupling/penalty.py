@@ -92,6 +92,7 @@ class PenaltyForcing:
         self._touched = np.empty(0, dtype=np.int64)
         self._cells = self._owner = np.empty(0, np.int64)
         self.kappa = 0.0
+        self.solver = None
         self.force = np.zeros((0, 3))
         self.torque = np.zeros((0, 3))
         self.bodies: RigidBodies | None = None
@@ -113,6 +114,8 @@ class PenaltyForcing:
         self.kappa = self.penalty * max(solver.density / solver.dt,
                                         solver.viscosity / self.h_min**2)
         self._u_at_q = dolfinx.fem.Expression(solver.u_star, self._points)
+        self._u_new_at_q = dolfinx.fem.Expression(solver.u, self._points)
+        self._u_old_at_q = dolfinx.fem.Expression(solver.u_n, self._points)
         # no forcing in the cells that hold a prescribed velocity dof: a particle next to
         # a wall would ask one cell to carry both the wall's and the particle's velocity
         # (penalty locking: the force then grows with kappa, not with the viscosity)
@@ -202,14 +205,8 @@ class PenaltyForcing:
             g = self.gdim
             np.add.at(force[:, :g], owner, density.sum(axis=1))
             np.add.at(momentum[:, :g], owner, mom.sum(axis=1))
-            if g == 2:
-                np.add.at(torque[:, 2], owner, (rel[..., 0] * density[..., 1]
-                                                - rel[..., 1] * density[..., 0]).sum(axis=1))
-                np.add.at(angular[:, 2], owner, (rel[..., 0] * mom[..., 1]
-                                                 - rel[..., 1] * mom[..., 0]).sum(axis=1))
-            else:
-                np.add.at(torque, owner, np.cross(rel, density).sum(axis=1))
-                np.add.at(angular, owner, np.cross(rel, mom).sum(axis=1))
+            self._add_moments(torque, owner, rel, density)
+            self._add_moments(angular, owner, rel, mom)
         self.force = solver.comm.allreduce(force, op=MPI.SUM)
         self.torque = solver.comm.allreduce(torque, op=MPI.SUM)
         #: momentum and angular momentum of the fluid inside each particle (u* at the
@@ -217,3 +214,31 @@ class PenaltyForcing:
         self.fluid_momentum = solver.comm.allreduce(momentum, op=MPI.SUM)
         self.fluid_angular_momentum = solver.comm.allreduce(angular, op=MPI.SUM)
 
+    def _add_moments(self, target, owner, rel, field) -> None:
+        """target[owner] += sum over the points of rel x field (z only in 2D)."""
+        if self.gdim == 2:
+            np.add.at(target[:, 2], owner, (rel[..., 0] * field[..., 1]
+                                            - rel[..., 1] * field[..., 0]).sum(axis=1))
+        else:
+            np.add.at(target, owner, np.cross(rel, field).sum(axis=1))
+
+    def momentum_change(self) -> tuple[np.ndarray, np.ndarray]:
+        """Change of the momentum and angular momentum of the fluid inside each particle
+        over the step just taken (call after the solver's step): the end-of-step velocity
+        u^{n+1} against u^n at the same quadrature points, weighted by the indicator of the
+        step. Cells that enter or leave a particle (as the pair rule switches them) add no
+        jump, and the projection's correction of this step is included."""
+        b, solver = self.bodies, self.solver
+        n = 0 if b is None else len(b.radius)
+        change, angular = np.zeros((n, 3)), np.zeros((n, 3))
+        keep = self._cells < self.num_owned_cells if n else np.zeros(0, bool)
+        if keep.any():
+            cells, owner = self._cells[keep], self._owner[keep]
+            shape = (len(cells), self.nq, self.gdim)
+            du = (self._u_new_at_q.eval(self.mesh, cells).reshape(shape)
+                  - self._u_old_at_q.eval(self.mesh, cells).reshape(shape))
+            dmom = solver.density * self._frac[keep][..., None] * du * self.qw[cells][..., None]
+            np.add.at(change[:, : self.gdim], owner, dmom.sum(axis=1))
+            self._add_moments(angular, owner, self._rel[keep], dmom)
+        return (solver.comm.allreduce(change, op=MPI.SUM),
+                solver.comm.allreduce(angular, op=MPI.SUM))

@@ -231,8 +231,13 @@ class CoupledSimulation:
         self.solver.step()
         t_fluid = time.perf_counter()
         momentum, angular = self._inner_momentum()
-        self.hydro_force = self.forcing.force + (momentum - self._momentum) / dt
-        self.hydro_torque = self.forcing.torque + (angular - self._angular) / dt
+        if hasattr(self.forcing, "momentum_change") and len(momentum) == len(p):
+            change, change_angular = self.forcing.momentum_change()
+        else:
+            change, change_angular = momentum - self._momentum, angular - self._angular
+        t_change = time.perf_counter() - t_fluid
+        self.hydro_force = self.forcing.force + change / dt
+        self.hydro_torque = self.forcing.torque + change_angular / dt
         self._momentum, self._angular = momentum, angular
         # the acceleration the held forces gave (contacts excluded: a collision's impulse
         # must not come back as a virtual-mass force in the next step; without contacts
@@ -245,6 +250,6 @@ class CoupledSimulation:
             self.hydro_torque[:, :2] = 0.0
         tm = self.times
         tm.dem += t_dem - start
-        tm.forcing += self._forcing_time
+        tm.forcing += self._forcing_time + t_change
         tm.fluid += t_fluid - t_dem - self._forcing_time
         tm.steps += 1

@@ -279,15 +279,20 @@ class ProjectionSolver:
         """Global number of velocity plus pressure degrees of freedom."""
         return sum(S.dofmap.index_map.size_global * S.dofmap.index_map_bs for S in (self.V, self.Q))
 
-    def prescribed_velocity_cells(self) -> np.ndarray:
-        """Local cells (owned and ghost) holding a velocity dof fixed by a boundary
+    def prescribed_velocity_dofs(self) -> np.ndarray:
+        """Local velocity nodes (blocked dofs, owned and ghost) fixed by a boundary
         condition (no-slip, moving wall, inflow), as a boolean array."""
-        fixed = np.zeros(self.V.dofmap.index_map.size_local + self.V.dofmap.index_map.num_ghosts,
-                         dtype=bool)
+        imap = self.V.dofmap.index_map
+        fixed = np.zeros(imap.size_local + imap.num_ghosts, dtype=bool)
         for bc in self._velocity_bcs:
             dofs, _ = bc.dof_indices()
             fixed[np.asarray(dofs) // self.V.dofmap.index_map_bs] = True
-        return fixed[self.V.dofmap.list].any(axis=1)
+        return fixed
+
+    def prescribed_velocity_cells(self) -> np.ndarray:
+        """Local cells (owned and ghost) holding a velocity dof fixed by a boundary
+        condition, as a boolean array."""
+        return self.prescribed_velocity_dofs()[self.V.dofmap.list].any(axis=1)
 
     def _assemble_constant_part(self) -> None:
         self.A_const.zeroEntries()

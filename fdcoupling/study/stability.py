@@ -45,7 +45,7 @@ def map_cells(quick: bool) -> list[dict]:
         add("time step", dt_over_tau=1.0)
         add("resolution", d_over_h=2.0)
         add("wall contact", gap_over_d=0.02, ratio=1.5)
-        add("particle contact", gap_over_d=0.02, ratio=1.5)
+        add("particle contact", gap_over_d=0.02, ratio=1.5, galileo=50.0)
         return cells
     for r in (0.1, 0.5, 1.0, 1.1, 1.5, 2.0, 10.0, 100.0, 1000.0):
         add("density ratio", ratio=r)

@@ -107,17 +107,15 @@ def test_trajectory_is_the_same_on_1_and_2_ranks(ranks, tmp_path):
 
 
 def test_disk_next_to_a_wall_settles_without_oscillating():
-    """Released 0.02 d from the left wall (Ga = 1, dt = tau / 2): the explicit update
-    oscillates with a growing amplitude (and, with the penalty in the wall's cells, blew up
-    in three steps); with the semi-implicit drag the oscillation dies out."""
+    """Released 0.02 d from the left wall (Ga = 1, dt = tau / 2): the start-up oscillation
+    dies out (with the penalty in the wall's cells it blew up in three steps; with the
+    momentum of the inner fluid taken as a difference across steps on changing points, it
+    grew with the explicit update)."""
     x0 = np.array([[0.52, 4.0]])
-    growth = {}
-    for drag in (0.0, 1.0):
-        sim, vy = _settling(MPI.COMM_WORLD, d_over_h=6.0, t_end=0.5, x0=x0, viscosity=2.24,
-                            dt=0.0186, implicit_drag=drag)
-        assert np.all(np.isfinite(vy)) and vy[-1] < 0
-        growth[drag] = np.ptp(vy[-10:]) / np.ptp(vy[5:15])
-    assert growth[0.0] > 1.0 and growth[1.0] < 0.4
+    sim, vy = _settling(MPI.COMM_WORLD, d_over_h=6.0, t_end=0.5, x0=x0, viscosity=2.24,
+                        dt=0.0186)
+    assert np.all(np.isfinite(vy)) and vy[-1] < 0
+    assert np.ptp(vy[-10:]) < 0.4 * np.ptp(vy[5:15])
     # no forcing in the cells that touch the wall, though the disk overlaps some of them
     forcing = sim.forcing
     wall_cells = sim.solver.prescribed_velocity_cells()

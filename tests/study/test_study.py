@@ -85,7 +85,11 @@ def test_quick_stability_map(capsys, shared_tmp):
         # released 0.02 d from a wall (blew up before the wall cells lost their forcing and
         # the particle update took the drag semi-implicitly)
         assert verdicts["wall contact"]["verdict"] == "stable"
-        assert verdicts["particle contact"]["verdict"] == "stable"  # two disks 0.02 d apart
+        # two disks 0.02 d apart at Ga = 50 (oscillated and blew up while the momentum of the
+        # fluid inside a particle jumped as the pair rule switched cells on and off)
+        assert verdicts["particle contact"]["verdict"] == "stable"
+        # dt = tau: stable and accurate with the semi-implicit drag (blew up without it)
+        assert verdicts["time step"]["verdict"] == "accurate"
         assert (shared_tmp / "stability.csv").is_file()
 
 
