@@ -10,10 +10,12 @@
    particles for the direct forcing;
 4. locate the quadrature points (or dofs) near each particle and take the force and
    torque of the forcing (a pre-projection hook of the solver);
-5. add the rate of change of the momentum of the fluid inside the particle (measured at
-   the quadrature points by the penalty forcing, rho_f V dU/dt for the direct forcing);
-6. keep force and torque for the DEM of the next step;
-7. projection and pressure update (the fluid solver, after the hook).
+5. projection and pressure update (the fluid solver, after the hook);
+6. add the rate of change of the momentum of the fluid inside the particle: for the
+   penalty forcing rho_f int chi (u^{n+1} - u^n) / dt on the step's quadrature points,
+   after the projection (cells that enter or leave a particle add no jump); rho_f V dU/dt
+   for the direct forcing;
+7. keep force and torque for the DEM of the next step.
 """
 
 from __future__ import annotations

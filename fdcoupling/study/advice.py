@@ -104,10 +104,14 @@ def _time_step(sim, model: dict | None, target: float) -> list[str]:
              f"{ratio:.3g} -> about {slope * ratio:.2%} more"]
     # half of the target for the time step, half for the resolution
     dt_needed = 0.5 * target / slope * steps.tau
+    lo, hi = min(model["dt_over_tau"]), max(model["dt_over_tau"])
+    beyond = ("" if lo <= dt_needed / steps.tau <= hi
+              else f" (outside the measured dt / tau = {lo:.3g}-{hi:.3g}: an extrapolation)")
     if dt_needed < steps.dt:
         lines.append(f"target {target:.1%}: keep the time-step part below half of it: set "
-                     f"numerics.dt <= {dt_needed:.3g} s (dt / tau <= {dt_needed / steps.tau:.3g}), "
-                     f"about {steps.dt / dt_needed:.2g} x this scene's steps")
+                     f"numerics.dt <= {dt_needed:.3g} s (dt / tau <= "
+                     f"{dt_needed / steps.tau:.3g}), about {steps.dt / dt_needed:.2g} x this "
+                     f"scene's steps{beyond}")
     else:
         lines.append(f"target {target:.1%}: the time step is fine (dt <= {dt_needed:.3g} s keeps "
                      "its part below half the target)")

@@ -103,5 +103,11 @@ def test_check_proposes_a_resolution_for_a_target_error(capsys, shared_tmp):
     if MPI.COMM_WORLD.rank == 0:
         assert "predicted drag error" in out
         assert "target 2.0%: needs d/h" in out  # the scene runs at d/h = 5
+        # and at dt = tau / 2 the fitted time-step term (7 % on 2026-12-13) needs a smaller dt
+        from fdcoupling.study.advice import load_fit
+
+        slope = load_fit()["time-step"]["slope"]
+        assert f"dt / tau = 0.5 -> about {0.5 * slope:.2%} more" in out
+        assert "set numerics.dt <=" in out
     code, _, err = run_cli(["check", scene, "--target-error", "lots"], capsys)
     assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "--target-error" in err)
