@@ -22,7 +22,6 @@ from __future__ import annotations
 import typing
 
 import numpy as np
-
 from scipy.spatial import cKDTree
 
 from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl

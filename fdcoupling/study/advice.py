@@ -141,9 +141,6 @@ def warnings(sim) -> list[str]:
         if cfl > 1.0:
             out.append(f"warning: estimated CFL {cfl:.2g} > 1: the semi-implicit scheme is "
                        "stable there but wrong for unsteady flow (DFG 2D-2: C_D,max 5 for 3.23)")
-    if len(sim.particles) > 1 and vm is not None and vm < 2.0 and ratio < 1.5:
-        out.append("warning: several particles near neutral buoyancy with virtual mass < 2: "
-                   "the dkt-2d pair oscillated before the kiss with 1 and was stable with 2")
     if sim.scene.data["numerics"]["implicit_drag"] == 0.0:
         out.append("warning: numerics.implicit_drag = 0 (explicit particle update): a disk "
                    "released 0.02 d from a wall oscillated with a growing amplitude, and "

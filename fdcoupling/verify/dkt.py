@@ -39,11 +39,10 @@ def dkt_scene(d_over_h: float = 8.0, t_end: float = 0.6) -> dict:
                                "friction": 0.1}},
         "particles": [{"radius": D / 2, "density": 1.01,
                        "positions": [[0.999, 7.2], [1.0, 6.8]]}],
-        # virtual mass 2: with 1 the pair oscillated before the kiss (the drag between two
-        # close disks grows as the gap closes and the explicit coupling lags it); explicit
-        # drag: the implicit one slows the growth of the tumbling (3.06 s instead of 2.33 s
-        # at d/h = 5), and the virtual mass already keeps the pair stable
-        "numerics": {"t_end": t_end, "virtual_mass": 2.0, "implicit_drag": 0.0},
+        # the runner's defaults (virtual mass 1, implicit drag 1); until the inner fluid's
+        # momentum change was taken on fixed points the pair needed virtual mass 2 and an
+        # explicit update
+        "numerics": {"t_end": t_end},
         "output": {"fields_every": 0.02, "checkpoint_every": 0.0},
     }
 
