@@ -115,6 +115,7 @@ class PenaltyForcing:
                                         solver.viscosity / self.h_min**2)
         self._u_at_q = dolfinx.fem.Expression(solver.u_star, self._points)
         self._u_new_at_q = dolfinx.fem.Expression(solver.u, self._points)
+        self._grad_u_at_q = dolfinx.fem.Expression(ufl.grad(solver.u), self._points)
         self._u_old_at_q = dolfinx.fem.Expression(solver.u_n, self._points)
         # no forcing in the cells that hold a prescribed velocity dof: a particle next to
         # a wall would ask one cell to carry both the wall's and the particle's velocity
@@ -224,21 +225,40 @@ class PenaltyForcing:
 
     def momentum_change(self) -> tuple[np.ndarray, np.ndarray]:
         """Change of the momentum and angular momentum of the fluid inside each particle
-        over the step just taken (call after the solver's step): the end-of-step velocity
-        u^{n+1} against u^n at the same quadrature points, weighted by the indicator of the
-        step. Cells that enter or leave a particle (as the pair rule switches them) add no
-        jump, and the projection's correction of this step is included."""
+        over the step just taken (call after the solver's step), by Reynolds' transport
+        theorem for the region moving rigidly with U_p = U + w x r:
+
+            dP/dt = rho int chi (du/dt + (U_p . grad) u),
+
+        du/dt = (u^{n+1} - u^n) / dt on the quadrature points of the step, weighted by the
+        step's indicator (so cells that enter or leave a particle, as the pair rule switches
+        them, add no jump; the projection of the step is included); the advective part is
+        the flux of momentum through the moving surface. The torque's counterpart adds
+        int (w x r) x rho u. Returned multiplied by dt."""
         b, solver = self.bodies, self.solver
         n = 0 if b is None else len(b.radius)
         change, angular = np.zeros((n, 3)), np.zeros((n, 3))
         keep = self._cells < self.num_owned_cells if n else np.zeros(0, bool)
         if keep.any():
             cells, owner = self._cells[keep], self._owner[keep]
-            shape = (len(cells), self.nq, self.gdim)
-            du = (self._u_new_at_q.eval(self.mesh, cells).reshape(shape)
-                  - self._u_old_at_q.eval(self.mesh, cells).reshape(shape))
-            dmom = solver.density * self._frac[keep][..., None] * du * self.qw[cells][..., None]
-            np.add.at(change[:, : self.gdim], owner, dmom.sum(axis=1))
-            self._add_moments(angular, owner, self._rel[keep], dmom)
+            g, rel = self.gdim, self._rel[keep]
+            shape = (len(cells), self.nq, g)
+            u = self._u_new_at_q.eval(self.mesh, cells).reshape(shape)
+            grad = self._grad_u_at_q.eval(self.mesh, cells).reshape(len(cells), self.nq, g, g)
+            rigid = self._rigid(owner, rel)
+            advect = np.einsum("cqij,cqj->cqi", grad, rigid)
+            du = u - self._u_old_at_q.eval(self.mesh, cells).reshape(shape) + solver.dt * advect
+            weight = solver.density * self._frac[keep][..., None] * self.qw[cells][..., None]
+            dmom = weight * du
+            np.add.at(change[:, :g], owner, dmom.sum(axis=1))
+            self._add_moments(angular, owner, rel, dmom)
+            # int (w x r) x rho u dt: the moment of the flux about the moving centre
+            spin = rigid - self.bodies.v[owner][:, None, :g]
+            cross = weight * solver.dt * u
+            if g == 2:
+                np.add.at(angular[:, 2], owner, (spin[..., 0] * cross[..., 1]
+                                                 - spin[..., 1] * cross[..., 0]).sum(axis=1))
+            else:
+                np.add.at(angular, owner, np.cross(spin, cross).sum(axis=1))
         return (solver.comm.allreduce(change, op=MPI.SUM),
                 solver.comm.allreduce(angular, op=MPI.SUM))

@@ -12,9 +12,10 @@
    torque of the forcing (a pre-projection hook of the solver);
 5. projection and pressure update (the fluid solver, after the hook);
 6. add the rate of change of the momentum of the fluid inside the particle: for the
-   penalty forcing rho_f int chi (u^{n+1} - u^n) / dt on the step's quadrature points,
-   after the projection (cells that enter or leave a particle add no jump); rho_f V dU/dt
-   for the direct forcing;
+   penalty forcing rho_f int chi ((u^{n+1} - u^n) / dt + (U_p . grad) u^{n+1}) on the
+   step's quadrature points, after the projection (Reynolds' transport theorem for the
+   rigidly moving region; cells that enter or leave a particle add no jump);
+   rho_f V dU/dt for the direct forcing;
 7. keep force and torque for the DEM of the next step.
 """
 
