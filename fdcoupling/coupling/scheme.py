@@ -63,9 +63,9 @@ class CoupledSimulation:
             of the Stokes drag, grown by R / gap near walls and particles
             (:meth:`_drag_rates`, :meth:`_gap_factor`). The explicit force alone oscillates
             where the drag per velocity is large against m / dt (next to a wall, near
-            density ratio 1): the default 1 removed the growing oscillation of a disk
-            released 0.02 d from a wall and the instability of a disk at density ratio 1.1
-            (stability map), and moved ten Cate's u_max by -0.8 %. 0: the explicit update.
+            density ratio 1, dt near the relaxation time): with the default 1 the disk of the
+            stability map at dt = tau is within 1.2 % of Faxén, explicit it blew up at step
+            36; ten Cate's u_max moved by -0.8 %. 0: the explicit update.
         lubrication_range: the gap, in cells of the finest forced mesh size, from which the
             DEM adds the squeeze-film force the mesh no longer resolves
             (:mod:`fdcoupling.dem.contact.lubrication`); 0: off.
