@@ -106,6 +106,7 @@ def _one(comm: MPI.Comm, run: dict, quick: bool) -> dict:
 
 def _settling_disk(comm: MPI.Comm, run: dict, quick: bool):
     """Terminal Re of the Wachs (2009) disk (scene defaults but the knobs)."""
+    from fdcoupling.dem import Material
     from fdcoupling.dem.timestep import rayleigh_time
     from fdcoupling.verify import settling_disk as sd
 
@@ -113,7 +114,9 @@ def _settling_disk(comm: MPI.Comm, run: dict, quick: bool):
     young = 1e5  # the verify case's disk material
     numerics = {"free_flight": run["dem_dt"] == 0}
     if run["dem_dt"]:
-        numerics["dem_dt"] = run["dem_dt"] * rayleigh_time(sd.D / 2, 1.5, young / 2.6, 0.3)
+        disk = Material(young, 0.3)
+        numerics["dem_dt"] = run["dem_dt"] * rayleigh_time(sd.D / 2, 1.5, disk.shear_modulus,
+                                                           disk.poisson)
     if run["dt"] is not None:
         numerics["dt"] = run["dt"]
     for key, name in (("elements", "elements"), ("indicator", "indicator"),
