@@ -13,7 +13,7 @@ from fdcoupling.coupling.forcing import DirectForcing, RigidBodies
 from fdcoupling.coupling.indicator import INDICATORS, solid_fraction
 from fdcoupling.coupling.locate import DofLocator
 from fdcoupling.coupling.penalty import PenaltyForcing
-from fdcoupling.coupling.scheme import CoupledSimulation, StepTimes
+from fdcoupling.coupling.scheme import CoupledSimulation, StepTimes, auto_virtual_mass
 
 __all__ = [
     "INDICATORS",
@@ -23,5 +23,6 @@ __all__ = [
     "PenaltyForcing",
     "RigidBodies",
     "StepTimes",
+    "auto_virtual_mass",
     "solid_fraction",
 ]

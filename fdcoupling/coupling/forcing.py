@@ -32,6 +32,14 @@ from fdcoupling.errors import InputError
 __all__ = ["DirectForcing", "RigidBodies"]
 
 
+def _numerics(**given) -> list:
+    """The given values, each ``None`` replaced by the scene schema's ``[numerics]``
+    default of that key (imported here: the scene package imports the coupling)."""
+    from fdcoupling.scene.schema import default
+
+    return [default("numerics", k) if v is None else v for k, v in given.items()]
+
+
 class RigidBodies(typing.NamedTuple):
     """Centres, velocities, angular velocities (n x 3) and radii (n) of the particles."""
 
@@ -54,10 +62,14 @@ class DirectForcing:
         indicator: ``"sharp"`` or ``"smoothed"``.
         width: half-width of the smoothed band in local mesh sizes.
         min_cells_per_diameter: refuse particles resolved more coarsely than this.
+
+    ``None`` takes the default of the scene schema's ``[numerics]`` key of that meaning
+    (``indicator``, ``smoothing_width``).
     """
 
-    def __init__(self, solver, *, indicator: str = "sharp", width: float = 0.5,
+    def __init__(self, solver, *, indicator: str | None = None, width: float | None = None,
                  min_cells_per_diameter: float = 4.0) -> None:
+        indicator, width = _numerics(indicator=indicator, smoothing_width=width)
         if indicator not in INDICATORS:
             raise InputError(f"coupling: indicator must be one of {INDICATORS}, got {indicator!r}")
         if not width > 0:
@@ -150,7 +162,8 @@ class DirectForcing:
                 f = (m[:, None] * du_o).sum(axis=0)
                 arm = self.c[idx_o] - X * m[:, None]
                 if gdim == 2:
-                    t = np.array([0.0, 0.0, np.sum(arm[:, 0] * du_o[:, 1] - arm[:, 1] * du_o[:, 0])])
+                    tz = np.sum(arm[:, 0] * du_o[:, 1] - arm[:, 1] * du_o[:, 0])
+                    t = np.array([0.0, 0.0, tz])
                 else:
                     t = np.cross(arm, du_o).sum(axis=0)
                 force[p, :gdim] = f

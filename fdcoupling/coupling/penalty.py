@@ -24,7 +24,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from fdcoupling._dolfinx import MPI, dolfinx, ufl
-from fdcoupling.coupling.forcing import RigidBodies
+from fdcoupling.coupling.forcing import RigidBodies, _numerics
 from fdcoupling.coupling.indicator import INDICATORS, refuse_under_resolved, solid_fraction
 from fdcoupling.errors import InputError
 
@@ -43,7 +43,7 @@ class PenaltyForcing:
         indicator: ``"sharp"`` or ``"smoothed"``.
         width: smoothed band half-width in local mesh sizes.
         quadrature_degree: degree of the quadrature carrying the indicator (sub-cell
-            resolution of the sharp indicator).
+            resolution of the sharp indicator); default 6 in 2D, 4 in 3D.
         penalty: kappa relative to max(rho / dt, mu / h_min^2).
         retraction: the indicator's surface sits at R - retraction * h (h the local cell
             size): the continuous velocity carries the penalty about that far outside the
@@ -52,11 +52,18 @@ class PenaltyForcing:
             (``stokes-drag-2d``, sharp indicator, P2/P1, degree 6, d/h = 8-32: -20 % ... +6 %
             without it, within 0.6 % with it); the torque and the 3D cases check it.
         min_cells_per_diameter: refuse particles resolved more coarsely than this.
+
+    ``None`` takes the default of the scene schema's ``[numerics]`` key of that meaning
+    (``indicator``, ``smoothing_width``, ``penalty``).
     """
 
-    def __init__(self, mesh, *, indicator: str = "sharp", width: float = 0.5,
-                 quadrature_degree: int = 6, penalty: float = 1e4, retraction: float = 0.15,
-                 min_cells_per_diameter: float = 4.0) -> None:
+    def __init__(self, mesh, *, indicator: str | None = None, width: float | None = None,
+                 quadrature_degree: int | None = None, penalty: float | None = None,
+                 retraction: float = 0.15, min_cells_per_diameter: float = 4.0) -> None:
+        indicator, width, penalty = _numerics(indicator=indicator, smoothing_width=width,
+                                              penalty=penalty)
+        gdim = mesh.geometry.dim
+        quadrature_degree = quadrature_degree or (6 if gdim == 2 else 4)
         if indicator not in INDICATORS:
             raise InputError(f"coupling: indicator must be one of {INDICATORS}, got {indicator!r}")
         if not penalty > 0 or not width > 0:
@@ -64,7 +71,7 @@ class PenaltyForcing:
         self.mesh, self.indicator, self.width = mesh, indicator, float(width)
         self.penalty, self.min_cells_per_diameter = float(penalty), min_cells_per_diameter
         self.retraction = float(retraction)
-        self.gdim = gdim = mesh.geometry.dim
+        self.gdim = gdim
         cell = mesh.basix_cell()
         self.degree = quadrature_degree
         pts, wts = basix.make_quadrature(cell, quadrature_degree)
@@ -104,7 +111,7 @@ class PenaltyForcing:
         return ufl.dx(domain=self.mesh, metadata={"quadrature_degree": self.degree})
 
     def terms(self, u, v):
-        """The solver's ``extra_terms``: kappa chi u . v on the left, kappa chi U . v on the right."""
+        """The solver's ``extra_terms``: kappa chi u.v on the left, kappa chi U.v on the right."""
         dx = self.measure()
         return self.chi * ufl.inner(u, v) * dx, ufl.inner(self.chi_u, v) * dx
 

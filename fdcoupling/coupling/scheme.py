@@ -27,10 +27,17 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from fdcoupling.coupling.forcing import RigidBodies
+from fdcoupling.coupling.forcing import RigidBodies, _numerics
 from fdcoupling.errors import SimulationError
 
-__all__ = ["CoupledSimulation", "StepTimes"]
+__all__ = ["CoupledSimulation", "StepTimes", "auto_virtual_mass"]
+
+
+def auto_virtual_mass(density_ratio: float) -> float:
+    """The default virtual mass (x rho_f V), max(1, 1 / r^2) at density ratio r: at r = 0.5
+    a disk oscillated with 2 and 3 and settled with 4; at 1.15 the ten Cate sphere is
+    stable with 1 (Verification: density-ratio, ten-cate)."""
+    return max(1.0, 1.0 / density_ratio**2)
 
 
 @dataclasses.dataclass
@@ -59,6 +66,7 @@ class CoupledSimulation:
             rho_f V: the particle is integrated as (m + m_v) dU/dt = F + m_v dU/dt|_previous,
             which converges to the same motion but keeps the explicit coupling stable near
             density ratio 1 (the fluid's added mass no longer outweighs the particle).
+            Default: :func:`auto_virtual_mass` of the lightest particle.
         implicit_drag: the linearised drag -D (U^{n+1} - U^n) taken implicitly, D in units
             of the Stokes drag, grown by R / gap near walls and particles
             (:meth:`_drag_rates`, :meth:`_gap_factor`). The explicit force alone oscillates
@@ -71,12 +79,20 @@ class CoupledSimulation:
             (:mod:`fdcoupling.dem.contact.lubrication`); 0: off.
         lubrication_min_gap: the gap below which that force stops growing (roughness), in
             units of the smallest particle diameter.
+
+    ``None`` takes the default of the scene schema's ``[numerics]`` key of the same name.
     """
 
-    def __init__(self, solver, dem, forcing, *, virtual_mass: float = 1.0,
-                 implicit_drag: float = 1.0, lubrication_range: float = 1.0,
-                 lubrication_min_gap: float = 1e-3) -> None:
+    def __init__(self, solver, dem, forcing, *, virtual_mass: float | None = None,
+                 implicit_drag: float | None = None, lubrication_range: float | None = None,
+                 lubrication_min_gap: float | None = None) -> None:
         self.solver, self.dem, self.forcing = solver, dem, forcing
+        implicit_drag, lubrication_range, lubrication_min_gap = _numerics(
+            implicit_drag=implicit_drag, lubrication_range=lubrication_range,
+            lubrication_min_gap=lubrication_min_gap)
+        if virtual_mass is None:
+            virtual_mass = auto_virtual_mass(float(dem.particles.density.min())
+                                             / solver.density)
         self.virtual_mass = float(virtual_mass)
         self.implicit_drag = float(implicit_drag)
         forcing.check_resolution(dem.particles.radius)

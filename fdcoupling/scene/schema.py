@@ -14,7 +14,7 @@ import typing
 
 from fdcoupling.errors import InputError
 
-__all__ = ["REQUIRED", "SCHEMA", "Key", "Section", "schema_markdown", "validate"]
+__all__ = ["REQUIRED", "SCHEMA", "Key", "Section", "default", "schema_markdown", "validate"]
 
 
 class _Required:
@@ -323,6 +323,13 @@ def _validate_section(section: Section, value, where: str):
         return {name: _validate_table(section, item, f"{where}.{name}")
                 for name, item in value.items()}
     return _validate_table(section, value, where)
+
+
+def default(section: str, key: str):
+    """The schema's default of ``[section] key``: the one place a default is written, also
+    for the Python API (``PenaltyForcing``, ``CoupledSimulation``, ... take their defaults
+    from here)."""
+    return SCHEMA.keys[section].keys[key].default
 
 
 def validate(document: dict, source: str) -> dict:

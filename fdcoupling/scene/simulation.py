@@ -184,14 +184,14 @@ class Simulation:
                        "outside the fluid domain")
 
     def _virtual_mass(self) -> float:
-        """The scene's virtual mass, or max(1, 1 / r^2) for the lightest particle r: at
-        density ratio 0.5 a disk oscillated with 2 and 3 and settled with 4, at 1.15 the
-        ten Cate sphere is stable with 1 (density-ratio, ten-cate)."""
+        """The scene's virtual mass, or the default for its lightest particle."""
+        from fdcoupling.coupling.scheme import auto_virtual_mass
+
         value = self.scene.data["numerics"]["virtual_mass"]
         if value is not None:
             return value
         ratio = float(self.particles.density.min()) / self.scene.data["fluid"]["density"]
-        return max(1.0, 1.0 / ratio**2)
+        return auto_virtual_mass(ratio)
 
     def _check_resolution(self, forcing: str) -> None:
         from fdcoupling.coupling.indicator import refuse_under_resolved
@@ -417,8 +417,7 @@ class Simulation:
         if particles and numerics["forcing"] == "penalty":
             self.forcing = PenaltyForcing(self.domain.mesh, indicator=numerics["indicator"],
                                           width=numerics["smoothing_width"],
-                                          quadrature_degree=numerics["quadrature_degree"]
-                                          or (6 if dim == 2 else 4),
+                                          quadrature_degree=numerics["quadrature_degree"],
                                           penalty=numerics["penalty"])
         scale = self.plan().steps.velocity_scale or 1.0
         # gravity acts on the particles (net of buoyancy, in the DEM); in the fluid it

@@ -55,13 +55,15 @@ def experiment(case: str) -> tuple[np.ndarray, np.ndarray]:
 def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
                     far_cells_per_d: float = 1.5, elements: str = "P2/P1", dt: float = 0.01,
                     t_end: float = 1.5, path_bottom: float = 0.05, penalty: float = 1e3,
-                    indicator: str = "sharp", dem_dt: float = 0.2,
-                    lubrication_range: float = 1.0, progress=None):
+                    indicator: str | None = None, dem_dt: float = 0.2,
+                    lubrication_range: float | None = None, progress=None):
     """Run the settling sphere; returns (times, velocities (downward), simulation).
 
     ``dem_dt``: the DEM step in units of the sphere's Rayleigh time (0: free flight, one
     DEM step per fluid step while the sphere is out of reach of the walls);
-    ``lubrication_range``: as :class:`~fdcoupling.coupling.CoupledSimulation`'s."""
+    ``indicator``, ``lubrication_range``: as those of
+    :class:`~fdcoupling.coupling.PenaltyForcing` and
+    :class:`~fdcoupling.coupling.CoupledSimulation` (``None``: their defaults)."""
     fluid = cases()[case]
     h = D / d_over_h
     path = [meshing.Refinement((BOX[0] / 2, BOX[1] / 2, z), 0.6 * D, h, 0.5 * D)
