@@ -130,44 +130,36 @@ class DirectForcing:
             owned = self.locator.num_owned
             gdim = self.gdim
             margin = self.width * float(h.max()) if self.indicator == "smoothed" else 0.0
-            tree = cKDTree(bodies.x[:, :gdim]) if n > 1 else None
-            forced = 0
-            for p in range(n):  # the work per particle is vectorised over its dofs
-                X = bodies.x[p, :gdim]
-                R = float(bodies.radius[p])
-                idx = self.locator.near(X, R + margin)
-                if not len(idx):
-                    continue
-                rel = pts[idx] - X
-                dist = np.linalg.norm(rel, axis=1)
-                chi = solid_fraction(dist, R, h[idx], self.indicator, self.width)
-                chi *= self._free[idx]
-                if tree is not None:  # the nearest other particle's surface
-                    near_d, near = tree.query(pts[idx], k=2)
-                    other = np.where(near[:, 0] == p, 1, 0)
-                    j = near[np.arange(len(idx)), other]
-                    gap = near_d[np.arange(len(idx)), other] - bodies.radius[j]
-                    chi *= gap > h[idx]
-                w = bodies.omega[p]
-                if gdim == 2:
-                    rigid = bodies.v[p, :2] + w[2] * np.column_stack([-rel[:, 1], rel[:, 0]])
-                else:
-                    rigid = bodies.v[p] + np.cross(w, rel)
-                du = chi[:, None] * (rigid - u[idx])
-                u[idx] += du
-                mine = idx < owned
-                forced += int(np.count_nonzero(chi[mine]))
-                du_o, idx_o = du[mine], idx[mine]
-                m = self.m[idx_o]
-                f = (m[:, None] * du_o).sum(axis=0)
-                arm = self.c[idx_o] - X * m[:, None]
-                if gdim == 2:
-                    tz = np.sum(arm[:, 0] * du_o[:, 1] - arm[:, 1] * du_o[:, 0])
-                    t = np.array([0.0, 0.0, tz])
-                else:
-                    t = np.cross(arm, du_o).sum(axis=0)
-                force[p, :gdim] = f
-                torque[p] = t
+            # all particles at once: the dofs near each, as one array (owner: whose)
+            idx, owner = self.locator.near(bodies.x, bodies.radius + margin)
+            X = bodies.x[owner, :gdim]
+            rel = pts[idx] - X
+            chi = solid_fraction(np.linalg.norm(rel, axis=1), bodies.radius[owner], h[idx],
+                                 self.indicator, self.width)
+            chi *= self._free[idx]
+            if n > 1:  # leave out the dofs within a cell of another particle's surface
+                near_d, nearest = cKDTree(bodies.x[:, :gdim]).query(pts[idx], k=2)
+                other = (nearest[:, 0] == owner).astype(int)
+                rows = np.arange(len(idx))
+                gap = near_d[rows, other] - bodies.radius[nearest[rows, other]]
+                chi *= gap > h[idx]
+            w = bodies.omega[owner]
+            if gdim == 2:
+                rigid = bodies.v[owner, :2] + w[:, 2:3] * np.column_stack([-rel[:, 1], rel[:, 0]])
+            else:
+                rigid = bodies.v[owner] + np.cross(w, rel)
+            du = chi[:, None] * (rigid - u[idx])
+            np.add.at(u, idx, du)
+            mine = idx < owned
+            forced = int(np.count_nonzero(chi[mine]))
+            du_o, idx_o, own_o = du[mine], idx[mine], owner[mine]
+            m = self.m[idx_o]
+            np.add.at(force[:, :gdim], own_o, m[:, None] * du_o)
+            arm = self.c[idx_o] - X[mine] * m[:, None]
+            if gdim == 2:
+                np.add.at(torque[:, 2], own_o, arm[:, 0] * du_o[:, 1] - arm[:, 1] * du_o[:, 0])
+            else:
+                np.add.at(torque, own_o, np.cross(arm, du_o))
             solver.u_star.x.scatter_forward()
             self.forced_dofs = solver.comm.allreduce(forced, op=MPI.SUM)
         scale = -solver.density / solver.dt

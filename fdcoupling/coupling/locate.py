@@ -39,10 +39,17 @@ class DofLocator:
         self.h = h
         self.h_min = float(mesh.comm.allreduce(h_cell.min() if len(h_cell) else np.inf, op=min))
 
-    def near(self, center: np.ndarray, radius: float) -> np.ndarray:
-        """Indices of the local dofs within ``radius`` of ``center``."""
-        return np.asarray(self.tree.query_ball_point(center[: self.points.shape[1]], radius),
-                          dtype=np.int64)
+    def near(self, centers: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The local dofs within ``radii`` of each of ``centers`` (n x gdim or n x 3), as one
+        query: (dofs, owner), owner[i] the index of the centre dof i is near."""
+        n = len(radii)
+        if not n:
+            return np.empty(0, np.int64), np.empty(0, np.int64)
+        near = self.tree.query_ball_point(centers[:, : self.points.shape[1]], radii)
+        counts = np.fromiter((len(c) for c in near), dtype=np.int64, count=n)
+        dofs = (np.concatenate([np.asarray(c, np.int64) for c in near]) if counts.sum()
+                else np.empty(0, np.int64))
+        return dofs, np.repeat(np.arange(n), counts)
 
 
 def local_cell_size(mesh: dolfinx.mesh.Mesh, centres: np.ndarray,

@@ -79,7 +79,8 @@ class PairTable(typing.NamedTuple):
         e = np.array([m.restitution for m in materials])
         mu = np.array([m.friction for m in materials])
         mur = np.array([m.rolling_friction for m in materials])
-        e_pair = np.minimum(e[:, None], e[None, :]) if restitution is None else np.asarray(restitution)
+        e_pair = (np.minimum(e[:, None], e[None, :]) if restitution is None
+                  else np.asarray(restitution))
         mu_pair = np.minimum(mu[:, None], mu[None, :]) if friction is None else np.asarray(friction)
         log_e = np.log(e_pair)
         beta = log_e / np.sqrt(log_e**2 + np.pi**2)

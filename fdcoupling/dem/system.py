@@ -129,7 +129,8 @@ class DEM:
         self.walls = walls if walls is not None else Walls()
         self.models = models
         if models.normal not in ("hertz", "linear"):
-            raise InputError(f"dem: normal model must be 'hertz' or 'linear', got {models.normal!r}")
+            raise InputError("dem: normal model must be 'hertz' or 'linear', "
+                             f"got {models.normal!r}")
         self.interactions = interactions or Interactions()
         if models.normal == "linear" and not self.interactions.k_n > 0:
             raise InputError("dem: the linear normal model needs interactions.k_n > 0")

@@ -143,7 +143,8 @@ class ProjectionSolver:
             if not (np.isfinite(value) and value > 0):
                 raise InputError(f"fluid: {name} must be a positive number, got {value}")
         if elements not in ELEMENT_PAIRS:
-            raise InputError(f"fluid: elements must be one of {list(ELEMENT_PAIRS)}, got {elements!r}")
+            raise InputError(f"fluid: elements must be one of {list(ELEMENT_PAIRS)}, "
+                             f"got {elements!r}")
         self.domain = domain
         mesh = self.mesh = domain.mesh
         self.comm = mesh.comm
@@ -216,9 +217,11 @@ class ProjectionSolver:
         dt_ = self._dt
         dx = ufl.dx
         extra_a, extra_L = extra_terms(u, v) if extra_terms is not None else (None, None)
-        a_const = a0 * rho / dt_ * ufl.inner(u, v) * dx + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx
+        a_const = (a0 * rho / dt_ * ufl.inner(u, v) * dx
+                   + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx)
         ue = self.u_ext
-        a_conv = rho * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx + 0.5 * rho * ufl.div(ue) * ufl.inner(u, v) * dx
+        a_conv = (rho * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx
+                  + 0.5 * rho * ufl.div(ue) * ufl.inner(u, v) * dx)
         if extra_a is not None:  # assembled with the convection, every step
             a_conv += extra_a
         L_mom = (rho / dt_ * ufl.inner(-a1 * self.u_n - a2 * self.u_nm1, v) * dx

@@ -58,7 +58,8 @@ BENCHES: dict[str, Entry] = {
     "cavity": Entry("fdcoupling.verify.cavity:bench_cavity",
                     "lid-driven cavity Re = 1000: dofs, wall time and error vs resolution"),
     "dem-settle": Entry("fdcoupling.dem.bench:bench_dem_settle",
-                        "5000 spheres settling in a box (Hertz-Mindlin): particle-steps per second"),
+                        "5000 spheres settling in a box (Hertz-Mindlin): "
+                        "particle-steps per second"),
     "ten-cate": Entry("fdcoupling.verify.ten_cate:ten_cate",
                       "ten Cate E1: core-seconds, dofs and u_max error at the level's resolution"),
 }

@@ -97,7 +97,8 @@ def dfg_2d_2(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> C
             cd.append(c[0])
             cl.append(c[1])
     times, cd, cl = map(np.asarray, (times, cd, cl))
-    strouhal = _strouhal(times, cl) * 2 * references()["dfg_2d_1"]["radius"] / (2 * ref["u_max"] / 3)
+    diameter = 2 * references()["dfg_2d_1"]["radius"]
+    strouhal = _strouhal(times, cl) * diameter / (2 * ref["u_max"] / 3)
     if level == "full":
         metrics = {
             "C_D_max": Metric(float(cd.max()), ref["C_D_max"], mode="range"),
