@@ -152,13 +152,10 @@ class CoupledSimulation:
         grows near contact (the leading lubrication term of a sphere approaching a wall,
         Brenner 1961). The gap is taken no smaller than half the smallest cell under the
         particle: below it the mesh resolves no film, and the drag stops growing. Walls: the
-        DEM's planes and cylinders (triangle-mesh walls are not looked at)."""
+        DEM's planes, cylinders and triangle meshes (only gaps below R matter)."""
         p = self.dem.particles
         n = len(p)
-        gap = np.full(n, np.inf)
-        walls = self.dem.walls
-        if walls.num_primitives:
-            gap = np.minimum(gap, (walls.distances(p.x) - p.radius[:, None]).min(axis=1))
+        gap = self.dem.walls.gaps(p.x, p.radius, float(p.radius.max()) if n else 0.0)
         if n > 1:
             dist, near = cKDTree(p.x).query(p.x, k=2)
             gap = np.minimum(gap, dist[:, 1] - p.radius - p.radius[near[:, 1]])

@@ -124,6 +124,18 @@ class Walls:
         _, dist = closest_points(x, cp, ct, self.vertices, self.triangles)
         return cp, ct, dist
 
+    def gaps(self, x: np.ndarray, radius: np.ndarray, reach: float) -> np.ndarray:
+        """Surface gap of each particle to its nearest wall of any kind (planes, cylinders,
+        triangle meshes); ``inf`` where no wall is nearer than ``reach`` beyond the
+        particle's surface (meshes are searched only that far)."""
+        gap = np.full(len(x), np.inf)
+        if self.num_primitives:
+            gap = np.minimum(gap, (self.distances(x) - radius[:, None]).min(axis=1))
+        if len(self.triangles) and len(x):
+            cp, _, dist = self.mesh_distances(x, radius, reach)
+            np.minimum.at(gap, cp, dist - radius[cp])
+        return np.where(gap <= reach, gap, np.inf)
+
     def move(self, dt: float) -> None:
         """Move the planes and meshes with their velocities."""
         self.plane_array[:, :3] += dt * self.plane_array[:, 6:9]

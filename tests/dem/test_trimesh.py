@@ -37,6 +37,17 @@ def test_mesh_floor_matches_plane(x0):
     assert np.allclose(on_mesh.omega, on_plane.omega, rtol=1e-9, atol=1e-9)
 
 
+def test_gap_to_a_mesh_wall_is_that_to_the_plane():
+    """The coupling's near-wall drag growth (R / gap) sees triangle-mesh walls."""
+    x = np.array([[0.002, -0.004, 1.3 * R], [0.003, 0.003, 1.8 * R], [0.0, 0.0, 5 * R]])
+    radius = np.full(3, R)
+    on_plane = Walls([Plane((0, 0, 0), (0, 0, 1))]).gaps(x, radius, reach=R)
+    on_mesh = Walls(meshes=[SQUARE]).gaps(x, radius, reach=R)
+    assert np.allclose(on_plane[:2], [0.3 * R, 0.8 * R])
+    assert np.allclose(on_mesh[:2], on_plane[:2])
+    assert np.isinf(on_plane[2]) and np.isinf(on_mesh[2])  # beyond reach
+
+
 def test_mesh_from_stl_file_and_force_on_it(tmp_path):
     import meshio
 
