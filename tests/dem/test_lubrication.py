@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from fdcoupling.dem import DEM, Interactions, Material, Models, Particles, Plane, Walls
+from fdcoupling.dem import (DEM, Interactions, Material, Models, Particles, Plane, TriangleMesh,
+                            Walls)
 from fdcoupling.errors import InputError
 
 R, RHO, MU = 1e-3, 1500.0, 1e-2
@@ -56,6 +57,27 @@ def test_sphere_approaching_a_wall_follows_the_film_resistance(dim):
     assert expected < -0.2 * v0 and expected > -0.8 * v0  # the film slowed it, not stopped
     assert vn == pytest.approx(expected, rel=0.01)
     assert np.allclose(dem.wall_force[0, 1], -dem.force[0, 1])  # reaction on the wall
+
+
+def test_a_triangulated_floor_carries_the_same_film_as_the_plane():
+    """One film per particle against its nearest triangle: on a floor of two triangles,
+    above their shared edge, the approach is the plane's to round-off."""
+    gap0, stop = 0.15 * R, 0.02 * R
+    square = TriangleMesh(np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]) * 0.01,
+                          np.array([[0, 1, 2], [0, 2, 3]]))
+    speeds = []
+    for walls in (Walls([Plane((0, 0, 0), (0, 0, 1))]), Walls(meshes=[square])):
+        p = Particles.create([[0.001, 0.001, R + gap0]], R, RHO)  # above the diagonal
+        v0 = 2 * _integral(R, gap0, stop, 3) / p.mass[0]
+        p.v[0, 2] = -v0
+        dem = DEM(p, [Material(1e7, 0.3)], walls=walls, gravity=(0, 0, 0), models=LUB,
+                  interactions=_interactions(), dt=1e-6)
+        gap, vn = _approach(dem, lambda p=p: (p.x[0, 2] - R, p.v[0, 2]), stop)
+        speeds.append((gap, vn, dem.wall_force[0, 2], dem.force[0, 2]))
+    (gap_p, vn_p, _, _), (gap_m, vn_m, wall_m, force_m) = speeds
+    assert vn_p < -0.2 * (2 * _integral(R, gap0, stop, 3) / p.mass[0])
+    assert gap_m == pytest.approx(gap_p, rel=1e-9) and vn_m == pytest.approx(vn_p, rel=1e-9)
+    assert wall_m == pytest.approx(-force_m)  # reaction on the mesh wall
 
 
 def test_two_spheres_closing_head_on_use_the_reduced_radius_and_mass():

@@ -412,6 +412,34 @@ def make_kernels(models: Models):
             wall_force[row, 0] -= fx
             wall_force[row, 1] -= fy
             wall_force[row, 2] -= fz
+        if lub:  # one film per particle, to its nearest triangle (a plane's R* = R_i, m_i)
+            start = 0
+            while start < len(cand_p):
+                i = cand_p[start]
+                k, end = start, start
+                while end < len(cand_p) and cand_p[end] == i:
+                    if dist[end] < dist[k]:
+                        k = end
+                    end += 1
+                start = end
+                sep = dist[k] - r[i]
+                if sep >= params[i_lcut] or dist[k] <= 0.0:
+                    continue
+                t = cand_t[k]
+                nx = (x[i, 0] - cp[k, 0]) / dist[k]
+                ny = (x[i, 1] - cp[k, 1]) / dist[k]
+                nz = (x[i, 2] - cp[k, 2]) / dist[k]
+                vn = ((v[i, 0] - tri_info[t, 2]) * nx + (v[i, 1] - tri_info[t, 3]) * ny
+                      + (v[i, 2] - tri_info[t, 4]) * nz)
+                f = lubrication(r[i], m[i], sep, vn, params[i_mu], params[i_lcut],
+                                params[i_lmin2], params[i_planar] > 0.0, params[i_dt])
+                F[i, 0] += f * nx
+                F[i, 1] += f * ny
+                F[i, 2] += f * nz
+                row = row0 + int(tri_info[t, 0])
+                wall_force[row, 0] -= f * nx
+                wall_force[row, 1] -= f * ny
+                wall_force[row, 2] -= f * nz
         return ncontact
 
     @numba.njit(cache=False, error_model="numpy")
