@@ -65,9 +65,11 @@ def local_cell_size(mesh: dolfinx.mesh.Mesh, centres: np.ndarray,
         h = mesh.h(tdim, cells)
         tree = cKDTree(mid)
         centres = np.asarray(centres)[:, :gdim]
-        for k, found in enumerate(tree.query_ball_point(centres, radius)):
-            if found:
-                size[k] = h[found].min()
+        found = tree.query_ball_point(centres, radius)
+        counts = np.fromiter((len(f) for f in found), dtype=np.int64, count=n)
+        if counts.sum():
+            inside = np.concatenate([np.asarray(f, np.int64) for f in found])
+            np.minimum.at(size, np.repeat(np.arange(n), counts), h[inside])
         dist, idx = tree.query(centres)
         nearest = np.column_stack([dist, h[idx]])
     mesh.comm.Allreduce(MPI.IN_PLACE, size, op=MPI.MIN)

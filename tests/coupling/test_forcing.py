@@ -155,3 +155,28 @@ def test_neutrally_buoyant_disk_stays_at_rest():
     for _ in range(30):
         sim.step()
     assert np.abs(p.v).max() < 1e-10 and np.abs(p.x[0, :2] - 2.0).max() < 1e-12
+
+
+@pytest.mark.mpi
+def test_local_cell_size_is_the_smallest_cell_in_each_ball():
+    """Against a brute-force search over every cell midpoint on a locally refined mesh;
+    a ball holding no midpoint takes the size of the cell nearest to its centre."""
+    import dolfinx
+
+    from fdcoupling.coupling.locate import local_cell_size
+
+    domain = meshing.box(MPI.COMM_WORLD, (0.0, 0.0), (1.0, 1.0), h=0.1,
+                         refinements=[meshing.Refinement((0.3, 0.5), 0.1, 0.02, 0.1)])
+    mesh = domain.mesh
+    centres = np.array([[0.3, 0.5, 0.0], [0.8, 0.5, 0.0], [0.55, 0.5, 0.0], [0.8, 0.8, 0.0]])
+    radius = np.array([0.05, 0.1, 0.2, 1e-6])
+    size = local_cell_size(mesh, centres, radius)
+    cells = np.arange(mesh.topology.index_map(2).size_local, dtype=np.int32)
+    mid = np.vstack(MPI.COMM_WORLD.allgather(
+        dolfinx.mesh.compute_midpoints(mesh, 2, cells)[:, :2]))
+    h = np.concatenate(MPI.COMM_WORLD.allgather(mesh.h(2, cells)))
+    dist = np.linalg.norm(mid[None, :, :] - centres[None, :, :2].transpose(1, 0, 2), axis=2)
+    for k in range(3):
+        assert size[k] == pytest.approx(h[dist[k] < radius[k]].min())
+    assert size[3] == pytest.approx(h[np.argmin(dist[3])])
+    assert size[0] < 0.5 * size[1]  # the refined ball is seen
