@@ -12,8 +12,16 @@ import math
 import numpy as np
 import pytest
 
-from fdcoupling.dem import (DEM, Interactions, Material, Models, Particles, Plane, TriangleMesh,
-                            Walls)
+from fdcoupling.dem import (
+    DEM,
+    Interactions,
+    Material,
+    Models,
+    Particles,
+    Plane,
+    TriangleMesh,
+    Walls,
+)
 from fdcoupling.errors import InputError
 
 R, RHO, MU = 1e-3, 1500.0, 1e-2
