@@ -13,7 +13,21 @@ from scipy.spatial import cKDTree
 
 from fdcoupling._dolfinx import MPI, dolfinx
 
-__all__ = ["DofLocator", "local_cell_size"]
+__all__ = ["DofLocator", "ball_members", "local_cell_size"]
+
+
+def ball_members(tree: cKDTree, centres: np.ndarray,
+                 radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The points of ``tree`` within ``radii`` of each of ``centres``, all balls in one
+    query, as one array: (members, owner), owner[i] the ball member i lies in."""
+    n = len(radii)
+    if not n:
+        return np.empty(0, np.int64), np.empty(0, np.int64)
+    found = tree.query_ball_point(centres, radii)
+    counts = np.fromiter((len(f) for f in found), dtype=np.int64, count=n)
+    members = (np.concatenate([np.asarray(f, np.int64) for f in found]) if counts.sum()
+               else np.empty(0, np.int64))
+    return members, np.repeat(np.arange(n), counts)
 
 
 class DofLocator:
@@ -42,14 +56,7 @@ class DofLocator:
     def near(self, centers: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The local dofs within ``radii`` of each of ``centers`` (n x gdim or n x 3), as one
         query: (dofs, owner), owner[i] the index of the centre dof i is near."""
-        n = len(radii)
-        if not n:
-            return np.empty(0, np.int64), np.empty(0, np.int64)
-        near = self.tree.query_ball_point(centers[:, : self.points.shape[1]], radii)
-        counts = np.fromiter((len(c) for c in near), dtype=np.int64, count=n)
-        dofs = (np.concatenate([np.asarray(c, np.int64) for c in near]) if counts.sum()
-                else np.empty(0, np.int64))
-        return dofs, np.repeat(np.arange(n), counts)
+        return ball_members(self.tree, centers[:, : self.points.shape[1]], radii)
 
 
 def local_cell_size(mesh: dolfinx.mesh.Mesh, centres: np.ndarray,
@@ -65,11 +72,8 @@ def local_cell_size(mesh: dolfinx.mesh.Mesh, centres: np.ndarray,
         h = mesh.h(tdim, cells)
         tree = cKDTree(mid)
         centres = np.asarray(centres)[:, :gdim]
-        found = tree.query_ball_point(centres, radius)
-        counts = np.fromiter((len(f) for f in found), dtype=np.int64, count=n)
-        if counts.sum():
-            inside = np.concatenate([np.asarray(f, np.int64) for f in found])
-            np.minimum.at(size, np.repeat(np.arange(n), counts), h[inside])
+        inside, owner = ball_members(tree, centres, radius)
+        np.minimum.at(size, owner, h[inside])
         dist, idx = tree.query(centres)
         nearest = np.column_stack([dist, h[idx]])
     mesh.comm.Allreduce(MPI.IN_PLACE, size, op=MPI.MIN)

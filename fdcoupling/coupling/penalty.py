@@ -26,6 +26,7 @@ from scipy.spatial import cKDTree
 from fdcoupling._dolfinx import MPI, dolfinx, ufl
 from fdcoupling.coupling.forcing import RigidBodies, _numerics
 from fdcoupling.coupling.indicator import INDICATORS, refuse_under_resolved, solid_fraction
+from fdcoupling.coupling.locate import ball_members
 from fdcoupling.errors import InputError
 
 __all__ = ["PenaltyForcing"]
@@ -158,12 +159,8 @@ class PenaltyForcing:
         margin = self.h_max * (1.0 + (self.width if self.indicator == "smoothed" else 0.0))
         n = len(bodies.radius)
         centres = bodies.x[:, : self.gdim]
-        near = (self.tree.query_ball_point(centres, bodies.radius + margin) if n
-                else np.empty(0, dtype=object))
-        counts = np.fromiter((len(c) for c in near), dtype=np.int64, count=n)
-        cells = (np.concatenate([np.asarray(c, dtype=np.int32) for c in near]) if counts.sum()
-                 else np.empty(0, np.int32))
-        owner = np.repeat(np.arange(n), counts)
+        cells, owner = ball_members(self.tree, centres, bodies.radius + margin)
+        cells = cells.astype(np.int32)  # dolfinx's cell index type (Expression.eval)
         rel = self.qx[cells] - centres[owner][:, None, :]
         h = self.h[cells][:, None]
         radius = bodies.radius[owner][:, None] - self.retraction * h
