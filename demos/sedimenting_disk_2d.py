@@ -22,7 +22,7 @@ import numpy as np
 from mpi4py import MPI
 
 from fdcoupling import meshing
-from fdcoupling.coupling import CoupledSimulation, PenaltyForcing
+from fdcoupling.coupling import CoupledStep, PenaltyForcing
 from fdcoupling.dem import DEM, Material, Particles, box_walls
 from fdcoupling.fluid import NoSlip, ProjectionSolver
 from fdcoupling.io import FieldWriter, ParticleWriter
@@ -54,7 +54,7 @@ particles = Particles.create(x0, d / 2, rho_p, dim=2)
 dem = DEM(particles, [Material(1e5, 0.3, restitution=0.5, friction=0.3)],
           walls=box_walls((0.0, 0.0), (width, height)), gravity=(0.0, -g),
           fluid_density=rho_f)
-sim = CoupledSimulation(solver, dem, forcing)
+sim = CoupledStep(solver, dem, forcing)
 if comm.rank == 0:
     print(f"{solver.num_dofs} dofs, DEM dt {dem.dt:.2e} s ({int(np.ceil(args.dt / dem.dt))} "
           f"sub-steps per fluid step)")

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import typing
+import weakref
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
@@ -20,6 +21,8 @@ from fdcoupling._dolfinx import MPI, dolfinx
 from fdcoupling.errors import InputError
 
 __all__ = [
+    "cell_sizes",
+    "finest_cell_size",
     "Refinement",
     "TaggedMesh",
     "box",
@@ -100,6 +103,28 @@ class TaggedMesh(typing.NamedTuple):
                 f"{self.source}: no boundary tag named {', '.join(map(repr, missing))}; "
                 f"the mesh has: {', '.join(self.boundary_names) or '(none)'}"
             )
+
+
+_CELL_SIZES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def cell_sizes(mesh: dolfinx.mesh.Mesh) -> np.ndarray:
+    """The size (``mesh.h``, the largest edge) of every local cell, owned then ghosts,
+    computed once per mesh."""
+    sizes = _CELL_SIZES.get(mesh)
+    if sizes is None:
+        tdim = mesh.topology.dim
+        imap = mesh.topology.index_map(tdim)
+        cells = np.arange(imap.size_local + imap.num_ghosts, dtype=np.int32)
+        sizes = _CELL_SIZES[mesh] = mesh.h(tdim, cells)
+        sizes.flags.writeable = False
+    return sizes
+
+
+def finest_cell_size(mesh: dolfinx.mesh.Mesh) -> float:
+    """The smallest cell size of the mesh over all ranks (collective)."""
+    sizes = cell_sizes(mesh)
+    return mesh.comm.allreduce(float(sizes.min()) if len(sizes) else np.inf, op=MPI.MIN)
 
 
 @contextlib.contextmanager

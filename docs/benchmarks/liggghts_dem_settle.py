@@ -1,6 +1,6 @@
 """Run the dem-settle scene in LIGGGHTS 3.8 (Debian package `liggghts`) for docs/performance.md.
 
-Same initial positions as `fdcoupling bench dem-settle` (fdcoupling.dem.bench.settle_scene),
+Same initial positions as `fdcoupling bench dem-settle` (fdcoupling.verify.dem_settle.settle_scene),
 written as a LIGGGHTS data file; prints the wall time, particle-steps per second and the
 final mean height. LIGGGHTS is a reference to measure against, never a dependency.
 
@@ -14,7 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from fdcoupling.dem.bench import DENSITY, LOWER, MATERIAL, RADIUS, UPPER
+from fdcoupling.verify.dem_settle import DENSITY, LOWER, MATERIAL, RADIUS, UPPER
 from fdcoupling.dem.packing import random_in_box
 
 SCRIPT = """

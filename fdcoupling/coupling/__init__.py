@@ -1,28 +1,41 @@
 # SPDX-License-Identifier: MIT
-"""Resolved coupling: the only part of fdcoupling that knows both the fluid and the DEM.
+"""Coupling: the only part of fdcoupling that knows both the fluid and the DEM.
 
-- :mod:`.locate`: which velocity degrees of freedom lie near each particle (k-d tree);
-- :mod:`.indicator`: solid fraction at those points, sharp or smoothed;
-- :mod:`.penalty`: implicit penalty (Brinkman) forcing with the indicator at quadrature
-  points (the default), and the force and torque it exchanges with each particle;
-- :mod:`.forcing`: explicit direct forcing of the tentative velocity (for nu dt / h^2 < 1);
-- :mod:`.scheme`: the coupled time step of DESIGN.md §4.
+- :mod:`.base`: what every mode shares: the :class:`~.base.Forcing` protocol, the
+  particle state handed to the fluid, rigid-body kinematics, the particles' neighbourhood,
+  the coupling's defaults;
+- :mod:`.resolved`: particles larger than the cells: the implicit penalty (Brinkman)
+  forcing at quadrature points (the default), the explicit direct forcing, the indicator
+  and the locating of points near particles;
+- :mod:`.step`: the coupled time step (:class:`CoupledStep`).
+
+Names are imported on first use, so ``fdcoupling.coupling.base`` loads without DOLFINx.
 """
 
-from fdcoupling.coupling.forcing import DirectForcing, RigidBodies
-from fdcoupling.coupling.indicator import INDICATORS, solid_fraction
-from fdcoupling.coupling.locate import DofLocator
-from fdcoupling.coupling.penalty import PenaltyForcing
-from fdcoupling.coupling.scheme import CoupledSimulation, StepTimes, auto_virtual_mass
+from __future__ import annotations
 
-__all__ = [
-    "INDICATORS",
-    "CoupledSimulation",
-    "DirectForcing",
-    "DofLocator",
-    "PenaltyForcing",
-    "RigidBodies",
-    "StepTimes",
-    "auto_virtual_mass",
-    "solid_fraction",
-]
+import importlib
+
+_EXPORTS = {
+    "CoupledStep": "fdcoupling.coupling.step",
+    "StepTimes": "fdcoupling.coupling.step",
+    "DirectForcing": "fdcoupling.coupling.resolved.direct",
+    "PenaltyForcing": "fdcoupling.coupling.resolved.penalty",
+    "DofLocator": "fdcoupling.coupling.resolved.locate",
+    "local_cell_size": "fdcoupling.coupling.resolved.locate",
+    "solid_fraction": "fdcoupling.coupling.resolved.indicator",
+    "refuse_under_resolved": "fdcoupling.coupling.resolved.indicator",
+    "Forcing": "fdcoupling.coupling.base",
+    "INDICATORS": "fdcoupling.coupling.base",
+    "Neighbours": "fdcoupling.coupling.base",
+    "RigidBodies": "fdcoupling.coupling.base",
+    "auto_virtual_mass": "fdcoupling.coupling.base",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(_EXPORTS[name]), name)

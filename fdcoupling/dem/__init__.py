@@ -1,27 +1,34 @@
 # SPDX-License-Identifier: MIT
-"""The discrete-element method. Stands on its own: numpy and numba only, never dolfinx."""
+"""The discrete-element method. Stands on its own: numpy and numba only, never dolfinx.
 
-from fdcoupling.dem.contact.kernels import Models
-from fdcoupling.dem.materials import Material, PairTable
-from fdcoupling.dem.particles import Particles
-from fdcoupling.dem.system import DEM, Interactions, NeighbourStats
-from fdcoupling.dem.timestep import hertz_time, rayleigh_time
-from fdcoupling.dem.trimesh import TriangleMesh
-from fdcoupling.dem.walls import Cylinder, Plane, Walls, box_walls
+Names are imported on first use, so ``fdcoupling.dem.materials`` loads without numba.
+"""
 
-__all__ = [
-    "DEM",
-    "Cylinder",
-    "Interactions",
-    "Material",
-    "Models",
-    "NeighbourStats",
-    "PairTable",
-    "Particles",
-    "Plane",
-    "TriangleMesh",
-    "Walls",
-    "box_walls",
-    "hertz_time",
-    "rayleigh_time",
-]
+from __future__ import annotations
+
+import importlib
+
+_EXPORTS = {
+    "Models": "fdcoupling.dem.contact.kernels",
+    "Material": "fdcoupling.dem.materials",
+    "PairTable": "fdcoupling.dem.materials",
+    "Particles": "fdcoupling.dem.particles",
+    "DEM": "fdcoupling.dem.system",
+    "Interactions": "fdcoupling.dem.system",
+    "NeighbourStats": "fdcoupling.dem.system",
+    "hertz_time": "fdcoupling.dem.timestep",
+    "rayleigh_time": "fdcoupling.dem.timestep",
+    "TriangleMesh": "fdcoupling.dem.trimesh",
+    "Cylinder": "fdcoupling.dem.walls",
+    "Plane": "fdcoupling.dem.walls",
+    "Walls": "fdcoupling.dem.walls",
+    "box_walls": "fdcoupling.dem.walls",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    return getattr(importlib.import_module(_EXPORTS[name]), name)

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 """Materials and their pair tables, as LIGGGHTS' ``peratomtypepair`` properties.
 
-Effective properties (reference README §6, LIGGGHTS ``model hertz tangential history``):
+Effective properties (LIGGGHTS ``model hertz tangential history``; Di Renzo & Di Maio 2004):
 1/Y* = (1 - nu_i^2)/Y_i + (1 - nu_j^2)/Y_j, 1/G* = 2(2 - nu_i)(1 + nu_i)/Y_i + (same for j),
 beta = ln e / sqrt(ln^2 e + pi^2) with e the pair's coefficient of restitution.
 """
@@ -30,9 +30,9 @@ class Material(typing.NamedTuple):
     """
 
     young: float
-    poisson: float
-    restitution: float = 0.5
-    friction: float = 0.5
+    poisson: float = 0.3
+    restitution: float = 0.9
+    friction: float = 0.3
     rolling_friction: float = 0.0
 
     def check(self, name: str = "material") -> None:

@@ -18,11 +18,22 @@ from fdcoupling.dem.integrator import final_integrate, initial_integrate
 from fdcoupling.dem.materials import Material, PairTable
 from fdcoupling.dem.neighbours import build_pairs, pair_keys, transfer_history
 from fdcoupling.dem.particles import Particles
-from fdcoupling.dem.timestep import rayleigh_time
+from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
 from fdcoupling.dem.walls import Walls
 from fdcoupling.errors import InputError
 
-__all__ = ["DEM", "Interactions", "NeighbourStats"]
+__all__ = ["FREE_FLIGHT", "SKIN_FRACTION", "DEM", "Interactions", "NeighbourStats"]
+
+#: what :meth:`DEM.state_dict` saves: arrays, scalars, particle fields
+_STATE_ARRAYS = ("force", "torque", "external_force", "external_torque", "wall_force",
+                 "wall_history", "pair_history", "_keys", "mesh_history", "_mesh_keys",
+                 "_x_build")
+_STATE_SCALARS = ("time", "_time_build", "step_count", "contacts", "free_flight_steps")
+_PARTICLE_STATE = ("x", "v", "omega", "ids", "radius", "density", "material")
+#: the default Verlet skin, as a fraction of the smallest radius
+SKIN_FRACTION = 0.1
+#: take one DEM step per fluid step while no contact is within reach (few particles)
+FREE_FLIGHT = True
 
 
 @dataclasses.dataclass
@@ -93,9 +104,9 @@ class DEM:
         gravity: acceleration vector (m/s^2).
         models: which contact laws are on.
         interactions: parameters of the optional laws.
-        dt: DEM time step; default 0.2 of the smallest Rayleigh time.
+        dt: DEM time step; default ``DEM_STEP_FRACTION`` of the smallest Rayleigh time.
         allow_large_dt: accept a dt above the Rayleigh time (otherwise an error).
-        skin: Verlet skin s (m); default 0.1 of the smallest radius.
+        skin: Verlet skin s (m); default ``SKIN_FRACTION`` of the smallest radius.
         fluid_density: with it, buoyancy (rho_f V g) is subtracted from the weight.
         overlap_tolerance: largest initial overlap accepted, relative to the smaller radius.
         restitution, friction: optional per-pair tables overriding the materials' values.
@@ -121,7 +132,7 @@ class DEM:
         overlap_tolerance: float = 0.01,
         restitution: np.ndarray | None = None,
         friction: np.ndarray | None = None,
-        free_flight: bool = False,
+        free_flight: bool = FREE_FLIGHT,
     ) -> None:
         self.particles = p = particles
         self.materials = list(materials)
@@ -153,18 +164,18 @@ class DEM:
         nu = np.array([m.poisson for m in self.materials])[p.material]
         self.rayleigh_time = rayleigh_time(p.radius, p.density, shear, nu)
         if dt is None:
-            dt = 0.2 * self.rayleigh_time
+            dt = DEM_STEP_FRACTION * self.rayleigh_time
         elif not (np.isfinite(dt) and dt > 0):
             raise InputError(f"dem: dt must be positive, got {dt}")
         elif dt > self.rayleigh_time and not allow_large_dt:
             raise InputError(
                 f"dem: dt = {dt:.3g} s exceeds the Rayleigh time {self.rayleigh_time:.3g} s of "
-                f"the smallest particle; use dt <= {0.2 * self.rayleigh_time:.3g} s "
-                "(0.2 T_R) or set allow_large_dt")
+                f"the smallest particle; use dt <= {DEM_STEP_FRACTION * self.rayleigh_time:.3g} s "
+                f"({DEM_STEP_FRACTION:g} T_R) or set allow_large_dt")
         self.dt = float(dt)
         self.allow_large_dt = allow_large_dt
         self.overlap_tolerance = overlap_tolerance
-        self.skin = float(skin if skin is not None else 0.1 * p.radius.min())
+        self.skin = float(skin if skin is not None else SKIN_FRACTION * p.radius.min())
 
         self._check_initial(overlap_tolerance)
         self._set_laws(models, self.interactions)
@@ -260,6 +271,45 @@ class DEM:
         self.force[n_old:] = self.m_eff[n_old:, None] * self.gravity[None, :]
         if p.dim == 2:
             self.force[:, 2] = 0.0
+
+    # -- state (checkpoints) ------------------------------------------------------------
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The complete dynamic state: particles, forces, contact history, neighbour lists,
+        wall positions (arrays; scalars as 0-d arrays)."""
+        state = {f"dem.{k}": np.array(getattr(self, k)) for k in _STATE_ARRAYS + _STATE_SCALARS}
+        p = self.particles
+        state.update({f"particles.{k}": np.array(getattr(p, k)) for k in _PARTICLE_STATE})
+        state["dem.pairs_i"], state["dem.pairs_j"] = self.pairs
+        state["dem.mesh_pairs_p"], state["dem.mesh_pairs_t"] = self.mesh_pairs
+        state["walls.plane_array"] = self.walls.plane_array
+        state["walls.vertices"] = self.walls.vertices
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore :meth:`state_dict`; particles it holds beyond this system's (poured
+        after the start) are added first."""
+        p = self.particles
+        n = len(p)
+        if len(state["particles.x"]) > n:
+            extra = slice(n, None)
+            for k in ("x", "v", "omega"):  # the first ones where they were, then the others
+                getattr(p, k)[...] = state[f"particles.{k}"][:n]
+            self.add(Particles.create(state["particles.x"][extra],
+                                      state["particles.radius"][extra],
+                                      state["particles.density"][extra],
+                                      material=state["particles.material"][extra], dim=p.dim))
+        if len(state["particles.x"]) != len(p) or np.any(state["particles.ids"] != p.ids):
+            raise InputError("restart: the checkpoint holds other particles than the scene")
+        for k in ("x", "v", "omega", "ids"):
+            getattr(p, k)[...] = state[f"particles.{k}"]
+        for k in _STATE_ARRAYS:
+            setattr(self, k, state[f"dem.{k}"].copy())
+        for k in _STATE_SCALARS:
+            setattr(self, k, type(getattr(self, k))(state[f"dem.{k}"]))
+        self.pairs = (state["dem.pairs_i"].copy(), state["dem.pairs_j"].copy())
+        self.mesh_pairs = (state["dem.mesh_pairs_p"].copy(), state["dem.mesh_pairs_t"].copy())
+        self.walls.plane_array[...] = state["walls.plane_array"]
+        self.walls.vertices[...] = state["walls.vertices"]
 
     # -- set-up checks --------------------------------------------------------------------
     def _check_initial(self, tolerance: float, first: int = 0) -> None:

@@ -1,11 +1,15 @@
 # SPDX-License-Identifier: MIT
-"""DEM time-step limits (DESIGN.md §3, reference README §6)."""
+"""DEM time-step limits: the Rayleigh-wave time of the smallest particle (Li, Xu & Thornton
+2005; LIGGGHTS documentation) and the Hertz contact duration (Johnson 1985)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["hertz_time", "rayleigh_time"]
+__all__ = ["DEM_STEP_FRACTION", "hertz_time", "rayleigh_time"]
+
+#: the default DEM step, as a fraction of the smallest Rayleigh time (0.1-0.3 is usual)
+DEM_STEP_FRACTION = 0.2
 
 
 def rayleigh_time(radius, density, shear_modulus, poisson) -> float:

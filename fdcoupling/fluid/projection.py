@@ -29,53 +29,26 @@ import numpy as np
 from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
 from fdcoupling.errors import InputError, SimulationError
 from fdcoupling.fluid.boundary import BoundaryCondition, MovingWall, NoSlip, Outflow, Velocity
-from fdcoupling.meshing import TaggedMesh
+from fdcoupling.fluid.options import ELEMENT_PAIRS, ELEMENTS, SolverOptions
+from fdcoupling.meshing import TaggedMesh, cell_sizes
 
-__all__ = ["ELEMENT_PAIRS", "ProjectionSolver", "SolverOptions"]
+__all__ = ["ELEMENT_PAIRS", "ProjectionSolver", "SolverOptions", "count_dofs"]
 
-#: Velocity/pressure Lagrange degrees of the supported element pairs.
-ELEMENT_PAIRS = {"P2/P1": (2, 1), "P1/P1": (1, 1)}
 
 _fem = dolfinx.fem
 _petsc = dolfinx.fem.petsc
+#: the fields of the state (checkpoints)
+_STATE = ("u", "u_n", "u_nm1", "p")
 
 
-class SolverOptions(typing.NamedTuple):
-    """PETSc options of the three linear solves (keys without the solver's prefix).
-
-    The defaults: GMRES + block-Jacobi/ILU for the momentum step (its matrix changes
-    every step; modified Gram–Schmidt, whose dot products round the same way in every run,
-    so that a restarted run repeats an uninterrupted one), CG + GAMG for the pressure
-    Poisson problem (matrix and preconditioner built once), and CG + Jacobi for the constant
-    mass matrix of the velocity correction (in serial 2D a MUMPS Cholesky factorisation
-    computed once).
-    """
-
-    momentum: dict
-    pressure: dict
-    correction: dict
-
-    @classmethod
-    def default(cls, gdim: int, parallel: bool = False) -> SolverOptions:
-        """The default options for a mesh of geometric dimension ``gdim`` (``parallel``:
-        distributed over several ranks)."""
-        if gdim == 2 and not parallel:  # factorised once: the cheapest in serial 2D
-            correction = {"ksp_type": "preonly", "pc_type": "cholesky",
-                          "pc_factor_mat_solver_type": "mumps"}
-        else:
-            # CG + Jacobi on the (well conditioned) mass matrix; in parallel also because
-            # MUMPS' dynamic scheduling rounds differently from run to run (a restarted
-            # 2-rank run then does not repeat an uninterrupted one)
-            correction = {"ksp_type": "cg", "pc_type": "jacobi",
-                          "ksp_rtol": 1e-12 if gdim == 2 else 1e-9, "ksp_atol": 1e-14}
-        return cls(
-            momentum={"ksp_type": "gmres", "ksp_gmres_restart": 60, "pc_type": "bjacobi",
-                      "sub_pc_type": "ilu", "ksp_gmres_modifiedgramschmidt": None,
-                      "ksp_rtol": 1e-8, "ksp_atol": 1e-12},
-            pressure={"ksp_type": "cg", "pc_type": "gamg", "ksp_rtol": 1e-8, "ksp_atol": 1e-12,
-                      "mg_levels_ksp_type": "chebyshev", "mg_levels_pc_type": "jacobi"},
-            correction=correction,
-        )
+def count_dofs(mesh: dolfinx.mesh.Mesh, elements: str = ELEMENTS) -> int:
+    """Global number of velocity plus pressure dofs of the pair ``elements`` on ``mesh``
+    (without building a solver)."""
+    k_u, k_p = ELEMENT_PAIRS[elements]
+    gdim = mesh.geometry.dim
+    spaces = (_fem.functionspace(mesh, ("Lagrange", k_u, (gdim,))),
+              _fem.functionspace(mesh, ("Lagrange", k_p)))
+    return sum(S.dofmap.index_map.size_global * S.dofmap.index_map_bs for S in spaces)
 
 
 def _ksp(comm: MPI.Comm, A: PETSc.Mat, prefix: str, options: dict) -> PETSc.KSP:
@@ -132,7 +105,7 @@ class ProjectionSolver:
         density: float,
         viscosity: float,
         dt: float,
-        elements: str = "P2/P1",
+        elements: str = ELEMENTS,
         body_force: Sequence[float] | typing.Any | None = None,
         extra_terms: ExtraTerms | None = None,
         options: SolverOptions | None = None,
@@ -341,7 +314,16 @@ class ProjectionSolver:
         x.x.scatter_forward()
 
     def step(self) -> None:
-        """Advance the flow by one time step (u, p at t + dt)."""
+        """Advance the flow by one time step (u, p at t + dt): :meth:`tentative`, the
+        pre-projection hooks, :meth:`project`."""
+        self.tentative()
+        for hook in self.pre_projection_hooks:
+            hook(self)
+        self.project()
+
+    def tentative(self) -> None:
+        """Steps 1 of the scheme: move the history on, t += dt, and solve the momentum
+        equation for the tentative velocity ``u_star`` (with ``extra_terms``)."""
         # history: u^{n-1} <- u^n, u^n <- u^{n+1} (skipped on a first step set by set_initial)
         if self.step_count > 0:
             self.u_nm1.x.array[:] = self.u_n.x.array
@@ -361,8 +343,6 @@ class ProjectionSolver:
             self.u_ext.x.array[:] = 2.0 * self.u_n.x.array - self.u_nm1.x.array
         else:
             self.u_ext.x.array[:] = self.u_n.x.array
-
-        # 1. tentative velocity
         A, bcu = self.A, self._velocity_bcs
         A.zeroEntries()
         _petsc.assemble_matrix(A, self._a_conv, bcs=bcu, diag=0.0)
@@ -377,11 +357,10 @@ class ProjectionSolver:
         _petsc.set_bc(b, bcu)
         self._solve(self.ksp_momentum, b, self.u_star, "momentum")
 
-        # 2. hooks (fictitious-domain forcing plugs in here)
-        for hook in self.pre_projection_hooks:
-            hook(self)
-
-        # 3. pressure increment
+    def project(self) -> None:
+        """Steps 3 and 4: the pressure increment from div ``u_star`` (as it is now: a
+        forcing may have changed it), the velocity correction and the pressure update."""
+        bcu = self._velocity_bcs
         b = self.b_p
         with b.localForm() as loc:
             loc.set(0.0)
@@ -395,7 +374,6 @@ class ProjectionSolver:
             self._nullspace.remove(b)
         self._solve(self.ksp_pressure, b, self.phi, "pressure")
 
-        # 4. velocity correction and pressure update
         b = self.b_c
         with b.localForm() as loc:
             loc.set(0.0)
@@ -409,6 +387,29 @@ class ProjectionSolver:
             self._remove_mean(self.p)
         self.step_count += 1
         self._check()
+
+    # -- state (checkpoints) ------------------------------------------------------------
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """This rank's state: the velocity history and pressure (local dof arrays, ghosts
+        included), the dof coordinates (to check the partition on loading), t, step, BDF."""
+        state = {k: getattr(self, k).x.array.copy() for k in _STATE}
+        state["V_coords"] = self.V.tabulate_dof_coordinates()
+        state["Q_coords"] = self.Q.tabulate_dof_coordinates()
+        state["scalars"] = np.array([self.t, self.step_count, self._history], float)
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore :meth:`state_dict` (same mesh and partition, else InputError)."""
+        same = (state["V_coords"].shape == self.V.tabulate_dof_coordinates().shape
+                and np.allclose(state["V_coords"], self.V.tabulate_dof_coordinates())
+                and np.allclose(state["Q_coords"], self.Q.tabulate_dof_coordinates()))
+        if not self.comm.allreduce(same, op=MPI.LAND):
+            raise InputError("the mesh differs from the one of the saved state (other mesh "
+                             "settings or ranks)")
+        for k in _STATE:
+            getattr(self, k).x.array[:] = state[k]
+        t, steps, history = state["scalars"]
+        self.t, self.step_count, self._history = float(t), int(steps), bool(history)
 
     def _remove_mean(self, func: _fem.Function) -> None:
         dx = ufl.dx(domain=self.mesh)
@@ -435,7 +436,7 @@ class ProjectionSolver:
         tdim = mesh.topology.dim
         if not hasattr(self, "_h_cells"):
             ncells = mesh.topology.index_map(tdim).size_local
-            self._h_cells = mesh.h(tdim, np.arange(ncells, dtype=np.int32))
+            self._h_cells = cell_sizes(mesh)[:ncells]
             self._c2dof = self.V.dofmap.list[:ncells]
         bs = self.gdim
         vals = self.u.x.array.reshape(-1, bs)

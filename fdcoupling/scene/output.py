@@ -12,7 +12,6 @@ import json
 import platform
 import resource
 import time
-from importlib.resources import files
 
 import numpy as np
 
@@ -26,15 +25,14 @@ PLOTTED = 10
 
 def read_reference(scene, ref: dict) -> tuple[np.ndarray, np.ndarray]:
     """The reference curve of a scene: (time, quantity x scale)."""
+    from fdcoupling.data import load_table, parse_table
     from fdcoupling.errors import InputError
-    from fdcoupling.verify.report import read_csv
 
     name = ref["file"]
     if name.startswith("fdcoupling:"):
-        text = files("fdcoupling.data").joinpath(name.split(":", 1)[1]).read_text()
+        data = load_table(name.split(":", 1)[1])
     else:
-        text = scene.path(name).read_text()
-    data = read_csv(text)
+        data = parse_table(scene.path(name).read_text())
     for key in ("x", "y"):
         if ref[key] not in data:
             raise InputError(f"{scene.source}: key 'reference.{key}': column {ref[key]!r} is "

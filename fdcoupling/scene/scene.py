@@ -75,8 +75,6 @@ class Scene:
         self.base = Path(base) if base is not None else Path.cwd()
         self.raw = data
         self.data = validate(data, source)
-        if self.data["scene"] is None:
-            self.data["scene"] = {"name": None, "description": ""}
         if self.data["scene"]["name"] is None:
             self.data["scene"]["name"] = Path(source).stem if source != "<scene>" else "scene"
         self._check()
@@ -147,8 +145,9 @@ class Scene:
 
     @property
     def physics_hash(self) -> str:
-        """Hash of everything but the output and the end time (what a restart may change)."""
-        data = {k: v for k, v in self.data.items() if k != "output"}
+        """Hash of everything but the output, the end time and the scene's name and
+        description (what a restart may change)."""
+        data = {k: v for k, v in self.data.items() if k not in ("output", "scene")}
         data["numerics"] = {k: v for k, v in data["numerics"].items() if k != "t_end"}
         text = json.dumps(data, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -318,8 +317,7 @@ class Scene:
         from fdcoupling.dem import Walls, box_walls
         from fdcoupling.dem.walls import Cylinder, Plane
 
-        spec = self.data["walls"] or {"from_domain": True, "material": None, "plane": [],
-                                      "mesh": None}
+        spec = self.data["walls"]
         names = self.material_names()
         mat = names.index(spec["material"]) if spec["material"] is not None else 0
         planes, cylinders = [], []

@@ -8,11 +8,18 @@ keys are refused with the nearest valid key suggested) and fills in the defaults
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import math
 import typing
 
+from fdcoupling.coupling import base as coupling
+from fdcoupling.dem.contact.kernels import Models
+from fdcoupling.dem.materials import Material
+from fdcoupling.dem.system import FREE_FLIGHT, SKIN_FRACTION, Interactions
+from fdcoupling.dem.timestep import DEM_STEP_FRACTION
 from fdcoupling.errors import InputError
+from fdcoupling.fluid import options as fluid
 
 __all__ = ["REQUIRED", "SCHEMA", "Key", "Section", "default", "schema_markdown", "validate"]
 
@@ -51,6 +58,11 @@ class Section(typing.NamedTuple):
 
 def _pos(unit: str, doc: str, default=REQUIRED) -> Key:
     return Key("float", default, unit, doc, positive=True)
+
+
+_MATERIAL = Material._field_defaults
+_MODELS = Models._field_defaults
+_INTERACTIONS = {f.name: f.default for f in dataclasses.fields(Interactions)}
 
 
 _REFINE = Section({
@@ -108,11 +120,15 @@ SCHEMA = Section({
         many=True),
     "materials": Section({
         "young": _pos("Pa", "Young's modulus"),
-        "poisson": Key("float", 0.3, doc="Poisson ratio, in (-1, 0.5)", low=-1.0, high=0.4999),
-        "restitution": Key("float", 0.9, doc="coefficient of restitution, in (0, 1]",
+        "poisson": Key("float", _MATERIAL["poisson"],
+                       doc="Poisson ratio, in (-1, 0.5)", low=-1.0, high=0.4999),
+        "restitution": Key("float", _MATERIAL["restitution"],
+                           doc="coefficient of restitution, in (0, 1]",
                            positive=True, high=1.0),
-        "friction": Key("float", 0.3, doc="Coulomb friction coefficient", low=0.0),
-        "rolling_friction": Key("float", 0.0, doc="rolling resistance coefficient", low=0.0),
+        "friction": Key("float", _MATERIAL["friction"], doc="Coulomb friction coefficient",
+                        low=0.0),
+        "rolling_friction": Key("float", _MATERIAL["rolling_friction"],
+                                doc="rolling resistance coefficient", low=0.0),
     }, "particle/wall materials by name (default: one material `default`, Y = 1e7 Pa)",
         many=True),
     "particles": Section({
@@ -150,62 +166,83 @@ SCHEMA = Section({
         "mesh": Key("strs", None, doc="triangulated walls: STL/gmsh files (relative paths)"),
     }, "DEM walls"),
     "models": Section({
-        "normal": Key("str", "hertz", choices=("hertz", "linear"), doc="normal contact law"),
-        "tangential": Key("bool", True, doc="Mindlin tangential spring with Coulomb cap"),
-        "rolling": Key("bool", False, doc="rolling resistance"),
-        "van_der_waals": Key("bool", False, doc="van der Waals attraction"),
-        "electrostatic": Key("bool", False, doc="Coulomb forces between charges"),
-        "capillary": Key("bool", False, doc="liquid bridges"),
-        "repulsion": Key("bool", False, doc="Glowinski short-range repulsion"),
+        "normal": Key("str", _MODELS["normal"],
+                      choices=("hertz", "linear"), doc="normal contact law"),
+        "tangential": Key("bool", _MODELS["tangential"],
+                          doc="Mindlin tangential spring with Coulomb cap"),
+        "rolling": Key("bool", _MODELS["rolling"], doc="rolling resistance"),
+        "van_der_waals": Key("bool", _MODELS["van_der_waals"], doc="van der Waals attraction"),
+        "electrostatic": Key("bool", _MODELS["electrostatic"],
+                             doc="Coulomb forces between charges"),
+        "capillary": Key("bool", _MODELS["capillary"], doc="liquid bridges"),
+        "repulsion": Key("bool", _MODELS["repulsion"], doc="Glowinski short-range repulsion"),
     }, "which contact and interaction laws are on (only those asked for are built)"),
     "interactions": Section({
-        "k_n": Key("float", 0.0, "N/m", "linear law: spring stiffness", low=0.0),
-        "hamaker": Key("float", 0.0, "J", "van der Waals: Hamaker constant", low=0.0),
-        "vdw_cutoff": Key("float", 0.0, "m", "van der Waals: cut-off gap", low=0.0),
-        "eps_r": Key("float", 1.0, doc="electrostatic: relative permittivity", positive=True),
-        "elec_cutoff": Key("float", 0.0, "m", "electrostatic: cut-off gap", low=0.0),
-        "surface_tension": Key("float", 0.0, "N/m", "capillary: surface tension", low=0.0),
-        "contact_angle": Key("float", 0.0, "rad", "capillary: contact angle", low=0.0),
-        "rupture_distance": Key("float", 0.0, "m", "capillary: rupture gap", low=0.0),
-        "repulsion_range": Key("float", 0.0, "m", "repulsion: range", low=0.0),
+        "k_n": Key("float", _INTERACTIONS["k_n"], "N/m", "linear law: spring stiffness", low=0.0),
+        "hamaker": Key("float", _INTERACTIONS["hamaker"],
+                       "J", "van der Waals: Hamaker constant", low=0.0),
+        "vdw_cutoff": Key("float", _INTERACTIONS["vdw_cutoff"],
+                          "m", "van der Waals: cut-off gap", low=0.0),
+        "eps_r": Key("float", _INTERACTIONS["eps_r"],
+                     doc="electrostatic: relative permittivity", positive=True),
+        "elec_cutoff": Key("float", _INTERACTIONS["elec_cutoff"],
+                           "m", "electrostatic: cut-off gap", low=0.0),
+        "surface_tension": Key("float", _INTERACTIONS["surface_tension"],
+                               "N/m", "capillary: surface tension", low=0.0),
+        "contact_angle": Key("float", _INTERACTIONS["contact_angle"],
+                             "rad", "capillary: contact angle", low=0.0),
+        "rupture_distance": Key("float", _INTERACTIONS["rupture_distance"],
+                                "m", "capillary: rupture gap", low=0.0),
+        "repulsion_range": Key("float", _INTERACTIONS["repulsion_range"],
+                               "m", "repulsion: range", low=0.0),
     }, "parameters of the optional laws"),
     "numerics": Section({
         "t_end": _pos("s", "simulated time"),
-        "elements": Key("str", "P2/P1", choices=("P2/P1", "P1/P1"), doc="velocity/pressure pair"),
+        "elements": Key("str", fluid.ELEMENTS,
+                        choices=tuple(fluid.ELEMENT_PAIRS), doc="velocity/pressure pair"),
         "cfl": Key("float", 0.5, doc="CFL target of the fluid step", positive=True, high=1.0),
         "dt": Key("float", None, "s", "fluid (coupling) step; default from the CFL target "
                                       "and the particle relaxation time", positive=True),
         "velocity_scale": Key("float", None, "m/s", "velocity for the CFL estimate (default: "
                               "boundary velocities and the particles' terminal velocity)",
                               positive=True),
-        "solver_rtol": Key("float", 1e-8, doc="relative tolerance of the iterative fluid "
+        "solver_rtol": Key("float", fluid.SOLVER_RTOL,
+                           doc="relative tolerance of the iterative fluid "
                            "solves (tighter: runs agree to more digits across ranks/restarts)",
                            positive=True, high=1e-2),
         "force_dt": Key("bool", False, doc="run a dt that violates a constraint anyway"),
         "forcing": Key("str", "penalty", choices=("penalty", "direct"),
                        doc="implicit penalty (Brinkman) or explicit direct forcing"),
-        "indicator": Key("str", "sharp", choices=("sharp", "smoothed"),
+        "indicator": Key("str", coupling.INDICATOR, choices=coupling.INDICATORS,
                          doc="solid fraction at quadrature points"),
-        "penalty": Key("float", 1e4, doc="penalty parameter (x rho/dt)", positive=True),
-        "smoothing_width": Key("float", 0.5, doc="smoothed indicator: width in cells",
+        "penalty": Key("float", coupling.PENALTY,
+                       doc="penalty parameter (x rho/dt)", positive=True),
+        "smoothing_width": Key("float", coupling.SMOOTHING_WIDTH,
+                               doc="smoothed indicator: width in cells",
                                positive=True),
-        "quadrature_degree": Key("int", None, doc="quadrature of the indicator (default 6 in "
-                                 "2D, 4 in 3D)", low=1, high=10),
+        "quadrature_degree": Key("int", None, doc="quadrature of the indicator (default "
+                                 f"{coupling.QUADRATURE_DEGREE[2]} in 2D, "
+                                 f"{coupling.QUADRATURE_DEGREE[3]} in 3D)", low=1, high=10),
         "virtual_mass": Key("float", None, doc="added-mass stabilisation (x rho_f V); default "
                             "max(1, 1 / density ratio^2)", low=0.0),
-        "implicit_drag": Key("float", 1.0, doc="linearised drag taken implicitly in the particle "
+        "implicit_drag": Key("float", coupling.IMPLICIT_DRAG,
+                             doc="linearised drag taken implicitly in the particle "
                              "update (x the Stokes drag); 0: explicit", low=0.0, high=100.0),
-        "lubrication_range": Key("float", 1.0, doc="gap (in cells of the finest mesh size) "
+        "lubrication_range": Key("float", coupling.LUBRICATION_RANGE,
+                                 doc="gap (in cells of the finest mesh size) "
                                  "below which the DEM adds the squeeze-film force the mesh "
                                  "does not resolve; 0: off", low=0.0, high=10.0),
-        "lubrication_min_gap": Key("float", 1e-3, doc="gap (x the smallest particle diameter) "
+        "lubrication_min_gap": Key("float", coupling.LUBRICATION_MIN_GAP,
+                                   doc="gap (x the smallest particle diameter) "
                                    "below which the squeeze-film force stops growing "
                                    "(roughness)", positive=True, high=0.1),
-        "dem_dt": Key("float", None, "s", "DEM step (default 0.2 of the Rayleigh time)",
+        "dem_dt": Key("float", None, "s", f"DEM step (default {DEM_STEP_FRACTION:g} of the "
+                      "Rayleigh time)",
                       positive=True),
-        "dem_skin": Key("float", None, "m", "Verlet skin (default 0.1 of the smallest radius)",
+        "dem_skin": Key("float", None, "m", f"Verlet skin (default {SKIN_FRACTION:g} of the "
+                        "smallest radius)",
                         positive=True),
-        "free_flight": Key("bool", True, doc="one DEM step per fluid step while no contact "
+        "free_flight": Key("bool", FREE_FLIGHT, doc="one DEM step per fluid step while no contact "
                                              "is within reach (few particles)"),
     }, "time steps and method choices", optional=False),
     "output": Section({
@@ -300,8 +337,12 @@ def _validate_table(section: Section, table, where: str) -> dict:
                 out[name] = _validate_section(spec, table[name], here)
             elif not spec.optional:
                 raise InputError(f"{_at(where)}the section [{here}] is required ({spec.doc})")
-            else:
-                out[name] = [] if spec.array else ({} if spec.many else None)
+            elif spec.array or spec.many:
+                out[name] = [] if spec.array else {}
+            elif any(k.default is REQUIRED for k in spec.keys.values() if isinstance(k, Key)):
+                out[name] = None  # absent: the scene has no such part (a fluid, a reference)
+            else:  # absent: every key at its default
+                out[name] = _validate_table(spec, {}, here)
             continue
         if name in table:
             out[name] = _check_value(spec, table[name], here)
@@ -326,9 +367,9 @@ def _validate_section(section: Section, value, where: str):
 
 
 def default(section: str, key: str):
-    """The schema's default of ``[section] key``: the one place a default is written, also
-    for the Python API (``PenaltyForcing``, ``CoupledSimulation``, ... take their defaults
-    from here)."""
+    """The schema's default of ``[section] key`` (for the keys of a layer's API, read from
+    that layer: :mod:`fdcoupling.coupling.base`, :mod:`fdcoupling.fluid.options`, the DEM's
+    ``Material``, ``Models`` and ``Interactions``)."""
     return SCHEMA.keys[section].keys[key].default
 
 

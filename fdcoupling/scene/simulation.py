@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from mpi4py import MPI
 
 from fdcoupling.errors import InputError, SimulationError
 from fdcoupling.scene.scene import Scene
@@ -93,11 +94,9 @@ class Simulation:
 
     def __init__(self, scene: Scene | str | Path, comm=None, *, out: str | Path | None = None,
                  restart: str | Path | None = None, quiet: bool = False) -> None:
-        from mpi4py import MPI
-
         self.scene = scene if isinstance(scene, Scene) else Scene.from_toml(scene)
         self.comm = comm if comm is not None else MPI.COMM_WORLD
-        folder = out if out is not None else (self.scene.data["output"] or {}).get("folder")
+        folder = out if out is not None else self.scene.data["output"]["folder"]
         self.out = Path(folder) if folder is not None else Path("results") / self.scene.name
         self.restart = Path(restart) if restart is not None else None
         self.quiet = quiet
@@ -169,23 +168,18 @@ class Simulation:
 
     def _check_inside(self) -> None:
         """Particle centres must lie in the fluid mesh (also when no DEM wall says so)."""
-        import dolfinx.geometry as geometry
+        from fdcoupling.coupling.resolved.locate import points_inside
 
-        mesh = self.domain.mesh
-        tree = geometry.bb_tree(mesh, mesh.topology.dim)
-        x = np.ascontiguousarray(self.particles.x)
-        cand = geometry.compute_collisions_points(tree, x)
-        cells = geometry.compute_colliding_cells(mesh, cand, x)
-        found = np.diff(cells.offsets) > 0
-        found = self.comm.allreduce(found.astype(int), op=_sum_op()) > 0
+        x = self.particles.x
+        found = points_inside(self.domain.mesh, x)
         if not found.all():
             i = int(np.argmin(found))
-            self._fail("particles", f"particle {i} at {x[i, :mesh.geometry.dim].tolist()} lies "
+            self._fail("particles", f"particle {i} at {x[i, :self.dim].tolist()} lies "
                        "outside the fluid domain")
 
     def _virtual_mass(self) -> float:
         """The scene's virtual mass, or the default for its lightest particle."""
-        from fdcoupling.coupling.scheme import auto_virtual_mass
+        from fdcoupling.coupling.base import auto_virtual_mass
 
         value = self.scene.data["numerics"]["virtual_mass"]
         if value is not None:
@@ -194,17 +188,18 @@ class Simulation:
         return auto_virtual_mass(ratio)
 
     def _check_resolution(self, forcing: str) -> None:
-        from fdcoupling.coupling.indicator import refuse_under_resolved
-        from fdcoupling.coupling.locate import local_cell_size
+        from fdcoupling.coupling.base import MIN_CELLS_PER_DIAMETER
+        from fdcoupling.coupling.resolved.indicator import refuse_under_resolved
+        from fdcoupling.coupling.resolved.locate import local_cell_size
 
         p = self.particles
         d_min = 2 * float(p.radius.min())
         try:
             refuse_under_resolved(p.radius, local_cell_size(self.domain.mesh, p.x, p.radius),
-                                  4.0, forcing)
+                                  MIN_CELLS_PER_DIAMETER, forcing)
         except InputError as err:
             self._fail("domain.h", f"{err}; in a scene: domain.refine or domain.refine_path "
-                       f"with h <= {d_min / 4:.3g} around the particles")
+                       f"with h <= {d_min / MIN_CELLS_PER_DIAMETER:.3g} around the particles")
 
     def _check_overlaps(self) -> None:
         from fdcoupling.dem.neighbours import build_pairs
@@ -229,7 +224,7 @@ class Simulation:
                                         bc["expression"], dim)
                 values = prof(coords, 0.0)
                 local = float(np.max(np.linalg.norm(values, axis=0), initial=0.0))
-                speed = max(speed, self.comm.allreduce(local, op=_max_op()))
+                speed = max(speed, self.comm.allreduce(local, op=MPI.MAX))
         if self.scene.has_fluid and self.scene.data["fluid"]["initial_velocity"] is not None:
             speed = max(speed, float(np.linalg.norm(self.scene.data["fluid"]["initial_velocity"])))
         return speed
@@ -263,15 +258,13 @@ class Simulation:
         h_min = None
         cells = dofs = 0
         if scene.has_fluid:
+            from fdcoupling.fluid.projection import count_dofs
+            from fdcoupling.meshing import finest_cell_size
+
             mesh = self.domain.mesh
-            tdim = mesh.topology.dim
-            ncells = mesh.topology.index_map(tdim).size_local
-            cells_local = np.arange(ncells, dtype=np.int32)
-            h_local = float(mesh.h(tdim, cells_local).min()) if ncells else np.inf
-            h_min = self.comm.allreduce(h_local, op=_min_op())
-            cells = mesh.topology.index_map(tdim).size_global
-            k_u, k_p = (2, 1) if numerics["elements"] == "P2/P1" else (1, 1)
-            dofs = _count_dofs(mesh, k_u, dim) + _count_dofs(mesh, k_p, 1)
+            h_min = finest_cell_size(mesh)
+            cells = mesh.topology.index_map(mesh.topology.dim).size_global
+            dofs = count_dofs(mesh, numerics["elements"])
             named = ", ".join(f"{n}: {bc['type']}" for n, bc in data["boundary"].items())
             rest = [n for n in self.domain.boundary_names if n not in data["boundary"]]
             models.append(("fluid", f"Navier–Stokes {numerics['elements']}, incremental "
@@ -303,15 +296,17 @@ class Simulation:
                 shear = np.array([m.shear_modulus for m in mats])[p.material]
                 poisson = np.array([m.poisson for m in mats])[p.material]
                 rayleigh = rayleigh_time(p.radius, p.density, shear, poisson)
-                m = data["models"] or {"normal": "hertz", "tangential": True}
+                m = data["models"]
                 on = [k for k in ("rolling", "van_der_waals", "electrostatic", "capillary",
-                                  "repulsion") if (data["models"] or {}).get(k)]
+                                  "repulsion") if m[k]]
                 models.append(("DEM", f"{n_particles} {'disks' if dim == 2 else 'spheres'}, "
                                f"{m['normal']} normal"
                                + (" + Mindlin tangential" if m["tangential"] else "")
                                + (f" + {', '.join(on)}" if on else "; no cohesion, rolling or "
                                   "repulsion (not asked for)")))
-                flight = numerics["free_flight"] and n_particles <= 32
+                from fdcoupling.dem.system import DEM
+
+                flight = numerics["free_flight"] and n_particles <= DEM.FREE_FLIGHT_MAX_PARTICLES
                 models.append(("contacts", "free flight (no sub-steps, no search) while out "
                                f"of reach of walls and particles ({n_particles} particle(s))"
                                if flight else "neighbour list with skin, every sub-step"))
@@ -364,17 +359,17 @@ class Simulation:
             if scene.has_particles and not self.fixed.all():
                 self._build_dem(plan)
             if self.solver is not None and self.dem is not None:
-                from fdcoupling.coupling import CoupledSimulation
+                from fdcoupling.coupling import CoupledStep
 
                 numerics = self.scene.data["numerics"]
-                self.coupled = CoupledSimulation(
+                self.coupled = CoupledStep(
                     self.solver, self.dem, self.forcing, virtual_mass=self.virtual_mass,
                     implicit_drag=numerics["implicit_drag"],
                     lubrication_range=numerics["lubrication_range"],
                     lubrication_min_gap=numerics["lubrication_min_gap"])
-            elif self.forcing is not None:
+            elif self.forcing is not None:  # a prescribed motion: force measured in the step
                 self.forcing.check_resolution(self.particles.radius)
-                self.forcing.attach(self.solver)
+                self.forcing.attach(self.solver, prescribed=True)
         except InputError as err:
             if str(err).startswith(scene.source):
                 raise
@@ -422,11 +417,8 @@ class Simulation:
         scale = self.plan().steps.velocity_scale or 1.0
         # gravity acts on the particles (net of buoyancy, in the DEM); in the fluid it
         # would only add the hydrostatic pressure, so it is left out
-        options = SolverOptions.default(dim, parallel=self.comm.size > 1)
-        for solve in options:
-            if "ksp_rtol" in solve:
-                solve["ksp_rtol"] = numerics["solver_rtol"]
-                solve["ksp_atol"] = min(solve.get("ksp_atol", 1e-12), 1e-16)
+        options = SolverOptions.default(dim, parallel=self.comm.size > 1).with_tolerance(
+            numerics["solver_rtol"])
         self.solver = ProjectionSolver(
             self.domain, bcs, density=fluid["density"], viscosity=fluid["viscosity"], dt=dt,
             elements=numerics["elements"], options=options,
@@ -443,10 +435,7 @@ class Simulation:
         from fdcoupling.dem import DEM, Interactions, Models
 
         data, numerics = self.scene.data, self.scene.data["numerics"]
-        m = data["models"]
-        models = Models(**{k: v for k, v in m.items()}) if m is not None else Models()
-        it = data["interactions"]
-        interactions = Interactions(**it) if it is not None else None
+        models, interactions = Models(**data["models"]), Interactions(**data["interactions"])
         walls = self.scene.walls(self.dim)
         self.dem = DEM(self.particles, self.scene.materials(), walls=walls,
                        gravity=self.scene.gravity(self.dim), models=models,
@@ -470,7 +459,7 @@ class Simulation:
         self.build()
         for line in plan.lines():
             self.log(line)
-        numerics, out_spec = self.scene.data["numerics"], self.scene.data["output"] or {}
+        numerics, out_spec = self.scene.data["numerics"], self.scene.data["output"]
         t_end, dt = numerics["t_end"], plan.steps.dt
         if meta is not None:
             self._restore(meta)
@@ -509,7 +498,7 @@ class Simulation:
                 if every_ck and t >= (k_ck + 1) * every_ck - 1e-9 * every_ck and t < t_end - 1e-9:
                     k_ck = int(np.floor(t / every_ck + 1e-9))
                     last_ck = self.checkpoint(output.checkpoint_folder, t)
-                if self.comm.allreduce(stop["signal"], op=_max_op()):
+                if self.comm.allreduce(stop["signal"], op=MPI.MAX):
                     break
         except SimulationError as err:
             where = (f"; the last checkpoint is {last_ck['folder']} (t = {last_ck['t']:.6g} s): "
@@ -521,7 +510,7 @@ class Simulation:
             for sig, h in old.items():
                 signal.signal(sig, h)
         progress.close()
-        wall = self.comm.allreduce(time.perf_counter() - start, op=_max_op())
+        wall = self.comm.allreduce(time.perf_counter() - start, op=MPI.MAX)
         signum = stop["signal"] if error is None else 0
         if signum:
             self.status = "interrupted"
@@ -585,7 +574,7 @@ class Simulation:
             self.coupled.step()
         elif self.solver is not None:
             if self.forcing is not None:
-                from fdcoupling.coupling import RigidBodies
+                from fdcoupling.coupling.base import RigidBodies
 
                 p = self.particles
                 self.forcing.update(RigidBodies(p.x, p.v, p.omega, p.radius))
@@ -643,29 +632,3 @@ class Simulation:
         if self.dem is not None and self.solver is None:
             self.dem.time = meta["t"]
         self.log(f"restarted from {meta['folder']} at t = {meta['t']:.6g} s (step {meta['step']})")
-
-
-def _count_dofs(mesh, degree: int, bs: int) -> int:
-    import dolfinx
-
-    shape = (bs,) if bs > 1 else ()
-    V = dolfinx.fem.functionspace(mesh, ("Lagrange", degree, shape))
-    return V.dofmap.index_map.size_global * V.dofmap.index_map_bs
-
-
-def _max_op():
-    from mpi4py import MPI
-
-    return MPI.MAX
-
-
-def _min_op():
-    from mpi4py import MPI
-
-    return MPI.MIN
-
-
-def _sum_op():
-    from mpi4py import MPI
-
-    return MPI.SUM

@@ -13,6 +13,7 @@ import typing
 
 import numpy as np
 
+from fdcoupling.dem.timestep import DEM_STEP_FRACTION
 from fdcoupling.errors import InputError
 
 __all__ = ["TAU_FRACTION", "TimeSteps", "choose_time_steps", "terminal_velocity"]
@@ -107,14 +108,16 @@ def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
     t_end = numerics["t_end"]
     dt_dem = None
     if rayleigh is not None:
-        dt_dem = numerics["dem_dt"] if numerics["dem_dt"] is not None else 0.2 * rayleigh
+        dt_dem = (numerics["dem_dt"] if numerics["dem_dt"] is not None
+                  else DEM_STEP_FRACTION * rayleigh)
         if dt_dem > rayleigh and not numerics["force_dt"]:
             raise InputError(f"{source}: key 'numerics.dem_dt': {dt_dem:.4g} s exceeds the "
                              f"Rayleigh time {rayleigh:.4g} s of the smallest particle; use "
-                             f"<= {0.2 * rayleigh:.4g} s (0.2 T_R) or set numerics.force_dt")
+                             f"<= {DEM_STEP_FRACTION * rayleigh:.4g} s ({DEM_STEP_FRACTION:g} "
+                             "T_R) or set numerics.force_dt")
     if h_min is None:  # DEM only: the DEM step is the step
         return TimeSteps(dt_dem, None, None, "", None, None, None, dt_dem, rayleigh, 1,
-                         math.ceil(t_end / dt_dem - 1e-9), "0.2 Rayleigh time"
+                         math.ceil(t_end / dt_dem - 1e-9), f"{DEM_STEP_FRACTION:g} Rayleigh time"
                          if numerics["dem_dt"] is None else "numerics.dem_dt")
     if numerics["velocity_scale"] is not None:
         speed, what = numerics["velocity_scale"], "numerics.velocity_scale"

@@ -14,14 +14,10 @@ Accuracy and cost).
 
 from __future__ import annotations
 
-import tomllib
-from importlib.resources import files
+from fdcoupling.coupling.base import MIN_CELLS_PER_DIAMETER
+from fdcoupling.data import load_toml
 
 __all__ = ["advise", "load_fit", "nominal_h", "parse_target"]
-
-#: the resolution below which the forcing refuses a particle
-MIN_CELLS_PER_DIAMETER = 4.0
-
 
 def nominal_h(domain: dict) -> float:
     """The finest mesh size a scene asks for (as the study's d/h counts it)."""
@@ -39,7 +35,7 @@ def nominal_h(domain: dict) -> float:
 
 def load_fit() -> dict:
     """The fitted model (``data/tradeoff_fit.toml``)."""
-    return tomllib.loads(files("fdcoupling.data").joinpath("tradeoff_fit.toml").read_text())
+    return load_toml("tradeoff_fit.toml")
 
 
 def parse_target(text: str) -> float:

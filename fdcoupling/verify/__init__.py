@@ -8,10 +8,8 @@ imported only when it runs, so listing the cases imports no solver.
 from __future__ import annotations
 
 import importlib
-import tomllib
 import typing
 from functools import cache
-from importlib.resources import files
 
 from fdcoupling.verify.report import CaseResult, Metric
 
@@ -57,7 +55,7 @@ CASES: dict[str, Entry] = {
 BENCHES: dict[str, Entry] = {
     "cavity": Entry("fdcoupling.verify.cavity:bench_cavity",
                     "lid-driven cavity Re = 1000: dofs, wall time and error vs resolution"),
-    "dem-settle": Entry("fdcoupling.dem.bench:bench_dem_settle",
+    "dem-settle": Entry("fdcoupling.verify.dem_settle:bench_dem_settle",
                         "5000 spheres settling in a box (Hertz-Mindlin): "
                         "particle-steps per second"),
     "ten-cate": Entry("fdcoupling.verify.ten_cate:ten_cate",
@@ -77,4 +75,6 @@ def get(name: str, registry: dict[str, Entry]) -> Entry:
 @cache
 def references() -> dict:
     """The reference values of ``fdcoupling/data/references.toml``."""
-    return tomllib.loads(files("fdcoupling.data").joinpath("references.toml").read_text())
+    from fdcoupling.data import load_toml
+
+    return load_toml("references.toml")

@@ -4,26 +4,25 @@
 from __future__ import annotations
 
 import time
-from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
 
 from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
+from fdcoupling.data import load_table
 from fdcoupling.fluid import MovingWall, NoSlip, Probe, ProjectionSolver
-from fdcoupling.verify.report import CaseResult, Metric, read_csv
+from fdcoupling.verify.report import CaseResult, Metric
 
 __all__ = ["bench_cavity", "cavity", "ghia", "plot_profiles", "solve_cavity"]
 
 
 def ghia(re: int) -> tuple[np.ndarray, np.ndarray]:
     """Ghia's interior points: (y, u) on x = 0.5 and (x, v) on y = 0.5 (walls excluded)."""
-    root = files("fdcoupling.data")
     tables = []
     for name, col in (("ghia1982_u_vertical_centerline.csv", f"u_Re{re}"),
                       ("ghia1982_v_horizontal_centerline.csv", f"v_Re{re}")):
-        data = read_csv(root.joinpath(name).read_text())
+        data = load_table(name)
         coord = data[next(iter(data))]
         inside = (coord > 0.0) & (coord < 1.0)
         tables.append((coord[inside], data[col][inside]))

@@ -7,9 +7,7 @@ import dataclasses
 import math
 import typing
 
-import numpy as np
-
-__all__ = ["CaseResult", "Metric", "read_csv"]
+__all__ = ["CaseResult", "Metric"]
 
 Mode = typing.Literal["rel", "abs", "max", "range", "info"]
 
@@ -79,12 +77,3 @@ class CaseResult:
     @property
     def passed(self) -> bool:
         return all(m.passed is not False for m in self.metrics.values())
-
-
-def read_csv(text: str, text_columns: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
-    """Columns of a reference CSV whose provenance lines start with ``#``."""
-    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
-    names = [n.strip() for n in lines[0].split(",")]
-    rows = [[v.strip() for v in ln.split(",")] for ln in lines[1:]]
-    return {n: np.array([r[i] if n in text_columns else float(r[i]) for r in rows])
-            for i, n in enumerate(names)}

@@ -19,13 +19,13 @@ k = d / W, so U = (r - 1) rho_f g pi a^2 / (F / U). The neutral disk (r = 1) mus
 from __future__ import annotations
 
 import tempfile
-from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
 
 from fdcoupling._dolfinx import MPI
-from fdcoupling.verify.report import CaseResult, Metric, read_csv
+from fdcoupling.data import load_table
+from fdcoupling.verify.report import CaseResult, Metric
 
 __all__ = ["density_ratio", "faxen_velocity", "settling_disk_2d", "settling_disk_run",
            "terminal_reynolds"]
@@ -84,8 +84,7 @@ def settling_disk_run(comm: MPI.Comm, *, ratio: float, nu: float, height: float,
 
 def reference_trajectory() -> tuple[np.ndarray, np.ndarray]:
     """Wachs (2009) Fig. 5a: x/d (wall at 0) and y/d (shifted) of the r = 1.5 disk."""
-    data = read_csv(files("fdcoupling.data").joinpath(
-        "wachs2009_cylinder_channel_trajectory_r1p5.csv").read_text())
+    data = load_table("wachs2009_cylinder_channel_trajectory_r1p5.csv")
     return data["x_over_d"], data["y_over_d"]
 
 

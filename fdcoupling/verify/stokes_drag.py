@@ -55,7 +55,7 @@ def stokes_drag_2d_run(comm: MPI.Comm, d_over_h: float, *, u: float = 0.0, omega
         forcing = PenaltyForcing(domain.mesh, **options)
         solver = ProjectionSolver(domain, [NoSlip("wall")], density=RHO, viscosity=MU, dt=dt,
                                   elements=elements, extra_terms=forcing.terms)
-    forcing.attach(solver)
+    forcing.attach(solver, prescribed=True)
     forcing.check_resolution(np.array([R1]))
     bodies = RigidBodies(np.zeros((1, 3)), np.array([[u, 0.0, 0.0]]),
                          np.array([[0.0, 0.0, omega]]), np.array([R1]))
@@ -126,7 +126,7 @@ def stokes_drag_3d_run(comm: MPI.Comm, d_over_h: float, *, elements: str = "P2/P
            for name in domain.boundary_names]
     solver = ProjectionSolver(domain, bcs, density=RHO3, viscosity=MU3, dt=dt,
                               elements=elements, extra_terms=forcing.terms)
-    forcing.attach(solver)
+    forcing.attach(solver, prescribed=True)
     solver.set_initial(u0=lambda x: stokes_flow_sphere(x, u, radius) * (np.linalg.norm(x, axis=0)
                                                                         > radius))
     bodies = RigidBodies(np.zeros((1, 3)), u[None, :], np.zeros((1, 3)), np.array([radius]))

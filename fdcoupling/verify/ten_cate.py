@@ -9,18 +9,19 @@ Metric: the maximum settling velocity ``u_max`` against the measured one (Table 
 from __future__ import annotations
 
 import time
-from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
 
 from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
-from fdcoupling.coupling import CoupledSimulation, PenaltyForcing
+from fdcoupling.coupling import CoupledStep, PenaltyForcing
+from fdcoupling.coupling.base import INDICATOR, LUBRICATION_RANGE
+from fdcoupling.data import load_table
 from fdcoupling.dem import DEM, Material, Particles, box_walls
-from fdcoupling.dem.timestep import rayleigh_time
+from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
 from fdcoupling.fluid import NoSlip, ProjectionSolver
-from fdcoupling.verify.report import CaseResult, Metric, read_csv
+from fdcoupling.verify.report import CaseResult, Metric
 
 __all__ = ["cases", "settling_sphere", "ten_cate"]
 
@@ -30,16 +31,14 @@ D, RHO_P, Z0, G = 0.015, 1120.0, 0.1275, 9.81
 
 def cases() -> dict[str, dict]:
     """The fluids of cases E1-E3 and the measured u_max (ten Cate et al. 2002, Table 2)."""
-    data = read_csv(files("fdcoupling.data").joinpath("tencate2002_cases.csv").read_text(),
-                    text_columns=("case",))
+    data = load_table("tencate2002_cases.csv", text_columns=("case",))
     return {c: {k: data[k][i] for k in data if k != "case"} for i, c in enumerate(data["case"])}
 
 
 def experiment_gap(case: str) -> tuple[np.ndarray, np.ndarray]:
     """Digitised gap between the sphere and the bottom over D against time (Fig. 5a)."""
     name = {"E1": "E1_Re1.5", "E2": "E2_Re4.1", "E3": "E3_Re11.6"}[case]
-    data = read_csv(files("fdcoupling.data").joinpath(
-        f"tencate2002_{name}_gap_over_D_basilisk.csv").read_text())
+    data = load_table(f"tencate2002_{name}_gap_over_D_basilisk.csv")
     keys = list(data)
     return data[keys[0]], data[keys[1]]
 
@@ -47,23 +46,22 @@ def experiment_gap(case: str) -> tuple[np.ndarray, np.ndarray]:
 def experiment(case: str) -> tuple[np.ndarray, np.ndarray]:
     """Digitised settling velocity (m/s, downward positive) against time (Fig. 5b)."""
     name = {"E1": "E1_Re1.5", "E2": "E2_Re4.1", "E3": "E3_Re11.6"}[case]
-    data = read_csv(files("fdcoupling.data").joinpath(
-        f"tencate2002_{name}_velocity_basilisk.csv").read_text())
+    data = load_table(f"tencate2002_{name}_velocity_basilisk.csv")
     return data["t_s"], -data["u_m_per_s"]
 
 
 def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
                     far_cells_per_d: float = 1.5, elements: str = "P2/P1", dt: float = 0.01,
                     t_end: float = 1.5, path_bottom: float = 0.05, penalty: float = 1e3,
-                    indicator: str | None = None, dem_dt: float = 0.2,
-                    lubrication_range: float | None = None, progress=None):
+                    indicator: str = INDICATOR, dem_dt: float = DEM_STEP_FRACTION,
+                    lubrication_range: float = LUBRICATION_RANGE, progress=None):
     """Run the settling sphere; returns (times, velocities (downward), simulation).
 
     ``dem_dt``: the DEM step in units of the sphere's Rayleigh time (0: free flight, one
     DEM step per fluid step while the sphere is out of reach of the walls);
     ``indicator``, ``lubrication_range``: as those of
     :class:`~fdcoupling.coupling.PenaltyForcing` and
-    :class:`~fdcoupling.coupling.CoupledSimulation` (``None``: their defaults)."""
+    :class:`~fdcoupling.coupling.CoupledStep`."""
     fluid = cases()[case]
     h = D / d_over_h
     path = [meshing.Refinement((BOX[0] / 2, BOX[1] / 2, z), 0.6 * D, h, 0.5 * D)
@@ -79,8 +77,8 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
     rayleigh = rayleigh_time(D / 2, RHO_P, material.shear_modulus, material.poisson)
     dem = DEM(particles, [material], walls=box_walls((0.0, 0.0, 0.0), BOX),
               gravity=(0.0, 0.0, -G), fluid_density=fluid["rho_f_kg_m3"],
-              dt=(dem_dt or 0.2) * rayleigh, free_flight=dem_dt == 0)
-    sim = CoupledSimulation(solver, dem, forcing, lubrication_range=lubrication_range)
+              dt=(dem_dt or DEM_STEP_FRACTION) * rayleigh, free_flight=dem_dt == 0)
+    sim = CoupledStep(solver, dem, forcing, lubrication_range=lubrication_range)
     times, vel, gap = [0.0], [0.0], [(Z0 - D / 2) / D]
     while solver.t < t_end - 1e-12:
         sim.step()

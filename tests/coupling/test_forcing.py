@@ -6,7 +6,7 @@ import pytest
 from mpi4py import MPI
 
 from fdcoupling import meshing
-from fdcoupling.coupling import CoupledSimulation, PenaltyForcing
+from fdcoupling.coupling import CoupledStep, PenaltyForcing
 from fdcoupling.dem import DEM, Material, Particles, box_walls
 from fdcoupling.errors import InputError
 from fdcoupling.fluid import NoSlip, ProjectionSolver, SolverOptions
@@ -50,7 +50,7 @@ def _settling(comm, d_over_h=5.0, t_end=0.3, x0=None, rtol=None, viscosity=0.05,
     p = Particles.create(x0, d / 2, 1.5, dim=2)
     dem = DEM(p, [Material(1e5, 0.3)], walls=box_walls((0, 0), (width, height)),
               gravity=(0.0, -10.0), fluid_density=1.0)
-    sim = CoupledSimulation(solver, dem, forcing, **coupling)
+    sim = CoupledStep(solver, dem, forcing, **coupling)
     vy = []
     while solver.t < t_end - 1e-12:
         sim.step()
@@ -151,7 +151,7 @@ def test_neutrally_buoyant_disk_stays_at_rest():
     p = Particles.create([[2.0, 2.0]], 0.5, 1.0, dim=2)
     dem = DEM(p, [Material(1e5, 0.3)], walls=box_walls((0, 0), (4, 4)), gravity=(0.0, -10.0),
               fluid_density=1.0)
-    sim = CoupledSimulation(solver, dem, forcing)
+    sim = CoupledStep(solver, dem, forcing)
     for _ in range(30):
         sim.step()
     assert np.abs(p.v).max() < 1e-10 and np.abs(p.x[0, :2] - 2.0).max() < 1e-12
@@ -163,7 +163,7 @@ def test_local_cell_size_is_the_smallest_cell_in_each_ball():
     a ball holding no midpoint takes the size of the cell nearest to its centre."""
     import dolfinx
 
-    from fdcoupling.coupling.locate import local_cell_size
+    from fdcoupling.coupling.resolved.locate import local_cell_size
 
     domain = meshing.box(MPI.COMM_WORLD, (0.0, 0.0), (1.0, 1.0), h=0.1,
                          refinements=[meshing.Refinement((0.3, 0.5), 0.1, 0.02, 0.1)])

@@ -146,7 +146,7 @@ def test_packed_column_at_rest_carries_its_weight():
 
 def test_advance_subcycles_to_the_fluid_time_with_the_force_held():
     p = Particles.create([[0, 0, 0.5]], R, RHO)
-    dem = DEM(p, [MAT], dt=1e-5)
+    dem = DEM(p, [MAT], dt=1e-5, free_flight=False)
     weight = p.mass[0] * 9.81
     n = dem.advance(1e-4, external_force=np.array([[0, 0, weight]]))
     assert n == 10 and dem.time == pytest.approx(1e-4)

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""``fdcoupling bench dem-settle``: 5000 spheres settling in a box (issue #3, §8).
+"""``fdcoupling bench dem-settle``: 5000 spheres settling in a box, the DEM's speed.
 
 The scene is the one LIGGGHTS runs in docs/performance.md (``benchmarks/liggghts``):
 box [-0.05, 0.05]^2 x [0, 0.2] m, six walls, 5000 spheres r = 2.5 mm, rho = 2500 kg/m^3,
@@ -19,6 +19,7 @@ from fdcoupling.dem.packing import random_in_box
 from fdcoupling.dem.particles import Particles
 from fdcoupling.dem.system import DEM
 from fdcoupling.dem.walls import box_walls
+from fdcoupling.verify.report import CaseResult, Metric
 
 __all__ = ["bench_dem_settle", "settle_scene"]
 
@@ -37,8 +38,6 @@ def settle_scene(n: int = 5000, seed: int = 1) -> DEM:
 def bench_dem_settle(comm=None, level: str = "full", out: Path | None = None, *,
                      n: int | None = None, steps: int | None = None):
     """Particle-steps per second on one core, contacts and mean height at the end."""
-    from fdcoupling.verify.report import CaseResult, Metric
-
     n = n or (5000 if level == "full" else 1000)
     steps = steps or (20000 if level == "full" else 2000)
     dem = settle_scene(n)

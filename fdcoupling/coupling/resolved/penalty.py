@@ -24,20 +24,38 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from fdcoupling._dolfinx import MPI, dolfinx, ufl
-from fdcoupling.coupling.forcing import RigidBodies, _numerics
-from fdcoupling.coupling.indicator import INDICATORS, refuse_under_resolved, solid_fraction
-from fdcoupling.coupling.locate import ball_members
+from fdcoupling.coupling.base import (
+    INDICATOR,
+    INDICATORS,
+    MIN_CELLS_PER_DIAMETER,
+    PENALTY,
+    QUADRATURE_DEGREE,
+    SMOOTHING_WIDTH,
+    Neighbours,
+    RigidBodies,
+    add_moments,
+    rigid_velocity,
+    sum_over_ranks,
+)
+from fdcoupling.coupling.resolved.indicator import refuse_under_resolved, solid_fraction
+from fdcoupling.coupling.resolved.locate import ball_members
 from fdcoupling.errors import InputError
+from fdcoupling.meshing import cell_sizes, finest_cell_size
 
-__all__ = ["PenaltyForcing"]
+__all__ = ["RETRACTION", "PenaltyForcing"]
+
+#: the indicator's surface sits this many local cell sizes inside the particle
+RETRACTION = 0.15
 
 
 class PenaltyForcing:
     """Brinkman penalty between the fluid and rigid particles.
 
     Create it *before* the fluid solver and pass :meth:`terms` as the solver's
-    ``extra_terms``; call :meth:`attach` with the solver, :meth:`update` with the particle
-    state before each fluid step. After the step, ``force`` and ``torque`` hold the result.
+    ``extra_terms``. A coupled step (:class:`~fdcoupling.coupling.CoupledStep`) then drives
+    it through the :class:`~fdcoupling.coupling.base.Forcing` protocol; for particles with
+    a prescribed motion, ``attach(solver, prescribed=True)`` and call :meth:`update` before
+    each ``solver.step()``: ``force`` and ``torque`` then hold the result.
 
     Args:
         mesh: the fluid mesh.
@@ -49,22 +67,17 @@ class PenaltyForcing:
         retraction: the indicator's surface sits at R - retraction * h (h the local cell
             size): the continuous velocity carries the penalty about that far outside the
             quadrature points, and the retraction compensates it (as in Breugem 2012).
-            The default 0.15 was fitted to the drag of the 2D translating cylinder
-            (``stokes-drag-2d``, sharp indicator, P2/P1, degree 6, d/h = 8-32: -20 % ... +6 %
-            without it, within 0.6 % with it); the torque and the 3D cases check it.
+            The default was fitted to the drag of the 2D translating cylinder
+            (``stokes-drag-2d``; docs/verification.md); the torque and the 3D cases check it.
         min_cells_per_diameter: refuse particles resolved more coarsely than this.
-
-    ``None`` takes the default of the scene schema's ``[numerics]`` key of that meaning
-    (``indicator``, ``smoothing_width``, ``penalty``).
     """
 
-    def __init__(self, mesh, *, indicator: str | None = None, width: float | None = None,
-                 quadrature_degree: int | None = None, penalty: float | None = None,
-                 retraction: float = 0.15, min_cells_per_diameter: float = 4.0) -> None:
-        indicator, width, penalty = _numerics(indicator=indicator, smoothing_width=width,
-                                              penalty=penalty)
+    def __init__(self, mesh, *, indicator: str = INDICATOR, width: float = SMOOTHING_WIDTH,
+                 quadrature_degree: int | None = None, penalty: float = PENALTY,
+                 retraction: float = RETRACTION,
+                 min_cells_per_diameter: float = MIN_CELLS_PER_DIAMETER) -> None:
         gdim = mesh.geometry.dim
-        quadrature_degree = quadrature_degree or (6 if gdim == 2 else 4)
+        quadrature_degree = quadrature_degree or QUADRATURE_DEGREE[gdim]
         if indicator not in INDICATORS:
             raise InputError(f"coupling: indicator must be one of {INDICATORS}, got {indicator!r}")
         if not penalty > 0 or not width > 0:
@@ -81,8 +94,7 @@ class PenaltyForcing:
         qv = basix.ufl.quadrature_element(cell, value_shape=(gdim,), degree=quadrature_degree)
         self.chi = dolfinx.fem.Function(dolfinx.fem.functionspace(mesh, qs))  # kappa chi
         self.chi_u = dolfinx.fem.Function(dolfinx.fem.functionspace(mesh, qv))  # kappa chi U
-        tdim = mesh.topology.dim
-        imap = mesh.topology.index_map(tdim)
+        imap = mesh.topology.index_map(mesh.topology.dim)
         ncells = imap.size_local + imap.num_ghosts
         self.num_owned_cells = imap.size_local
         cells = np.arange(ncells, dtype=np.int32)
@@ -90,8 +102,8 @@ class PenaltyForcing:
         self.qx = dolfinx.fem.Expression(x, pts).eval(mesh, cells).reshape(ncells, self.nq, gdim)
         detj = dolfinx.fem.Expression(abs(ufl.JacobianDeterminant(mesh)), pts).eval(mesh, cells)
         self.qw = detj.reshape(ncells, self.nq) * wts[None, :]
-        self.h = mesh.h(tdim, cells)
-        self.h_min = mesh.comm.allreduce(float(self.h.min()) if ncells else np.inf, op=MPI.MIN)
+        self.h = cell_sizes(mesh)
+        self.h_min = finest_cell_size(mesh)
         self.midpoints = mid = self.qx.mean(axis=1)
         self.tree = cKDTree(mid)
         self.h_max = float(self.h.max()) if ncells else 0.0
@@ -104,20 +116,23 @@ class PenaltyForcing:
         self.force = np.zeros((0, 3))
         self.torque = np.zeros((0, 3))
         self.bodies: RigidBodies | None = None
-        self.fluid_momentum = self.fluid_angular_momentum = None
         self.cell_size = np.zeros(0)
+        self._sums = [np.zeros((0, 3))] * 4  # this rank's force, torque, momentum changes
         self._free = np.ones(ncells)  # cells free of prescribed velocities (set by attach)
 
-    def measure(self):
+    def dx(self):
+        """The integration measure carrying the indicator (its quadrature degree)."""
         return ufl.dx(domain=self.mesh, metadata={"quadrature_degree": self.degree})
 
     def terms(self, u, v):
         """The solver's ``extra_terms``: kappa chi u.v on the left, kappa chi U.v on the right."""
-        dx = self.measure()
+        dx = self.dx()
         return self.chi * ufl.inner(u, v) * dx, ufl.inner(self.chi_u, v) * dx
 
-    def attach(self, solver) -> None:
-        """Bind to the solver: penalty scale from its dt, force after each momentum solve."""
+    def attach(self, solver, *, prescribed: bool = False) -> None:
+        """Bind to the solver: the penalty scale from its dt, the fields to measure.
+        ``prescribed``: the particles' motion is given (no coupled step): measure force and
+        torque in every ``solver.step()``, as a pre-projection hook."""
         self.solver = solver
         self.kappa = self.penalty * max(solver.density / solver.dt,
                                         solver.viscosity / self.h_min**2)
@@ -129,7 +144,8 @@ class PenaltyForcing:
         # a wall would ask one cell to carry both the wall's and the particle's velocity
         # (penalty locking: the force then grows with kappa, not with the viscosity)
         self._free = (~solver.prescribed_velocity_cells()).astype(float)
-        solver.pre_projection_hooks.append(self._measure_force)
+        if prescribed:
+            solver.pre_projection_hooks.append(self)
 
     def check_resolution(self, radius: np.ndarray) -> None:
         """Refuse particles with fewer than ``min_cells_per_diameter`` cells per diameter."""
@@ -139,17 +155,14 @@ class PenaltyForcing:
     def _rigid(self, owner: np.ndarray, rel: np.ndarray) -> np.ndarray:
         """Rigid-body velocity U + omega x r at the points ``rel`` of particles ``owner``."""
         b = self.bodies
-        v = b.v[owner][:, None, :]
-        w = b.omega[owner][:, None, :]
-        if self.gdim == 2:
-            return v[..., :2] + w[..., 2:3] * np.stack([-rel[..., 1], rel[..., 0]], axis=-1)
-        return v + np.cross(w, rel)
+        return rigid_velocity(b.v[owner][:, None, :], b.omega[owner][:, None, :], rel)
 
-    def update(self, bodies: RigidBodies) -> None:
+    def update(self, bodies: RigidBodies, neighbours: Neighbours | None = None) -> None:
         """Set kappa chi and kappa chi U at the quadrature points near the particles.
 
         All particles at once: one k-d tree query for every centre, then the cells near
-        every particle as one array (``owner`` says whose they are).
+        every particle as one array (``owner`` says whose they are). ``neighbours``: the
+        particles' k-d tree of this step (built here when not given).
         """
         self.bodies = bodies
         chi = self.chi.x.array
@@ -167,7 +180,9 @@ class PenaltyForcing:
         frac = solid_fraction(np.linalg.norm(rel, axis=2), radius, h, self.indicator,
                               self.width) * self._free[cells][:, None]
         if n > 1:
-            frac *= self._apart(cells, owner, bodies)[:, None]
+            if neighbours is None:
+                neighbours = Neighbours(centres, bodies.radius)
+            frac *= neighbours.apart(self.midpoints[cells], owner, self.h[cells])[:, None]
         #: per particle, the smallest cell carrying its forcing (all ranks; inf: none), the
         #: local counterpart of the h_min that check_resolution uses
         size = np.full(n, np.inf)
@@ -182,21 +197,12 @@ class PenaltyForcing:
         np.add.at(chi_u, dofs, self.kappa * frac[..., None] * self._rigid(owner, rel))
         self._touched = dofs.ravel()
 
-    def _apart(self, cells: np.ndarray, owner: np.ndarray, bodies: RigidBodies) -> np.ndarray:
-        """1 for the cells of a particle farther than a cell size from every other
-        particle's surface, else 0: two particles closer than a cell would ask the cells
-        between them for two rigid velocities at once (penalty locking, as at walls)."""
-        centres = bodies.x[:, : self.gdim]
-        k = min(len(centres), 3)
-        dist, near = cKDTree(centres).query(self.midpoints[cells], k=k)
-        surface = np.where(near == owner[:, None], np.inf, dist - bodies.radius[near])
-        return (surface.min(axis=1) > self.h[cells]).astype(float)
-
-    def _measure_force(self, solver) -> None:
+    def measure(self, solver) -> None:
+        """This rank's share of the force and torque of the penalty on each particle:
+        F_p = int kappa chi_p (u* - U_p) dx over the owned cells near it."""
         b = self.bodies
         n = 0 if b is None else len(b.radius)
         force, torque = np.zeros((n, 3)), np.zeros((n, 3))
-        momentum, angular = np.zeros((n, 3)), np.zeros((n, 3))
         keep = self._cells < self.num_owned_cells if n else np.zeros(0, bool)
         if keep.any():
             cells, owner = self._cells[keep], self._owner[keep]
@@ -205,40 +211,35 @@ class PenaltyForcing:
             wts = self.qw[cells][..., None]
             # the fluid feels -kappa chi (u - U); the particle the opposite
             density = self.kappa * frac[..., None] * (u - self._rigid(owner, rel)) * wts
-            # momentum of the fluid the penalty holds (the indicator's volume, band included)
-            mom = solver.density * frac[..., None] * u * wts
-            g = self.gdim
-            np.add.at(force[:, :g], owner, density.sum(axis=1))
-            np.add.at(momentum[:, :g], owner, mom.sum(axis=1))
-            self._add_moments(torque, owner, rel, density)
-            self._add_moments(angular, owner, rel, mom)
-        self.force = solver.comm.allreduce(force, op=MPI.SUM)
-        self.torque = solver.comm.allreduce(torque, op=MPI.SUM)
-        #: momentum and angular momentum of the fluid inside each particle (u* at the
-        #: quadrature points, weighted by the indicator)
-        self.fluid_momentum = solver.comm.allreduce(momentum, op=MPI.SUM)
-        self.fluid_angular_momentum = solver.comm.allreduce(angular, op=MPI.SUM)
+            np.add.at(force[:, :self.gdim], owner, density.sum(axis=1))
+            add_moments(torque, owner, rel, density)
+        zero = np.zeros((n, 3))
+        self._sums = [force, torque, zero, zero]
 
-    def _add_moments(self, target, owner, rel, field) -> None:
-        """target[owner] += sum over the points of rel x field (z only in 2D)."""
-        if self.gdim == 2:
-            np.add.at(target[:, 2], owner, (rel[..., 0] * field[..., 1]
-                                            - rel[..., 1] * field[..., 0]).sum(axis=1))
-        else:
-            np.add.at(target, owner, np.cross(rel, field).sum(axis=1))
+    def __call__(self, solver) -> None:
+        """As a pre-projection hook of ``solver.step()`` (a prescribed particle motion):
+        :meth:`measure` and :meth:`reduce`."""
+        self.measure(solver)
+        self.reduce()
 
-    def momentum_change(self) -> tuple[np.ndarray, np.ndarray]:
-        """Change of the momentum and angular momentum of the fluid inside each particle
-        over the step just taken (call after the solver's step), by Reynolds' transport
-        theorem for the region moving rigidly with U_p = U + w x r:
+    def reduce(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Sum force, torque and the momentum changes over the ranks in one collective."""
+        force, torque, change, angular = sum_over_ranks(self.mesh.comm, *self._sums)
+        self.force, self.torque = force, torque
+        return force, torque, change, angular
+
+    def momentum_change(self, before: RigidBodies | None = None) -> None:
+        """This rank's share of the change over the step of the momentum and angular
+        momentum of the fluid inside each particle (after the projection), by Reynolds'
+        transport theorem for the region moving rigidly with U_p = U + w x r:
 
             dP/dt = rho int chi (du/dt + (U_p . grad) u),
 
         du/dt = (u^{n+1} - u^n) / dt on the quadrature points of the step, weighted by the
         step's indicator (so cells that enter or leave a particle, as the pair rule switches
-        them, add no jump; the projection of the step is included); the advective part is
-        the flux of momentum through the moving surface. The torque's counterpart adds
-        int (w x r) x rho u. Returned multiplied by dt."""
+        them, add no jump); the advective part is the flux of momentum through the moving
+        surface. The torque's counterpart adds int (w x r) x rho u. Kept multiplied by dt;
+        ``before`` is not needed (the fluid's own history is)."""
         b, solver = self.bodies, self.solver
         n = 0 if b is None else len(b.radius)
         change, angular = np.zeros((n, 3)), np.zeros((n, 3))
@@ -255,14 +256,8 @@ class PenaltyForcing:
             weight = solver.density * self._frac[keep][..., None] * self.qw[cells][..., None]
             dmom = weight * du
             np.add.at(change[:, :g], owner, dmom.sum(axis=1))
-            self._add_moments(angular, owner, rel, dmom)
+            add_moments(angular, owner, rel, dmom)
             # int (w x r) x rho u dt: the moment of the flux about the moving centre
             spin = rigid - self.bodies.v[owner][:, None, :g]
-            cross = weight * solver.dt * u
-            if g == 2:
-                np.add.at(angular[:, 2], owner, (spin[..., 0] * cross[..., 1]
-                                                 - spin[..., 1] * cross[..., 0]).sum(axis=1))
-            else:
-                np.add.at(angular, owner, np.cross(spin, cross).sum(axis=1))
-        return (solver.comm.allreduce(change, op=MPI.SUM),
-                solver.comm.allreduce(angular, op=MPI.SUM))
+            add_moments(angular, owner, spin, weight * solver.dt * u)
+        self._sums[2:] = [change, angular]

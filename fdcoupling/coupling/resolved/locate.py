@@ -12,8 +12,9 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from fdcoupling._dolfinx import MPI, dolfinx
+from fdcoupling.meshing import cell_sizes, finest_cell_size
 
-__all__ = ["DofLocator", "ball_members", "local_cell_size"]
+__all__ = ["DofLocator", "ball_members", "local_cell_size", "points_inside"]
 
 
 def ball_members(tree: cKDTree, centres: np.ndarray,
@@ -44,14 +45,12 @@ class DofLocator:
         self.points = V.tabulate_dof_coordinates()[:, :gdim].copy()
         self.num_owned = V.dofmap.index_map.size_local
         self.tree = cKDTree(self.points)
-        tdim = mesh.topology.dim
-        ncells = mesh.topology.index_map(tdim).num_ghosts + mesh.topology.index_map(tdim).size_local
-        h_cell = mesh.h(tdim, np.arange(ncells, dtype=np.int32))
+        h_cell = cell_sizes(mesh)
         dofs = V.dofmap.list
         h = np.zeros(len(self.points))
         np.maximum.at(h, dofs.ravel(), np.repeat(h_cell, dofs.shape[1]))
         self.h = h
-        self.h_min = float(mesh.comm.allreduce(h_cell.min() if len(h_cell) else np.inf, op=min))
+        self.h_min = finest_cell_size(mesh)
 
     def near(self, centers: np.ndarray, radii: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The local dofs within ``radii`` of each of ``centers`` (n x gdim or n x 3), as one
@@ -69,7 +68,7 @@ def local_cell_size(mesh: dolfinx.mesh.Mesh, centres: np.ndarray,
     size, nearest = np.full(n, np.inf), np.full((n, 2), np.inf)
     if len(cells) and n:
         mid = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, :gdim]
-        h = mesh.h(tdim, cells)
+        h = cell_sizes(mesh)[: len(cells)]
         tree = cKDTree(mid)
         centres = np.asarray(centres)[:, :gdim]
         inside, owner = ball_members(tree, centres, radius)
@@ -82,3 +81,13 @@ def local_cell_size(mesh: dolfinx.mesh.Mesh, centres: np.ndarray,
     best = np.argmin(np.stack([e[:, 0] for e in everywhere]), axis=0)
     fallback = np.stack([e[:, 1] for e in everywhere])[best, np.arange(n)]
     return np.where(np.isfinite(size), size, fallback)
+
+
+def points_inside(mesh: dolfinx.mesh.Mesh, points: np.ndarray) -> np.ndarray:
+    """Whether each point (n x 3) lies in a cell of the mesh on some rank (collective)."""
+    tree = dolfinx.geometry.bb_tree(mesh, mesh.topology.dim)
+    x = np.ascontiguousarray(points, dtype=float)
+    candidates = dolfinx.geometry.compute_collisions_points(tree, x)
+    cells = dolfinx.geometry.compute_colliding_cells(mesh, candidates, x)
+    found = (np.diff(cells.offsets) > 0).astype(np.int64)
+    return mesh.comm.allreduce(found, op=MPI.SUM) > 0

@@ -11,15 +11,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from fdcoupling.coupling.base import INDICATORS, SMOOTHING_WIDTH
 from fdcoupling.errors import InputError
 
 __all__ = ["INDICATORS", "refuse_under_resolved", "solid_fraction"]
 
-INDICATORS = ("sharp", "smoothed")
-
 
 def solid_fraction(distance: np.ndarray, radius: float, h: np.ndarray, kind: str = "sharp",
-                   width: float = 0.5) -> np.ndarray:
+                   width: float = SMOOTHING_WIDTH) -> np.ndarray:
     """Solid fraction at points at ``distance`` from the centre of a particle of ``radius``."""
     if kind == "sharp":
         return (distance < radius).astype(float)

@@ -1,43 +1,40 @@
 # SPDX-License-Identifier: MIT
-"""The coupled time step, in the order of DESIGN.md §4.
+"""The coupled time step of a resolved fluid–particle simulation, in the order of the
+method (Uhlmann 2005; Breugem 2012; docs/method.md):
 
-1. DEM: advance the particles over dt (sub-cycled) with the hydrodynamic force and
-   torque of the previous step held (with the virtual-mass stabilisation and a
-   linearised drag taken implicitly; the DEM adds the squeeze-film force below a cell);
-2. pass positions, velocities and angular velocities to the forcing (and stop if a
+1. DEM: advance the particles over dt (sub-cycled) with the hydrodynamic force and torque
+   of the previous step held (stabilised: virtual mass and a linearised drag taken
+   implicitly; the DEM adds the squeeze-film force below a cell);
+2. hand positions, velocities and angular velocities to the forcing (and stop if a
    particle has moved into cells too coarse for it);
-3. tentative velocity u* (the fluid solver) with the implicit penalty, or without
-   particles for the direct forcing;
-4. locate the quadrature points (or dofs) near each particle and take the force and
-   torque of the forcing (a pre-projection hook of the solver);
-5. projection and pressure update (the fluid solver, after the hook);
-6. add the rate of change of the momentum of the fluid inside the particle: for the
-   penalty forcing rho_f int chi ((u^{n+1} - u^n) / dt + (U_p . grad) u^{n+1}) on the
-   step's quadrature points, after the projection (Reynolds' transport theorem for the
-   rigidly moving region; cells that enter or leave a particle add no jump);
-   rho_f V dU/dt for the direct forcing;
-7. keep force and torque for the DEM of the next step.
+3. tentative velocity u* (the fluid solver, with the implicit penalty's terms);
+4. force and torque of the forcing on each particle (the direct forcing also corrects u*);
+5. projection and pressure update (the fluid solver);
+6. the rate of change of the momentum of the fluid inside each particle;
+7. one sum over the ranks of 4 and 6; force and torque kept for the DEM of the next step.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import time
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from fdcoupling.coupling.forcing import RigidBodies, _numerics
-from fdcoupling.errors import SimulationError
+from fdcoupling.coupling.base import (
+    IMPLICIT_DRAG,
+    LUBRICATION_MIN_GAP,
+    LUBRICATION_RANGE,
+    RUNNING_RESOLUTION,
+    Forcing,
+    Neighbours,
+    RigidBodies,
+    auto_virtual_mass,
+)
+from fdcoupling.errors import InputError, SimulationError
 
-__all__ = ["CoupledSimulation", "StepTimes", "auto_virtual_mass"]
-
-
-def auto_virtual_mass(density_ratio: float) -> float:
-    """The default virtual mass (x rho_f V), max(1, 1 / r^2) at density ratio r: at r = 0.5
-    a disk oscillated with 2 and 3 and settled with 4; at 1.15 the ten Cate sphere is
-    stable with 1 (Verification: density-ratio, ten-cate)."""
-    return max(1.0, 1.0 / density_ratio**2)
+__all__ = ["CoupledStep", "StepTimes"]
 
 
 @dataclasses.dataclass
@@ -53,43 +50,55 @@ class StepTimes:
         total = self.dem + self.fluid + self.forcing
         return {k: getattr(self, k) / total for k in ("dem", "fluid", "forcing")} if total else {}
 
+    @contextlib.contextmanager
+    def timing(self, part: str):
+        """Add the wall time of the block to ``part``."""
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            setattr(self, part, getattr(self, part) + time.perf_counter() - start)
 
-class CoupledSimulation:
-    """A fluid solver, a DEM system and the forcing between them.
+
+#: the per-particle state of the coupled step, saved by :meth:`CoupledStep.state_dict`
+_STATE = ("hydro_force", "hydro_torque", "_a_prev", "_alpha_prev", "_cell_size")
+
+
+class CoupledStep:
+    """A fluid solver, a DEM system and the forcing between them, advanced together.
 
     Args:
         solver: the ProjectionSolver (its dt is the coupling step), made with
             ``extra_terms=forcing.terms``.
         dem: the DEM system; its particles must have the fluid's dimension.
-        forcing: a PenaltyForcing or DirectForcing, not yet attached.
+        forcing: a :class:`~fdcoupling.coupling.base.Forcing` (penalty or direct), not yet
+            attached.
         virtual_mass: added-mass stabilisation, in units of the displaced fluid mass
             rho_f V: the particle is integrated as (m + m_v) dU/dt = F + m_v dU/dt|_previous,
             which converges to the same motion but keeps the explicit coupling stable near
             density ratio 1 (the fluid's added mass no longer outweighs the particle).
-            Default: :func:`auto_virtual_mass` of the lightest particle.
+            Default: :func:`~fdcoupling.coupling.base.auto_virtual_mass` of the lightest
+            particle.
         implicit_drag: the linearised drag -D (U^{n+1} - U^n) taken implicitly, D in units
             of the Stokes drag, grown by R / gap near walls and particles
-            (:meth:`_drag_rates`, :meth:`_gap_factor`). The explicit force alone oscillates
+            (:meth:`_drag_rates`, :meth:`_gap_factor`): the explicit force alone oscillates
             where the drag per velocity is large against m / dt (next to a wall, near
-            density ratio 1, dt near the relaxation time): with the default 1 the disk of the
-            stability map at dt = tau is within 1.2 % of Faxén, explicit it blew up at step
-            36; ten Cate's u_max moved by -0.8 %. 0: the explicit update.
-        lubrication_range: the gap, in cells of the finest forced mesh size, from which the
-            DEM adds the squeeze-film force the mesh no longer resolves
+            density ratio 1, dt near the relaxation time). 0: the explicit update.
+        lubrication_range: the gap, in cells of the finest mesh size, from which the DEM
+            adds the squeeze-film force the mesh no longer resolves
             (:mod:`fdcoupling.dem.contact.lubrication`); 0: off.
         lubrication_min_gap: the gap below which that force stops growing (roughness), in
             units of the smallest particle diameter.
-
-    ``None`` takes the default of the scene schema's ``[numerics]`` key of the same name.
     """
 
-    def __init__(self, solver, dem, forcing, *, virtual_mass: float | None = None,
-                 implicit_drag: float | None = None, lubrication_range: float | None = None,
-                 lubrication_min_gap: float | None = None) -> None:
+    def __init__(self, solver, dem, forcing: Forcing, *, virtual_mass: float | None = None,
+                 implicit_drag: float = IMPLICIT_DRAG,
+                 lubrication_range: float = LUBRICATION_RANGE,
+                 lubrication_min_gap: float = LUBRICATION_MIN_GAP) -> None:
+        if not isinstance(forcing, Forcing):
+            raise InputError(f"coupling: {type(forcing).__name__} is not a Forcing "
+                             "(fdcoupling.coupling.base.Forcing)")
         self.solver, self.dem, self.forcing = solver, dem, forcing
-        implicit_drag, lubrication_range, lubrication_min_gap = _numerics(
-            implicit_drag=implicit_drag, lubrication_range=lubrication_range,
-            lubrication_min_gap=lubrication_min_gap)
         if virtual_mass is None:
             virtual_mass = auto_virtual_mass(float(dem.particles.density.min())
                                              / solver.density)
@@ -98,36 +107,52 @@ class CoupledSimulation:
         forcing.check_resolution(dem.particles.radius)
         forcing.attach(solver)
         if lubrication_range > 0:
-            h = getattr(forcing, "h_min", None)
-            h = forcing.locator.h_min if h is None else h
-            dem.enable_lubrication(solver.viscosity, lubrication_range * h,
+            dem.enable_lubrication(solver.viscosity, lubrication_range * forcing.h_min,
                                    lubrication_min_gap * 2 * float(dem.particles.radius.min()))
-        # time the force measurement (a hook) with the forcing, not with the fluid
-        hook = solver.pre_projection_hooks.pop()
-        solver.pre_projection_hooks.append(lambda s: self._timed(hook, s))
         self.times = StepTimes()
         n = len(dem.particles)
         self.hydro_force = np.zeros((n, 3))
         self.hydro_torque = np.zeros((n, 3))
-        self._forcing_time = 0.0
-        self._momentum, self._angular = self._rigid_momentum()
+        #: per particle, the smallest cell under it at the last update (the finest cell of
+        #: the mesh until the first): how far the mesh resolves the gap to a wall
+        self._cell_size = np.full(n, forcing.h_min)
         self._a_prev = self._alpha_prev = None  # accelerations of the last step
+        self._neighbours: Neighbours | None = None
 
+    # -- per-particle state ---------------------------------------------------------------
     def grow(self, n_old: int) -> None:
         """Particles were added to the DEM after the first ``n_old``: extend the coupling's
-        per-particle state (no hydrodynamic force yet; rigid inner momentum)."""
+        per-particle state (no hydrodynamic force yet)."""
         grow = len(self.dem.particles) - n_old
         pad = np.zeros((grow, 3))
         self.hydro_force = np.concatenate([self.hydro_force, pad])
         self.hydro_torque = np.concatenate([self.hydro_torque, pad])
-        momentum, angular = self._rigid_momentum()
-        self._momentum = np.concatenate([self._momentum, momentum[n_old:]])
-        self._angular = np.concatenate([self._angular, angular[n_old:]])
+        self._cell_size = np.concatenate([self._cell_size, np.full(grow, self.forcing.h_min)])
         if self._a_prev is not None:
-            gravity = np.tile(self.dem.gravity, (grow, 1))
-            self._a_prev = np.concatenate([self._a_prev, gravity * 0.0])
+            self._a_prev = np.concatenate([self._a_prev, pad])
             self._alpha_prev = np.concatenate([self._alpha_prev, pad])
         self.forcing.check_resolution(self.dem.particles.radius)
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The coupling's per-particle state (held force, last accelerations)."""
+        return {k: np.array([]) if getattr(self, k) is None else np.array(getattr(self, k))
+                for k in _STATE}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore :meth:`state_dict`."""
+        for k in _STATE:
+            value = state[k]
+            setattr(self, k, None if value.size == 0 and k in ("_a_prev", "_alpha_prev")
+                    else value.copy())
+
+    # -- the stabilised particle update -------------------------------------------------
+    def _neighbourhood(self) -> Neighbours:
+        """The k-d tree over the particle centres, rebuilt only when they moved."""
+        p = self.dem.particles
+        centres = p.x[:, :p.dim]
+        if self._neighbours is None or not self._neighbours.matches(centres):
+            self._neighbours = Neighbours(centres, p.radius)
+        return self._neighbours
 
     def _drag_rates(self) -> tuple[np.ndarray, np.ndarray]:
         """dt D / m and dt D_r / I of the semi-implicit drag, per particle.
@@ -154,14 +179,9 @@ class CoupledSimulation:
         particle: below it the mesh resolves no film, and the drag stops growing. Walls: the
         DEM's planes, cylinders and triangle meshes (only gaps below R matter)."""
         p = self.dem.particles
-        n = len(p)
-        gap = self.dem.walls.gaps(p.x, p.radius, float(p.radius.max()) if n else 0.0)
-        if n > 1:
-            dist, near = cKDTree(p.x).query(p.x, k=2)
-            gap = np.minimum(gap, dist[:, 1] - p.radius - p.radius[near[:, 1]])
-        size = getattr(self.forcing, "cell_size", None)
-        floor = (0.5 * size if size is not None and len(size) == n
-                 else np.full(n, 0.5 * getattr(self.forcing, "h_min", 0.0)))
+        gap = self.dem.walls.gaps(p.x, p.radius, float(p.radius.max()) if len(p) else 0.0)
+        gap = np.minimum(gap, self._neighbourhood().surface_gaps())
+        floor = 0.5 * self._cell_size
         floor = np.where(np.isfinite(floor) & (floor > 0), floor, p.radius)
         return np.maximum(1.0, p.radius / np.maximum(gap, floor))
 
@@ -192,69 +212,50 @@ class CoupledSimulation:
         torque = (self.hydro_torque + vm * inertia * alpha_prev) / (1.0 + vm + spin_rate)
         return force, torque
 
-    def _rigid_momentum(self):
-        p, rho_f = self.dem.particles, self.solver.density
-        volume = p.mass / p.density
-        return (rho_f * volume[:, None] * p.v,
-                rho_f * (p.inertia / p.density)[:, None] * p.omega)
-
-    def _inner_momentum(self):
-        """Momentum of the fluid inside the particles: measured by the forcing when it can
-        (the fluid it actually holds, smoothed band included), else rigid-body."""
-        if getattr(self.forcing, "fluid_momentum", None) is not None and len(
-                self.forcing.fluid_momentum) == len(self.dem.particles):
-            return self.forcing.fluid_momentum, self.forcing.fluid_angular_momentum
-        return self._rigid_momentum()
-
-    def _timed(self, func, *args) -> None:
-        start = time.perf_counter()
-        func(*args)
-        self._forcing_time += time.perf_counter() - start
-
-    #: while running, a particle may pass cells down to this fraction of the forcing's
-    #: minimum resolution (gmsh's cells vary by about 25 % along a refined path)
-    RUNNING_RESOLUTION = 0.75
-
     def _check_resolution(self) -> None:
         """Stop when a particle has moved into cells too coarse for the forcing."""
-        size = getattr(self.forcing, "cell_size", None)
-        minimum = getattr(self.forcing, "min_cells_per_diameter", 0.0) * self.RUNNING_RESOLUTION
-        if size is None or len(size) != len(self.dem.particles) or not len(size):
+        size = self.forcing.cell_size
+        if not len(size):
             return
+        minimum = self.forcing.min_cells_per_diameter * RUNNING_RESOLUTION
         p = self.dem.particles
         per_d = 2 * p.radius / size
         worst = int(np.argmin(per_d))
         if per_d[worst] < minimum:
             where = np.round(p.x[worst, :p.dim], 6).tolist()
             found = (f"is resolved by {per_d[worst]:.2f} cells per diameter"
-                     f" (smallest cell under it {size[worst]:.3g} m)" if np.isfinite(size[worst])
+                     f" (smallest cell under it {size[worst]:.3g})" if np.isfinite(size[worst])
                      else "covers no quadrature point of the mesh")
             raise SimulationError(
-                f"coupling: particle {worst} at {where} {found} at t = {self.solver.t:.6g} s; "
+                f"coupling: particle {worst} at {where} {found} at t = {self.solver.t:.6g}; "
                 f"below {minimum:g} cells per diameter the forcing is not resolved: refine the "
                 "mesh along the particle's path (domain.refine_path, meshing.Refinement)")
 
+    # -- the step -----------------------------------------------------------------------
     def step(self) -> None:
         """One coupled step of length ``solver.dt``."""
-        p, dt = self.dem.particles, self.solver.dt
-        start = time.perf_counter()
-        force, torque = self._stabilised()
-        self.dem.advance(dt, force, torque)
-        t_dem = time.perf_counter()
-        self._forcing_time = 0.0
-        self._timed(self.forcing.update, RigidBodies(p.x, p.v, p.omega, p.radius))
-        self._check_resolution()
-        self.solver.step()
-        t_fluid = time.perf_counter()
-        momentum, angular = self._inner_momentum()
-        if hasattr(self.forcing, "momentum_change") and len(momentum) == len(p):
-            change, change_angular = self.forcing.momentum_change()
-        else:
-            change, change_angular = momentum - self._momentum, angular - self._angular
-        t_change = time.perf_counter() - t_fluid
-        self.hydro_force = self.forcing.force + change / dt
-        self.hydro_torque = self.forcing.torque + change_angular / dt
-        self._momentum, self._angular = momentum, angular
+        p, dt, solver, forcing, timing = (self.dem.particles, self.solver.dt, self.solver,
+                                          self.forcing, self.times.timing)
+        before = RigidBodies(p.x.copy(), p.v.copy(), p.omega.copy(), p.radius)
+        with timing("dem"):
+            force, torque = self._stabilised()
+            self.dem.advance(dt, force, torque)                           # 1. DEM
+        with timing("forcing"):
+            bodies = RigidBodies(p.x, p.v, p.omega, p.radius)
+            forcing.update(bodies, self._neighbourhood())                  # 2. hand over
+            self._cell_size = forcing.cell_size
+            self._check_resolution()
+        with timing("fluid"):
+            solver.tentative()                                            # 3. u*
+        with timing("forcing"):
+            forcing.measure(solver)                                       # 4. F, T
+        with timing("fluid"):
+            solver.project()                                              # 5. projection
+        with timing("forcing"):
+            forcing.momentum_change(before)                               # 6. inner fluid
+            hydro_force, hydro_torque, change, angular = forcing.reduce()  # 7. one sum
+        self.hydro_force = hydro_force + change / dt
+        self.hydro_torque = hydro_torque + angular / dt
         # the acceleration the held forces gave (contacts excluded: a collision's impulse
         # must not come back as a virtual-mass force in the next step; without contacts
         # it is exactly the velocity change over the step)
@@ -264,8 +265,4 @@ class CoupledSimulation:
         if p.dim == 2:
             self.hydro_force[:, 2] = 0.0
             self.hydro_torque[:, :2] = 0.0
-        tm = self.times
-        tm.dem += t_dem - start
-        tm.forcing += self._forcing_time + t_change
-        tm.fluid += t_fluid - t_dem - self._forcing_time
-        tm.steps += 1
+        self.times.steps += 1

@@ -1,0 +1,187 @@
+# SPDX-License-Identifier: MIT
+"""What every coupling mode shares: the particle state handed to the fluid, the
+:class:`Forcing` protocol the coupled step calls, rigid-body kinematics, the neighbourhood
+of the particles, and the defaults of the coupling's parameters (the scene schema reads
+them from here).
+
+No DOLFINx here: a forcing is the part that knows the mesh.
+"""
+
+from __future__ import annotations
+
+import typing
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+__all__ = [
+    "IMPLICIT_DRAG",
+    "INDICATOR",
+    "INDICATORS",
+    "LUBRICATION_MIN_GAP",
+    "LUBRICATION_RANGE",
+    "MIN_CELLS_PER_DIAMETER",
+    "PENALTY",
+    "QUADRATURE_DEGREE",
+    "RUNNING_RESOLUTION",
+    "SMOOTHING_WIDTH",
+    "Forcing",
+    "Neighbours",
+    "RigidBodies",
+    "add_moments",
+    "auto_virtual_mass",
+    "rigid_velocity",
+    "sum_over_ranks",
+]
+
+#: the solid-fraction models (:mod:`fdcoupling.coupling.resolved.indicator`)
+INDICATORS = ("sharp", "smoothed")
+#: default solid fraction at the quadrature points or dofs
+INDICATOR = "sharp"
+#: half-width of the smoothed indicator's band, in local cell sizes
+SMOOTHING_WIDTH = 0.5
+#: default quadrature degree carrying the penalty's indicator, by dimension
+QUADRATURE_DEGREE = {2: 6, 3: 4}
+#: the penalty parameter kappa, relative to max(rho / dt, mu / h_min^2)
+PENALTY = 1e4
+#: a resolved particle needs at least this many cells across its diameter
+MIN_CELLS_PER_DIAMETER = 4.0
+#: while running, a particle may pass cells down to this fraction of that minimum (gmsh's
+#: cells vary by about 25 % along a refined path)
+RUNNING_RESOLUTION = 0.75
+#: the linearised drag taken implicitly in the particle update, in units of the Stokes drag
+IMPLICIT_DRAG = 1.0
+#: the gap, in cells of the finest forced mesh size, below which the DEM adds the
+#: squeeze-film force the mesh does not resolve (Nguyen & Ladd 2002); 0: off
+LUBRICATION_RANGE = 1.0
+#: the gap below which that force stops growing (roughness), x the smallest diameter
+LUBRICATION_MIN_GAP = 1e-3
+
+
+def auto_virtual_mass(density_ratio: float) -> float:
+    """The default virtual mass (x rho_f V) at particle/fluid density ratio r:
+    max(1, 1 / r^2), the smallest that kept the explicit coupling stable from r = 0.5 to
+    1000 (docs/verification.md: density-ratio, ten-cate)."""
+    return max(1.0, 1.0 / density_ratio**2)
+
+
+class RigidBodies(typing.NamedTuple):
+    """Centres, velocities, angular velocities (n x 3) and radii (n) of the particles."""
+
+    x: np.ndarray
+    v: np.ndarray
+    omega: np.ndarray
+    radius: np.ndarray
+
+
+def rigid_velocity(v: np.ndarray, omega: np.ndarray, rel: np.ndarray) -> np.ndarray:
+    """U + omega x r at points ``rel`` (..., gdim) from their particle's centre, with ``v``
+    and ``omega`` (..., 3) broadcast against them; in 2D only omega_z turns."""
+    if rel.shape[-1] == 2:
+        return v[..., :2] + omega[..., 2:3] * np.stack([-rel[..., 1], rel[..., 0]], axis=-1)
+    return v + np.cross(omega, rel)
+
+
+def add_moments(target: np.ndarray, owner: np.ndarray, rel: np.ndarray,
+                field: np.ndarray) -> None:
+    """target[owner] += the sum over the last-but-one axis of rel x field (in 2D the z
+    component only); ``rel`` and ``field`` are (m, points, gdim), ``target`` (n, 3)."""
+    if rel.shape[-1] == 2:
+        np.add.at(target[:, 2], owner, (rel[..., 0] * field[..., 1]
+                                        - rel[..., 1] * field[..., 0]).sum(axis=1))
+    else:
+        np.add.at(target, owner, np.cross(rel, field).sum(axis=1))
+
+
+def sum_over_ranks(comm, *arrays: np.ndarray) -> list[np.ndarray]:
+    """Each array summed over the ranks of ``comm``, all in one collective."""
+    if not arrays:
+        return []
+    stacked = np.stack(arrays)
+    total = np.empty_like(stacked)
+    comm.Allreduce(np.ascontiguousarray(stacked), total)
+    return list(total)
+
+
+class Neighbours:
+    """The particles' centres in one k-d tree, built once per coupled step: the gaps between
+    particles (the implicit drag's growth) and which points lie too close to another
+    particle to be forced (the pair rule of the forcings) both come from it.
+
+    Args:
+        centres: (n, gdim) particle centres.
+        radius: (n,) radii.
+    """
+
+    def __init__(self, centres: np.ndarray, radius: np.ndarray) -> None:
+        self.x = np.array(centres, dtype=float)
+        self.radius = np.asarray(radius, dtype=float)
+        self.tree = cKDTree(self.x) if len(self.x) else None
+
+    def matches(self, centres: np.ndarray) -> bool:
+        """Whether this was built from these centres (the particles have not moved)."""
+        return self.x.shape == centres.shape and np.array_equal(self.x, centres)
+
+    def surface_gaps(self) -> np.ndarray:
+        """Per particle, the gap to the surface of the nearest other particle (by centre
+        distance); inf for a single particle."""
+        n = len(self.x)
+        if n < 2:
+            return np.full(n, np.inf)
+        dist, near = self.tree.query(self.x, k=2)
+        return dist[:, 1] - self.radius - self.radius[near[:, 1]]
+
+    def apart(self, points: np.ndarray, owner: np.ndarray, distance: np.ndarray) -> np.ndarray:
+        """True where point i lies farther than ``distance[i]`` from the surface of every
+        particle but ``owner[i]`` (among its three nearest centres): one cell cannot carry
+        two rigid velocities (penalty locking, as at walls)."""
+        n = len(self.x)
+        if n < 2:
+            return np.ones(len(points), dtype=bool)
+        dist, near = self.tree.query(points, k=min(n, 3))
+        surface = np.where(near == owner[:, None], np.inf, dist - self.radius[near])
+        return surface.min(axis=1) > distance
+
+
+@typing.runtime_checkable
+class Forcing(typing.Protocol):
+    """What the coupled step asks of a fictitious-domain forcing, in the order it asks.
+
+    Each result is this rank's share until :meth:`reduce` sums all of them at once.
+    """
+
+    #: finest cell size of the mesh (all ranks)
+    h_min: float
+    #: refuse particles resolved by fewer cells per diameter than this
+    min_cells_per_diameter: float
+    #: per particle, the smallest cell that carried its forcing at the last update (all
+    #: ranks; inf: it covered none)
+    cell_size: np.ndarray
+    #: force and torque (n x 3) on each particle, after :meth:`reduce`
+    force: np.ndarray
+    torque: np.ndarray
+
+    def terms(self, u, v) -> tuple[typing.Any, typing.Any]:
+        """The fluid solver's ``extra_terms`` (UFL forms or None)."""
+
+    def attach(self, solver) -> None:
+        """Bind to the fluid solver (its dt, fields and boundary conditions)."""
+
+    def check_resolution(self, radius: np.ndarray) -> None:
+        """Refuse particles resolved by fewer than ``min_cells_per_diameter`` cells."""
+
+    def update(self, bodies: RigidBodies, neighbours: Neighbours | None = None) -> None:
+        """The particle state to force towards in the next solve."""
+
+    def measure(self, solver) -> None:
+        """After the tentative solve: force and torque (and, for a forcing that corrects
+        the tentative velocity, the correction)."""
+
+    def momentum_change(self, before: RigidBodies) -> None:
+        """After the projection: the change over the step of the momentum and angular
+        momentum of the fluid inside each particle (``before``: the bodies at the step's
+        start)."""
+
+    def reduce(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Sum the rank shares in one collective: (force, torque, momentum change,
+        angular momentum change), each (n x 3)."""

@@ -1,0 +1,68 @@
+# SPDX-License-Identifier: MIT
+"""The fluid solver's choices and their defaults (no DOLFINx import: the scene schema
+reads them from here)."""
+
+from __future__ import annotations
+
+import typing
+
+__all__ = ["ELEMENTS", "ELEMENT_PAIRS", "SOLVER_RTOL", "SolverOptions"]
+
+#: Velocity/pressure Lagrange degrees of the supported element pairs.
+ELEMENT_PAIRS = {"P2/P1": (2, 1), "P1/P1": (1, 1)}
+#: The default pair (Taylor–Hood).
+ELEMENTS = "P2/P1"
+#: Relative tolerance of the iterative momentum and pressure solves.
+SOLVER_RTOL = 1e-8
+
+
+class SolverOptions(typing.NamedTuple):
+    """PETSc options of the three linear solves (keys without the solver's prefix).
+
+    The defaults: GMRES + block-Jacobi/ILU for the momentum step (its matrix changes
+    every step; modified Gram–Schmidt, whose dot products round the same way in every run,
+    so that a restarted run repeats an uninterrupted one), CG + GAMG for the pressure
+    Poisson problem (matrix and preconditioner built once), and CG + Jacobi for the constant
+    mass matrix of the velocity correction (in serial 2D a MUMPS Cholesky factorisation
+    computed once).
+    """
+
+    momentum: dict
+    pressure: dict
+    correction: dict
+
+    @classmethod
+    def default(cls, gdim: int, parallel: bool = False) -> SolverOptions:
+        """The default options for a mesh of geometric dimension ``gdim`` (``parallel``:
+        distributed over several ranks)."""
+        if gdim == 2 and not parallel:  # factorised once: the cheapest in serial 2D
+            correction = {"ksp_type": "preonly", "pc_type": "cholesky",
+                          "pc_factor_mat_solver_type": "mumps"}
+        else:
+            # CG + Jacobi on the (well conditioned) mass matrix; in parallel also because
+            # MUMPS' dynamic scheduling rounds differently from run to run (a restarted
+            # 2-rank run then does not repeat an uninterrupted one)
+            correction = {"ksp_type": "cg", "pc_type": "jacobi",
+                          "ksp_rtol": 1e-12 if gdim == 2 else 1e-9, "ksp_atol": 1e-14}
+        return cls(
+            momentum={"ksp_type": "gmres", "ksp_gmres_restart": 60, "pc_type": "bjacobi",
+                      "sub_pc_type": "ilu", "ksp_gmres_modifiedgramschmidt": None,
+                      "ksp_rtol": SOLVER_RTOL, "ksp_atol": 1e-12},
+            pressure={"ksp_type": "cg", "pc_type": "gamg", "ksp_rtol": SOLVER_RTOL,
+                      "ksp_atol": 1e-12,
+                      "mg_levels_ksp_type": "chebyshev", "mg_levels_pc_type": "jacobi"},
+            correction=correction,
+        )
+
+    def with_tolerance(self, rtol: float) -> SolverOptions:
+        """The same solvers with every iterative solve at relative tolerance ``rtol`` (and
+        an absolute tolerance that never stops it first): what a scene's
+        ``numerics.solver_rtol`` sets."""
+        solves = []
+        for solve in self:
+            solve = dict(solve)
+            if "ksp_rtol" in solve:
+                solve["ksp_rtol"] = rtol
+                solve["ksp_atol"] = min(solve.get("ksp_atol", 1e-12), 1e-16)
+            solves.append(solve)
+        return SolverOptions(*solves)
