@@ -12,7 +12,7 @@ FIND_PYTHON = for c in $(PYTHON) python3.14 python3.13 python3.12 python3; do \
     if [ -n "$$v" ]; then echo "$$(pyenv root)/versions/$$v/bin/python3"; exit 0; fi; fi; \
   exit 1
 
-.PHONY: install demo test test-serial test-mpi docs verify bench clean
+.PHONY: install demo test test-fast test-serial test-mpi docs verify bench clean
 
 $(VENV)/.installed: pyproject.toml
 	@py=$$($(FIND_PYTHON)) || { echo "fdcoupling needs Python >= 3.12 (the DOLFINx wheel requires it)."; \
@@ -32,6 +32,10 @@ demo: install
 test: install
 	$(MAKE) test-serial
 	$(MAKE) test-mpi
+
+# the inner loop: every test not marked slow, serial (a few minutes)
+test-fast: install
+	$(VENV)/bin/python -m pytest -m "not slow" -p no:cacheprovider tests
 
 test-serial: install
 	$(VENV)/bin/python -m pytest tests

@@ -21,7 +21,8 @@ __all__ = ["main"]
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="fdcoupling", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="fdcoupling",
+                                description=__doc__.splitlines()[0].replace("``", ""))
     p.add_argument("--version", action="version", version=f"fdcoupling {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for name, helptext in (("verify", "run a published reference case"),
@@ -39,15 +40,16 @@ def _parser() -> argparse.ArgumentParser:
         if name == "verify":
             s.add_argument("--all", action="store_true", help="run every case")
     run = sub.add_parser("run", help="run a scene (TOML)")
-    run.add_argument("scene", type=Path)
+    run.add_argument("scene", type=Path, help="the scene file (TOML; keys in docs/scenes.md)")
     run.add_argument("--out", type=Path, default=None, help="output folder (default: the "
                      "scene's output.folder, else results/NAME)")
     run.add_argument("--restart", type=Path, default=None,
                      help="continue from the checkpoint of this output folder")
     run.add_argument("--quiet", action="store_true", help="no progress, no log")
     check = sub.add_parser("check", help="validate a scene and print its plan")
-    check.add_argument("scene", type=Path)
-    check.add_argument("--out", type=Path, default=None)
+    check.add_argument("scene", type=Path, help="the scene file (TOML; keys in docs/scenes.md)")
+    check.add_argument("--out", type=Path, default=None,
+                       help="output folder to check (default: as run would use)")
     check.add_argument("--json", action="store_true", help="the plan as JSON on the last line")
     check.add_argument("--target-error", default=None, metavar="E",
                        help="propose the cheapest resolution for this drag error (5%%)")

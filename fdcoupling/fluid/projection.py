@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-"""Incompressible Navier–Stokes by incremental pressure correction (DESIGN.md §1).
+"""Incompressible Navier–Stokes by incremental pressure correction (Guermond, Minev &
+Shen 2006; docs/method.md, "Fluid").
 
 Per time step, with BDF2 coefficients (a0, a1, a2) = (3/2, -2, 1/2) (BDF1 on a first step
 without history) and the extrapolated velocity u_e = 2 u^n - u^{n-1}:

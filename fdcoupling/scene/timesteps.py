@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""The three time-step constraints of DESIGN.md §3, and the step the runner takes.
+"""The three time-step constraints of a CFD–DEM run (docs/method.md, "Time steps"), and the step the runner takes.
 
     fluid:     dt <= CFL h_min / U       (U: boundary velocities, terminal velocities)
     DEM:       dt_DEM = 0.2 T_R          (Rayleigh time of the smallest particle)
@@ -72,7 +72,7 @@ class TimeSteps(typing.NamedTuple):
         out = []
         if self.dt_cfl is not None:
             out.append(f"fluid:    CFL target -> dt <= {self.dt_cfl:.4g} s (h_min "
-                       f"{self.h_min:.4g} m, U {self.velocity_scale:.4g} m/s from "
+                       f"{self.h_min:.4g}, U {self.velocity_scale:.4g} from "
                        f"{self.velocity_source})")
         if self.dt_viscous is not None:
             out.append(f"coupling: nu dt / h_min^2 <= {VISCOUS_LIMIT:g} (accuracy) -> dt <= "
@@ -142,7 +142,7 @@ def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
             if dt_cfl is not None and dt * speed / h_min > 1.0:
                 raise InputError(
                     f"{source}: key 'numerics.dt': {dt:.4g} s gives CFL {dt * speed / h_min:.3g}"
-                    f" > 1 (U {speed:.4g} m/s from {what}, h_min {h_min:.4g} m); use dt <= "
+                    f" > 1 (U {speed:.4g} from {what}, h_min {h_min:.4g}); use dt <= "
                     f"{dt_cfl:.4g} s (CFL target {numerics['cfl']}), or set numerics.force_dt")
             if tau is not None and dt > tau:
                 raise InputError(

@@ -3,8 +3,8 @@
 
 ``settling-disk-2d``: Wachs (2009), after Yu et al. (2002): channel W = 4 d, d = 1, g = 10,
 nu = 0.008088, density ratio 1.5, released one diameter off the centre line. The disk
-migrates to the centre line and reaches the terminal Reynolds number 259.5 (reference
-README §5; the trajectory is ``data/wachs2009_cylinder_channel_trajectory_r1p5.csv``).
+migrates to the centre line and reaches the terminal Reynolds number 259.5 (Wachs 2009;
+the trajectory is ``data/wachs2009_cylinder_channel_trajectory_r1p5.csv``).
 
 ``density-ratio``: the same channel at a fixed Galileo number Ga = sqrt(|r - 1| g d^3) / nu
 = 1 (Re ~ 0.04) for density ratios r = rho_p / rho_f from 0.5 (rising) to 1000; the
@@ -112,9 +112,10 @@ def settling_disk_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = No
     x, y = track[:, 1], track[:, 2]
     re, window = terminal_reynolds(track)
     metrics = {
-        "Re_terminal": Metric(re, RE_WACHS, 0.05 if level == "full" else 0.5),
+        # quick: about 1.4 times what it gives (Re -9.4 %, x 0.23 d off the centre line)
+        "Re_terminal": Metric(re, RE_WACHS, 0.05 if level == "full" else 0.13),
         "x_final_over_d": Metric(float(np.mean(x[window])), WIDTH / 2, 0.15 if level == "full"
-                                 else 0.5, mode="abs"),
+                                 else 0.32, mode="abs"),
         "fall_over_d": Metric(float(y[0] - y[window].min()), mode="info"),
         "d_over_h": Metric(d_over_h, mode="info"),
         "core_seconds": Metric(summary["core_s"], mode="info", unit="s"),
@@ -153,6 +154,11 @@ _RATIOS = {"quick": ((1.0, 2.0, 10.0), 6.0),
 GALILEO = 1.0
 
 
+#: density-ratio quick level: about 1.4 times the error each ratio gives (r = 2: -1.47 %,
+#: r = 10: -0.17 %, floored at 0.5 %)
+_QUICK_TOLERANCE = {2.0: 0.021, 10.0: 0.005}
+
+
 def density_ratio(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> CaseResult:
     """Terminal velocity at Ga = 1 against Faxén's confined Stokes drag; neutral at rest."""
     ratios, d_over_h = _RATIOS[level]
@@ -180,7 +186,8 @@ def density_ratio(comm: MPI.Comm, level: str = "quick", out: Path | None = None)
             metrics[f"speed_{key}"] = Metric(float(np.abs(track[:, 3:5]).max() / scale), 0.0,
                                              1e-6, mode="abs")
         else:
-            metrics[f"u_{key}"] = Metric(u_term, u_ref, 0.03 if level == "full" else 0.1)
+            metrics[f"u_{key}"] = Metric(u_term, u_ref, 0.03 if level == "full"
+                                         else _QUICK_TOLERANCE[r])
         notes["ratio"].append(r)
         notes["u_terminal"].append(u_term)
         notes["u_faxen"].append(u_ref)

@@ -2,7 +2,7 @@
 """Stokes drag and torque of resolved particles with prescribed motion.
 
 ``stokes-drag-2d``: a cylinder of radius R1 at the centre of a fixed circular cylinder of
-radius R2 (reference README §3, exact): translating at U it feels the drag per unit length
+radius R2 (exact; docs/verification.md): translating at U it feels the drag per unit length
 F = 4 pi mu U / (ln(R2/R1) - (R2^2 - R1^2)/(R2^2 + R1^2)); rotating at Omega, the torque
 T = 4 pi mu Omega R1^2 R2^2 / (R2^2 - R1^2) (circular Couette flow).
 """

@@ -93,9 +93,8 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
 
 #: level -> (d/h, far cells per d, dt, t_end, bottom of the refined path). Following the
 #: sphere to the bottom (t = 4 s, the whole gap curve of Fig. 5a) is
-#: docs/benchmarks/ten_cate_bottom.py (measured at d/h = 6), not yet a level. The full
-#: level's dt = 0.005 s: at 0.01 s E2 came out +5.3 % (2026-12-14), most of it the coupling
-#: step (E1 +2.8 % at 0.01 s, +1.2 % at 0.005 s; see the time-step study)
+#: docs/benchmarks/ten_cate_bottom.py, not yet a level. The full level's dt = 0.005 s keeps
+#: the coupling step's share of the error small (docs/verification.md, time-step study)
 _LEVELS = {"quick": (5.0, 1.0, 0.02, 0.6, 0.05), "full": (8.0, 1.5, 0.005, 1.5, 0.05)}
 #: E3 (Re 11.6) falls fastest: at t = 1.23 s it leaves the refined path (the runner stops
 #: it), so its full level ends at 1 s, after its u_max
@@ -119,7 +118,8 @@ def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
     ref = cases()[case]["u_max_exp_m_s"]
     u_max = float(vel.max())
     metrics = {
-        "u_max": Metric(u_max, ref, 0.05 if level == "full" else 0.25, unit="m/s"),
+        # quick: about 1.4 times the +2.66 % it gives (docs/verification.md)
+        "u_max": Metric(u_max, ref, 0.05 if level == "full" else 0.037, unit="m/s"),
         "d_over_h": Metric(d_over_h, mode="info"),
         "core_seconds": Metric(wall * comm.size, mode="info", unit="s"),
     }

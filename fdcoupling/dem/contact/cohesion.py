@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Cohesion laws (DESIGN.md §2); a positive value pushes the surfaces apart.
+"""Cohesion laws (docs/method.md, "DEM"); a positive value pushes the surfaces apart.
 
 - electrostatic: F = q_i q_j / (4 pi eps0 eps_r l^2), l the centre distance;
 - van der Waals: F = -A / (12 l^2) D_i D_j / (D_i + D_j), l the surface separation,

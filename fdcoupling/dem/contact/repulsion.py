@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Short-range repulsion for resolved particles (Glowinski et al. 2001; reference §7).
+"""Short-range repulsion for resolved particles (Glowinski et al. 2001).
 
 F_ij = (X_i - X_j) (R_i + R_j + rho - d_ij)^2 / eps when d_ij <= R_i + R_j + rho; against a
 wall the same with the mirror image of the particle. Returned as the factor multiplying
