@@ -3,7 +3,8 @@
 
 A pair (i, j) is listed when |x_i - x_j| < r_i + r_j + reach, where reach is the skin plus
 the range of any far-field law. The list stays valid until some particle has moved more
-than skin / 2 since the build (Verlet 1967; docs/method.md, "DEM"): N = s / (2 v_max dt) steps at best.
+than skin / 2 since the build (Verlet 1967; docs/method.md, "DEM"): N = s / (2 v_max dt)
+steps at best.
 Brute force (:func:`brute_force_pairs`) is the test oracle only.
 """
 

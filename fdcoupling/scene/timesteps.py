@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-"""The three time-step constraints of a CFD–DEM run (docs/method.md, "Time steps"), and the step the runner takes.
+"""The three time-step constraints of a CFD–DEM run (docs/method.md, "Time steps"), and
+the step the runner takes.
 
     fluid:     dt <= CFL h_min / U       (U: boundary velocities, terminal velocities)
     DEM:       dt_DEM = 0.2 T_R          (Rayleigh time of the smallest particle)
