@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from fdcoupling.errors import InputError
-from fdcoupling.scene.schema import validate
+from fdcoupling.scene.validation import validate
 
 __all__ = ["Scene", "pour_positions"]
 

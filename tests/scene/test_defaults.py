@@ -11,7 +11,8 @@ from fdcoupling.coupling import CoupledStep, DirectForcing, PenaltyForcing
 from fdcoupling.coupling.base import QUADRATURE_DEGREE
 from fdcoupling.dem import DEM, Interactions, Material, Models
 from fdcoupling.fluid import ProjectionSolver, SolverOptions
-from fdcoupling.scene.schema import SCHEMA, default
+from fdcoupling.scene.schema import SCHEMA
+from fdcoupling.scene.validation import default
 
 
 def _parameter(func, name):

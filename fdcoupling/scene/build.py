@@ -1,0 +1,148 @@
+# SPDX-License-Identifier: MIT
+"""Build the parts of a scene: its mesh, boundary conditions, forcing, fluid solver, DEM
+and the coupled step, each from the scene's tables and only when the scene has it."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fdcoupling.errors import InputError
+
+__all__ = ["build_coupling", "build_dem", "build_fluid", "build_mesh", "velocity_profile"]
+
+_SAFE_NAMES = ("sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh", "arctan", "pi",
+               "minimum", "maximum", "where", "ones_like", "zeros_like")
+
+
+def velocity_profile(source: str, key: str, expressions: list[str], dim: int):
+    """A profile(x, t) -> (dim, n) from expression strings in x, y, z, t."""
+    namespace = {name: getattr(np, name) for name in _SAFE_NAMES}
+    try:
+        codes = [compile(e, f"{source}:{key}", "eval") for e in expressions]
+    except SyntaxError as err:
+        raise InputError(f"{source}: key {key!r}: not a valid expression: {err.text!r}") from None
+
+    def profile(x, t):
+        env = {**namespace, "x": x[0], "y": x[1], "z": x[2], "t": t, "__builtins__": {}}
+        out = np.zeros((dim, x.shape[1]))
+        for k, code in enumerate(codes):
+            out[k] = eval(code, env)  # noqa: S307 (restricted namespace, no builtins)
+        return out
+
+    try:
+        profile(np.zeros((3, 2)), 0.0)
+    except Exception as err:  # a user's expression: any error is bad input
+        raise InputError(f"{source}: key {key!r}: cannot evaluate {expressions}: {err} "
+                         f"(names allowed: x, y, z, t, {', '.join(_SAFE_NAMES)})") from None
+    return profile
+
+
+def build_mesh(scene, comm):
+    """The fluid mesh of the scene's ``[domain]`` (refinement balls and path included)."""
+    from fdcoupling import meshing
+
+    d = scene.data["domain"]
+    refinements = [meshing.Refinement(r["center"], r["radius"], r["h"], r["transition"] or 0.0)
+                   for r in d["refine"]]
+    if d["refine_path"] is not None:
+        rp = d["refine_path"]
+        a, b = np.asarray(rp["start"], float), np.asarray(rp["end"], float)
+        n = max(1, int(np.ceil(np.linalg.norm(b - a) / (0.8 * rp["radius"]))))
+        refinements += [meshing.Refinement(a + (b - a) * s, rp["radius"], rp["h"],
+                                           rp["transition"] or rp["radius"])
+                        for s in np.linspace(0.0, 1.0, n + 1)]
+    try:
+        if d["builder"] == "box":
+            return meshing.box(comm, d["lower"], d["upper"], d["n"], h=d["h"],
+                               refinements=refinements)
+        if d["builder"] == "disk":
+            return meshing.disk(comm, d["radius"], d["h"], center=d["center"] or (0.0, 0.0),
+                                refinements=refinements)
+        if d["builder"] == "tube":
+            return meshing.tube(comm, d["radius"], d["length"], d["h"], refinements=refinements)
+        if d["builder"] in ("dfg_channel_2d", "dfg_channel_3d"):
+            kwargs = {k: d[k] for k in ("h", "h_cylinder") if d[k] is not None}
+            return getattr(meshing, d["builder"])(comm, **kwargs)
+        return meshing.load_msh(comm, scene.path(d["file"]),
+                                required=list(scene.data["boundary"]))
+    except InputError as err:
+        raise InputError(f"{scene.source}: [domain] {err}") from None
+
+
+def _boundary_conditions(scene, domain, dim: int) -> list:
+    from fdcoupling.fluid import MovingWall, NoSlip, Outflow, Velocity
+
+    bcs = []
+    for name in domain.boundary_names:
+        bc = scene.data["boundary"].get(name, {"type": "no_slip"})
+        if bc["type"] == "no_slip":
+            bcs.append(NoSlip(name))
+        elif bc["type"] == "outflow":
+            bcs.append(Outflow(name))
+        elif bc["type"] == "moving_wall":
+            bcs.append(MovingWall(name, tuple(bc["value"])))
+        elif bc["value"] is not None:
+            value = np.asarray(bc["value"], float)
+            bcs.append(Velocity(name, lambda x, t, v=value: np.tile(v[:, None], (1, x.shape[1])),
+                                time_dependent=False))
+        else:
+            prof = velocity_profile(scene.source, f"boundary.{name}.expression",
+                                    bc["expression"], dim)
+            bcs.append(Velocity(name, prof, time_dependent=any(
+                "t" in compile(e, "", "eval").co_names for e in bc["expression"])))
+    return bcs
+
+
+def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float):
+    """The forcing (None without particles) and the fluid solver: the penalty forcing is
+    made first (it adds terms to the momentum equation), the direct forcing after (it
+    corrects the solver's tentative velocity)."""
+    from fdcoupling.coupling import DirectForcing, PenaltyForcing
+    from fdcoupling.fluid import ProjectionSolver, SolverOptions
+
+    numerics, fluid = scene.data["numerics"], scene.data["fluid"]
+    forcing = None
+    if scene.has_particles and numerics["forcing"] == "penalty":
+        forcing = PenaltyForcing(domain.mesh, indicator=numerics["indicator"],
+                                 width=numerics["smoothing_width"],
+                                 quadrature_degree=numerics["quadrature_degree"],
+                                 penalty=numerics["penalty"])
+    # gravity acts on the particles (net of buoyancy, in the DEM); in the fluid it would
+    # only add the hydrostatic pressure, so it is left out
+    options = SolverOptions.default(dim, parallel=comm.size > 1).with_tolerance(
+        numerics["solver_rtol"])
+    solver = ProjectionSolver(
+        domain, _boundary_conditions(scene, domain, dim), density=fluid["density"],
+        viscosity=fluid["viscosity"], dt=dt, elements=numerics["elements"], options=options,
+        extra_terms=forcing.terms if forcing is not None else None,
+        max_velocity=100.0 * velocity_scale)
+    if scene.has_particles and numerics["forcing"] == "direct":
+        forcing = DirectForcing(solver, indicator=numerics["indicator"],
+                                width=numerics["smoothing_width"])
+    if fluid["initial_velocity"] is not None:
+        u0 = np.asarray(fluid["initial_velocity"], float)
+        solver.set_initial(lambda x: np.tile(u0[:, None], (1, x.shape[1])))
+    return forcing, solver
+
+
+def build_dem(scene, particles, dim: int, dt_dem: float):
+    """The DEM of the scene's free particles, walls, materials and laws."""
+    from fdcoupling.dem import DEM, Interactions, Models
+
+    data, numerics = scene.data, scene.data["numerics"]
+    return DEM(particles, scene.materials(), walls=scene.walls(dim), gravity=scene.gravity(dim),
+               models=Models(**data["models"]), interactions=Interactions(**data["interactions"]),
+               dt=dt_dem, allow_large_dt=numerics["force_dt"], skin=numerics["dem_skin"],
+               fluid_density=data["fluid"]["density"] if scene.has_fluid else None,
+               free_flight=numerics["free_flight"])
+
+
+def build_coupling(scene, solver, dem, forcing, virtual_mass: float):
+    """The coupled step of fluid and DEM through the forcing."""
+    from fdcoupling.coupling import CoupledStep
+
+    numerics = scene.data["numerics"]
+    return CoupledStep(solver, dem, forcing, virtual_mass=virtual_mass,
+                       implicit_drag=numerics["implicit_drag"],
+                       lubrication_range=numerics["lubrication_range"],
+                       lubrication_min_gap=numerics["lubrication_min_gap"])

@@ -1,0 +1,260 @@
+# SPDX-License-Identifier: MIT
+"""Plan a scene before running it: build its mesh and particles, check what needs them
+(output folder, particles inside the fluid, resolution, overlaps), say which models it
+will build and why, and choose the time steps. ``fdcoupling check`` prints the plan."""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from pathlib import Path
+
+import numpy as np
+from mpi4py import MPI
+
+from fdcoupling.errors import InputError
+from fdcoupling.scene.build import build_mesh, velocity_profile
+from fdcoupling.scene.timesteps import (
+    TimeSteps,
+    choose_time_steps,
+    relaxation_time,
+    terminal_velocity,
+)
+
+__all__ = ["Plan", "make_plan"]
+
+
+@dataclasses.dataclass
+class Plan:
+    """What a run will build and do (``fdcoupling check`` prints :meth:`lines`), and what
+    planning built already: the mesh and the particles."""
+
+    models: list[tuple[str, str]]  # (part, what and why)
+    dim: int
+    dofs: int
+    cells: int
+    particles: int
+    steps: TimeSteps
+    out: Path
+    domain: object = None  # the TaggedMesh, None without a fluid
+    bodies: object = None  # the Particles, None without particles
+    fixed: np.ndarray | None = None  # per particle: held in place (prescribed motion)
+    pours: list = dataclasses.field(default_factory=list)  # [group, inserted so far]
+    virtual_mass: float | None = None
+
+    def lines(self) -> list[str]:
+        out = [f"{self.dim}D scene; {self.particles} particle(s); {self.dofs} fluid dofs "
+               f"on {self.cells} cells" if self.dofs else
+               f"{self.dim}D scene; {self.particles} particle(s); no fluid"]
+        out += [f"  {part:<9s} {why}" for part, why in self.models]
+        out += ["time steps:"] + [f"  {line}" for line in self.steps.lines()]
+        out.append(f"output: {self.out}")
+        return out
+
+
+def _fail(scene, key: str, message: str):
+    raise InputError(f"{scene.source}: key {key!r}: {message}")
+
+
+def check_output(scene, comm, out: Path) -> None:
+    """The output folder must be creatable and writable (checked, nothing created)."""
+    ok, reason = True, ""
+    if comm.rank == 0:
+        probe = out.resolve()
+        while not probe.exists():
+            probe = probe.parent
+        if not probe.is_dir():
+            ok, reason = False, f"{probe} is a file"
+        elif not os.access(probe, os.W_OK | os.X_OK):
+            ok, reason = False, f"{probe} is not writable"
+    ok, reason = comm.bcast((ok, reason), root=0)
+    if not ok:
+        raise InputError(f"{scene.source}: key 'output.folder': cannot write the output to "
+                         f"{out}: {reason}; choose another folder (--out)")
+
+
+def _check_inside(scene, domain, particles, dim: int) -> None:
+    """Particle centres must lie in the fluid mesh (also when no DEM wall says so)."""
+    from fdcoupling.coupling.resolved.locate import points_inside
+
+    found = points_inside(domain.mesh, particles.x)
+    if not found.all():
+        i = int(np.argmin(found))
+        _fail(scene, "particles", f"particle {i} at {particles.x[i, :dim].tolist()} lies "
+              "outside the fluid domain")
+
+
+def _check_resolution(scene, domain, particles) -> None:
+    from fdcoupling.coupling.base import MIN_CELLS_PER_DIAMETER
+    from fdcoupling.coupling.resolved.indicator import refuse_under_resolved
+    from fdcoupling.coupling.resolved.locate import local_cell_size
+
+    p = particles
+    d_min = 2 * float(p.radius.min())
+    try:
+        refuse_under_resolved(p.radius, local_cell_size(domain.mesh, p.x, p.radius),
+                              MIN_CELLS_PER_DIAMETER, scene.data["numerics"]["forcing"])
+    except InputError as err:
+        _fail(scene, "domain.h", f"{err}; in a scene: domain.refine or domain.refine_path "
+              f"with h <= {d_min / MIN_CELLS_PER_DIAMETER:.3g} around the particles")
+
+
+def _check_overlaps(scene, particles) -> None:
+    from fdcoupling.dem.neighbours import build_pairs
+
+    p = particles
+    pi, pj = build_pairs(p.x, p.radius, 0.0)
+    gap = np.linalg.norm(p.x[pi] - p.x[pj], axis=1) - p.radius[pi] - p.radius[pj]
+    bad = gap < -0.01 * np.minimum(p.radius[pi], p.radius[pj])
+    if bad.any():
+        k = int(np.argmin(gap))
+        _fail(scene, "particles", f"particles {pi[k]} and {pj[k]} overlap by {-gap[k]:.3g}; "
+              "place their centres at least r_i + r_j apart")
+
+
+def _boundary_speed(scene, comm, domain, dim: int) -> float:
+    speed = 0.0
+    coords = domain.mesh.geometry.x.T
+    for name, bc in scene.data["boundary"].items():
+        if bc["value"] is not None:
+            speed = max(speed, float(np.linalg.norm(bc["value"])))
+        elif bc["expression"] is not None:
+            prof = velocity_profile(scene.source, f"boundary.{name}.expression",
+                                    bc["expression"], dim)
+            local = float(np.max(np.linalg.norm(prof(coords, 0.0), axis=0), initial=0.0))
+            speed = max(speed, comm.allreduce(local, op=MPI.MAX))
+    if scene.data["fluid"]["initial_velocity"] is not None:
+        speed = max(speed, float(np.linalg.norm(scene.data["fluid"]["initial_velocity"])))
+    return speed
+
+
+def _virtual_mass(scene, particles) -> float:
+    """The scene's virtual mass, or the default for its lightest particle."""
+    from fdcoupling.coupling.base import auto_virtual_mass
+
+    value = scene.data["numerics"]["virtual_mass"]
+    if value is not None:
+        return value
+    return auto_virtual_mass(float(particles.density.min()) / scene.data["fluid"]["density"])
+
+
+def _fluid_line(scene, domain) -> str:
+    data, numerics = scene.data, scene.data["numerics"]
+    named = ", ".join(f"{n}: {bc['type']}" for n, bc in data["boundary"].items())
+    rest = [n for n in domain.boundary_names if n not in data["boundary"]]
+    return (f"Navier–Stokes {numerics['elements']}, incremental pressure correction (BDF2); "
+            f"boundaries {named or '-'}"
+            + (f"; no-slip (not named): {', '.join(rest)}" if rest else ""))
+
+
+def _dem_lines(scene, n: int, dim: int) -> list[tuple[str, str]]:
+    from fdcoupling.dem.system import DEM
+
+    m, numerics = scene.data["models"], scene.data["numerics"]
+    on = [k for k in ("rolling", "van_der_waals", "electrostatic", "capillary", "repulsion")
+          if m[k]]
+    flight = numerics["free_flight"] and n <= DEM.FREE_FLIGHT_MAX_PARTICLES
+    return [("DEM", f"{n} {'disks' if dim == 2 else 'spheres'}, {m['normal']} normal"
+             + (" + Mindlin tangential" if m["tangential"] else "")
+             + (f" + {', '.join(on)}" if on else "; no cohesion, rolling or repulsion (not "
+                "asked for)")),
+            ("contacts", "free flight (no sub-steps, no search) while out of reach of walls "
+             f"and particles ({n} particle(s))" if flight
+             else "neighbour list with skin, every sub-step")]
+
+
+def _forcing_line(scene, virtual_mass: float | None) -> str:
+    numerics = scene.data["numerics"]
+    vm = ""
+    if virtual_mass is not None:
+        vm = (f", virtual mass {virtual_mass:.3g} rho_f V"
+              + (" (auto: max(1, 1 / density ratio^2))" if numerics["virtual_mass"] is None
+                 else "")
+              + f", implicit drag {numerics['implicit_drag']:g} x Stokes"
+              + (f", lubrication below {numerics['lubrication_range']:g} cell(s)"
+                 if numerics["lubrication_range"] > 0 else ", no lubrication"))
+    return (f"{numerics['forcing']}, {numerics['indicator']} indicator"
+            + (f", penalty {numerics['penalty']:g}" if numerics["forcing"] == "penalty" else "")
+            + vm)
+
+
+def make_plan(scene, comm, out: Path) -> Plan:
+    """Validate what needs the mesh and the particles, and choose the time steps."""
+    from fdcoupling.dem.timestep import rayleigh_time
+
+    data, numerics = scene.data, scene.data["numerics"]
+    check_output(scene, comm, out)
+    models, domain = [], None
+    h_min, cells, dofs = None, 0, 0
+    if scene.has_fluid:
+        from fdcoupling.fluid.projection import count_dofs
+        from fdcoupling.meshing import finest_cell_size
+
+        domain = build_mesh(scene, comm)
+        dim = domain.mesh.geometry.dim
+        missing = sorted(set(data["boundary"]) - set(domain.boundary_names))
+        if missing:
+            _fail(scene, f"boundary.{missing[0]}", f"the domain has no boundary {missing[0]!r};"
+                  f" its boundaries are {domain.boundary_names}")
+        mesh = domain.mesh
+        h_min = finest_cell_size(mesh)
+        cells = mesh.topology.index_map(mesh.topology.dim).size_global
+        dofs = count_dofs(mesh, numerics["elements"])
+        models.append(("fluid", _fluid_line(scene, domain)))
+    else:
+        dim = scene.dim
+        if dim is None:
+            _fail(scene, "gravity", "a DEM-only scene on a mesh file needs gravity (its length "
+                  "gives the dimension)")
+        models.append(("fluid", "not built: the scene has no [fluid] section (DEM only)"))
+    gravity = scene.gravity(dim)
+    if len(gravity) != dim:
+        _fail(scene, "gravity", f"needs {dim} components for this {dim}D scene")
+    plan = Plan(models, dim, dofs, cells, 0, None, out, domain=domain)
+    settling = tau = rayleigh = nu = None
+    settling_label = ("terminal velocity, Schiller-Naumann" if dim == 3 else
+                      "terminal velocity, cylinder drag (White)")
+    if scene.has_particles:
+        p, plan.fixed = scene.particles(dim)
+        plan.bodies, plan.particles = p, len(p)
+        plan.pours = [[i, 1] for i, g in enumerate(data["particles"])
+                      if g["generate"] == "poured"]
+        if scene.has_fluid:
+            _check_inside(scene, domain, p, dim)
+            _check_resolution(scene, domain, p)
+        _check_overlaps(scene, p)
+        if plan.fixed.all():
+            models.append(("DEM", "not built: every particle is fixed (prescribed motion)"))
+            speed = np.linalg.norm(p.v, axis=1) + np.linalg.norm(p.omega, axis=1) * p.radius
+            settling, settling_label = float(speed.max()), "imposed particle motion"
+        else:
+            mats = scene.materials()
+            shear = np.array([m.shear_modulus for m in mats])[p.material]
+            poisson = np.array([m.poisson for m in mats])[p.material]
+            rayleigh = rayleigh_time(p.radius, p.density, shear, poisson)
+            models.extend(_dem_lines(scene, len(p), dim))
+            if scene.has_fluid:
+                fluid = data["fluid"]
+                g = float(np.linalg.norm(gravity))
+                settling = max(terminal_velocity(2 * r, rho, fluid["density"], fluid["viscosity"],
+                                                 g, dim)
+                               for r, rho in zip(p.radius, p.density, strict=True))
+                tau = relaxation_time(p.radius, p.density, fluid["viscosity"])
+                nu = fluid["viscosity"] / fluid["density"]
+                plan.virtual_mass = _virtual_mass(scene, p)
+        if scene.has_fluid:
+            models.append(("forcing", _forcing_line(scene, plan.virtual_mass)))
+    else:
+        models.append(("DEM", "not built: the scene has no particles (fluid only)"))
+    plan.steps = choose_time_steps(
+        scene.source, numerics, h_min=h_min,
+        boundary_speed=_boundary_speed(scene, comm, domain, dim) if scene.has_fluid else 0.0,
+        settling_speed=settling or 0.0, tau=tau, rayleigh=rayleigh, nu=nu,
+        settling_label=settling_label)
+    steps = plan.steps
+    if (numerics["dt"] is not None and steps.dt_viscous is not None
+            and numerics["dt"] > steps.dt_viscous):
+        models.append(("warning", f"numerics.dt = {numerics['dt']:.4g} s gives nu dt / h_min^2 "
+                       f"= {numerics['dt'] * nu / h_min**2:.3g} > 10: the coupled motion loses "
+                       "accuracy there (Verification: density-ratio)"))
+    return plan
