@@ -32,6 +32,7 @@ from fdcoupling.coupling.base import (
     RigidBodies,
     auto_virtual_mass,
 )
+from fdcoupling.dem.particles import registered
 from fdcoupling.errors import InputError, SimulationError
 
 __all__ = ["CoupledStep", "StepTimes"]
@@ -60,8 +61,8 @@ class StepTimes:
             setattr(self, part, getattr(self, part) + time.perf_counter() - start)
 
 
-#: the per-particle state of the coupled step, saved by :meth:`CoupledStep.state_dict`
-_STATE = ("hydro_force", "hydro_torque", "_a_prev", "_alpha_prev", "_cell_size")
+#: the coupled step's per-particle vectors, kept in the particles' registry
+_PER_PARTICLE = ("hydro_force", "hydro_torque", "accel_prev", "alpha_prev")
 
 
 class CoupledStep:
@@ -89,7 +90,17 @@ class CoupledStep:
             (:mod:`fdcoupling.dem.contact.lubrication`); 0: off.
         lubrication_min_gap: the gap below which that force stops growing (roughness), in
             units of the smallest particle diameter.
+
+    Its per-particle state lives in the particles' registry: the hydrodynamic force and
+    torque held for the next DEM advance, the accelerations of the last step (virtual
+    mass) and the smallest cell under each particle (how far the mesh resolves its gaps).
     """
+
+    hydro_force = registered("hydro_force", "dem.particles")
+    hydro_torque = registered("hydro_torque", "dem.particles")
+    _a_prev = registered("accel_prev", "dem.particles")
+    _alpha_prev = registered("alpha_prev", "dem.particles")
+    _cell_size = registered("cell_size", "dem.particles")
 
     def __init__(self, solver, dem, forcing: Forcing, *, virtual_mass: float | None = None,
                  implicit_drag: float = IMPLICIT_DRAG,
@@ -110,40 +121,29 @@ class CoupledStep:
             dem.enable_lubrication(solver.viscosity, lubrication_range * forcing.h_min,
                                    lubrication_min_gap * 2 * float(dem.particles.radius.min()))
         self.times = StepTimes()
-        n = len(dem.particles)
-        self.hydro_force = np.zeros((n, 3))
-        self.hydro_torque = np.zeros((n, 3))
-        #: per particle, the smallest cell under it at the last update (the finest cell of
-        #: the mesh until the first): how far the mesh resolves the gap to a wall
-        self._cell_size = np.full(n, forcing.h_min)
-        self._a_prev = self._alpha_prev = None  # accelerations of the last step
+        p = dem.particles
+        for name in _PER_PARTICLE:
+            p.register(name, (3,))
+        # the smallest cell under each particle at the last update (the finest of the mesh
+        # until the first)
+        p.register("cell_size", fill=forcing.h_min)
+        self._first = True  # no accelerations of a last step yet
         self._neighbours: Neighbours | None = None
 
     # -- per-particle state ---------------------------------------------------------------
     def grow(self, n_old: int) -> None:
-        """Particles were added to the DEM after the first ``n_old``: extend the coupling's
-        per-particle state (no hydrodynamic force yet)."""
-        grow = len(self.dem.particles) - n_old
-        pad = np.zeros((grow, 3))
-        self.hydro_force = np.concatenate([self.hydro_force, pad])
-        self.hydro_torque = np.concatenate([self.hydro_torque, pad])
-        self._cell_size = np.concatenate([self._cell_size, np.full(grow, self.forcing.h_min)])
-        if self._a_prev is not None:
-            self._a_prev = np.concatenate([self._a_prev, pad])
-            self._alpha_prev = np.concatenate([self._alpha_prev, pad])
+        """Particles were added to the DEM after the first ``n_old``: check that the mesh
+        resolves them (their state grew with the particles' registry: no hydrodynamic
+        force yet)."""
         self.forcing.check_resolution(self.dem.particles.radius)
 
     def state_dict(self) -> dict[str, np.ndarray]:
-        """The coupling's per-particle state (held force, last accelerations)."""
-        return {k: np.array([]) if getattr(self, k) is None else np.array(getattr(self, k))
-                for k in _STATE}
+        """What the particles' registry does not hold: whether a step was taken."""
+        return {"first": np.array(self._first)}
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
         """Restore :meth:`state_dict`."""
-        for k in _STATE:
-            value = state[k]
-            setattr(self, k, None if value.size == 0 and k in ("_a_prev", "_alpha_prev")
-                    else value.copy())
+        self._first = bool(state["first"])
 
     # -- the stabilised particle update -------------------------------------------------
     def _neighbourhood(self) -> Neighbours:
@@ -198,7 +198,7 @@ class CoupledStep:
         contact dynamics are those of the real particle).
         """
         p = self.dem.particles
-        first = self._a_prev is None
+        first = self._first
         if (self.virtual_mass == 0 or first) and self.implicit_drag == 0:
             return self.hydro_force, self.hydro_torque
         m, inertia = p.mass[:, None], p.inertia[:, None]
@@ -262,6 +262,7 @@ class CoupledStep:
         weight = self.dem.m_eff[:, None] * self.dem.gravity[None, :]
         self._a_prev = (force + weight) / p.mass[:, None]
         self._alpha_prev = torque / p.inertia[:, None]
+        self._first = False
         if p.dim == 2:
             self.hydro_force[:, 2] = 0.0
             self.hydro_torque[:, :2] = 0.0

@@ -1,15 +1,48 @@
 # SPDX-License-Identifier: MIT
-"""Particle state as a structure of arrays: 3D spheres or 2D disks (rotation about z)."""
+"""Particle state as a structure of arrays: 3D spheres or 2D disks (rotation about z), and
+the registry of the per-particle fields other layers keep (like LIGGGHTS' ``fix
+property/atom``): adding particles and saving or restoring the state handle every field,
+whoever registered it, the same way."""
 
 from __future__ import annotations
 
 import dataclasses
+import operator
+import typing
 
 import numpy as np
 
 from fdcoupling.errors import InputError
 
-__all__ = ["Particles"]
+__all__ = ["Field", "Particles", "registered"]
+
+#: the state of every particle (saved; the rest is recomputed from it)
+_STATE = ("x", "v", "omega", "ids", "radius", "density", "material")
+
+
+def registered(name: str, particles: str = "particles") -> property:
+    """An attribute of a layer's class that is the registered field ``name`` of the
+    particles it holds at the (dotted) attribute ``particles``: the layer reads and writes
+    it as its own array, and it grows and is saved with the particles."""
+    holder = operator.attrgetter(particles)
+
+    def get(self) -> np.ndarray:
+        return holder(self)[name]
+
+    def set_(self, value) -> None:
+        holder(self)[name] = value
+
+    return property(get, set_, doc=f"The particles' registered ``{name}``.")
+
+
+class Field(typing.NamedTuple):
+    """A registered per-particle field: its array is (n, *shape); particles added later
+    get ``fill``; ``saved`` fields are part of :meth:`Particles.state_dict`."""
+
+    shape: tuple[int, ...] = ()
+    dtype: typing.Any = float
+    fill: typing.Any = 0.0
+    saved: bool = True
 
 
 @dataclasses.dataclass
@@ -22,6 +55,10 @@ class Particles:
 
     ``ids`` are permanent identities: contact history is keyed by them, so it survives
     neighbour-list rebuilds and any reordering of the arrays.
+
+    Other layers keep their per-particle state here (:meth:`register`, ``particles[name]``):
+    the DEM its forces and wall-contact history, the coupling the hydrodynamic force, the
+    runner which particles are held in place.
     """
 
     x: np.ndarray
@@ -35,6 +72,9 @@ class Particles:
     charge: np.ndarray | None = None
     mass: np.ndarray = dataclasses.field(init=False)
     inertia: np.ndarray = dataclasses.field(init=False)
+    fields: dict[str, Field] = dataclasses.field(default_factory=dict, init=False, repr=False)
+    _values: dict[str, np.ndarray] = dataclasses.field(default_factory=dict, init=False,
+                                                       repr=False)
 
     @classmethod
     def create(cls, positions, radius, density, *, velocities=None, omega=None, material=0,
@@ -95,11 +135,60 @@ class Particles:
         for name in ("x", "v", "omega", "radius", "density", "material"):
             setattr(self, name, np.concatenate([getattr(self, name), getattr(other, name)]))
         self.ids = np.concatenate([self.ids, start + np.arange(len(other), dtype=np.int64)])
+        for name, field in self.fields.items():
+            self._values[name] = np.concatenate(
+                [self._values[name], np.full((len(other),) + field.shape, field.fill,
+                                             dtype=field.dtype)])
         if self.charge is not None or other.charge is not None:
             mine = self.charge if self.charge is not None else np.zeros(len(self) - len(other))
             theirs = other.charge if other.charge is not None else np.zeros(len(other))
             self.charge = np.concatenate([mine, theirs])
         self.__post_init__()
+
+    # -- the registry of per-particle fields ----------------------------------------------
+    def register(self, name: str, shape: tuple[int, ...] = (), dtype=float, fill=0.0,
+                 saved: bool = True) -> np.ndarray:
+        """Add the per-particle field ``name`` (n, *shape), every entry ``fill``; returns
+        it. Registering a name again keeps its values (a layer rebuilt on the same
+        particles)."""
+        field = Field(tuple(shape), dtype, fill, saved)
+        if name in _STATE or name in ("mass", "inertia", "charge", "dim"):
+            raise ValueError(f"particles: {name!r} is a built-in field")
+        old = self.fields.get(name)
+        if old is None or old.shape != field.shape:
+            self._values[name] = np.full((len(self),) + field.shape, fill, dtype=dtype)
+        self.fields[name] = field
+        return self._values[name]
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._values[name]
+
+    def __setitem__(self, name: str, value) -> None:
+        """Replace a registered field's values (same shape)."""
+        field = self.fields[name]
+        array = np.asarray(value, dtype=field.dtype)
+        if array.shape != (len(self),) + field.shape:
+            raise ValueError(f"particles: {name!r} needs shape {(len(self),) + field.shape}, "
+                             f"got {array.shape}")
+        self._values[name] = array.copy()
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The particles' state and every saved registered field, as ``particles.NAME``."""
+        state = {f"particles.{k}": np.array(getattr(self, k)) for k in _STATE}
+        state.update({f"particles.{k}": self._values[k].copy()
+                      for k, f in self.fields.items() if f.saved})
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore :meth:`state_dict` into particles of the same number and ids; registered
+        fields the state does not hold keep their values."""
+        if len(state["particles.x"]) != len(self) or np.any(state["particles.ids"] != self.ids):
+            raise InputError("restart: the checkpoint holds other particles than the scene")
+        for k in ("x", "v", "omega"):
+            getattr(self, k)[...] = state[f"particles.{k}"]
+        for k, field in self.fields.items():
+            if field.saved and f"particles.{k}" in state:
+                self[k] = state[f"particles.{k}"]
 
     def kinetic_energy(self) -> float:
         """Translational plus rotational kinetic energy."""
@@ -108,6 +197,9 @@ class Particles:
 
     def copy(self) -> Particles:
         """A deep copy."""
-        return dataclasses.replace(self, **{f.name: np.copy(getattr(self, f.name))
-                                            for f in dataclasses.fields(self) if f.init
-                                            and isinstance(getattr(self, f.name), np.ndarray)})
+        new = dataclasses.replace(self, **{f.name: np.copy(getattr(self, f.name))
+                                           for f in dataclasses.fields(self) if f.init
+                                           and isinstance(getattr(self, f.name), np.ndarray)})
+        new.fields = dict(self.fields)
+        new._values = {k: v.copy() for k, v in self._values.items()}
+        return new

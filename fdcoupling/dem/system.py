@@ -17,19 +17,19 @@ from fdcoupling.dem.contact.kernels import PARAM, Models, make_kernels
 from fdcoupling.dem.integrator import final_integrate, initial_integrate
 from fdcoupling.dem.materials import Material, PairTable
 from fdcoupling.dem.neighbours import build_pairs, pair_keys, transfer_history
-from fdcoupling.dem.particles import Particles
+from fdcoupling.dem.particles import Particles, registered
 from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
 from fdcoupling.dem.walls import Walls
 from fdcoupling.errors import InputError
 
 __all__ = ["FREE_FLIGHT", "SKIN_FRACTION", "DEM", "Interactions", "NeighbourStats"]
 
-#: what :meth:`DEM.state_dict` saves: arrays, scalars, particle fields
-_STATE_ARRAYS = ("force", "torque", "external_force", "external_torque", "wall_force",
-                 "wall_history", "pair_history", "_keys", "mesh_history", "_mesh_keys",
+#: what :meth:`DEM.state_dict` saves beyond the particles' registry: arrays, scalars
+_STATE_ARRAYS = ("wall_force", "pair_history", "_keys", "mesh_history", "_mesh_keys",
                  "_x_build")
 _STATE_SCALARS = ("time", "_time_build", "step_count", "contacts", "free_flight_steps")
-_PARTICLE_STATE = ("x", "v", "omega", "ids", "radius", "density", "material")
+#: the DEM's per-particle vectors, kept in the particles' registry
+_PER_PARTICLE = ("force", "torque", "external_force", "external_torque")
 #: the default Verlet skin, as a fraction of the smallest radius
 SKIN_FRACTION = 0.1
 #: take one DEM step per fluid step while no contact is within reach (few particles)
@@ -116,6 +116,15 @@ class DEM:
             velocity-Verlet step is exact).
     """
 
+    #: free flight is only looked for up to this many particles (brute-force gaps)
+    FREE_FLIGHT_MAX_PARTICLES = 32
+
+    force = registered("force")
+    torque = registered("torque")
+    external_force = registered("external_force")
+    external_torque = registered("external_torque")
+    wall_history = registered("wall_history")
+
     def __init__(
         self,
         particles: Particles,
@@ -183,12 +192,10 @@ class DEM:
         self._mesh_speed = float(np.max(np.linalg.norm(self.walls.triangle_info[:, 2:5], axis=1),
                                         initial=0.0))
         n = len(p)
-        self.force = np.zeros((n, 3))
-        self.torque = np.zeros((n, 3))
-        self.external_force = np.zeros((n, 3))
-        self.external_torque = np.zeros((n, 3))
+        for name in _PER_PARTICLE:  # in the particles' registry: they grow with them
+            p.register(name, (3,))
+        p.register("wall_history", (self.walls.num_primitives, 3))
         self.wall_force = np.zeros((len(self.walls), 3))
-        self.wall_history = np.zeros((n, self.walls.num_primitives, 3))
         self.mesh_pairs = (np.empty(0, np.int64), np.empty(0, np.int64))
         self.mesh_history = np.zeros((0, 3))
         self._mesh_keys = np.empty(0, np.int64)
@@ -259,11 +266,6 @@ class DEM:
                              f"the DEM step {self.dt:.3g} s")
         volume = p.mass / p.density
         self.m_eff = p.mass - (self.fluid_density * volume if self.fluid_density else 0.0)
-        grow = n - n_old
-        for name in ("force", "torque", "external_force", "external_torque"):
-            setattr(self, name, np.concatenate([getattr(self, name), np.zeros((grow, 3))]))
-        self.wall_history = np.concatenate(
-            [self.wall_history, np.zeros((grow,) + self.wall_history.shape[1:])])
         self.charge = p.charge if p.charge is not None else np.zeros(n)
         self._check_initial(self.overlap_tolerance, first=n_old)
         self._rebuild()
@@ -277,8 +279,7 @@ class DEM:
         """The complete dynamic state: particles, forces, contact history, neighbour lists,
         wall positions (arrays; scalars as 0-d arrays)."""
         state = {f"dem.{k}": np.array(getattr(self, k)) for k in _STATE_ARRAYS + _STATE_SCALARS}
-        p = self.particles
-        state.update({f"particles.{k}": np.array(getattr(p, k)) for k in _PARTICLE_STATE})
+        state.update(self.particles.state_dict())
         state["dem.pairs_i"], state["dem.pairs_j"] = self.pairs
         state["dem.mesh_pairs_p"], state["dem.mesh_pairs_t"] = self.mesh_pairs
         state["walls.plane_array"] = self.walls.plane_array
@@ -298,10 +299,7 @@ class DEM:
                                       state["particles.radius"][extra],
                                       state["particles.density"][extra],
                                       material=state["particles.material"][extra], dim=p.dim))
-        if len(state["particles.x"]) != len(p) or np.any(state["particles.ids"] != p.ids):
-            raise InputError("restart: the checkpoint holds other particles than the scene")
-        for k in ("x", "v", "omega", "ids"):
-            getattr(p, k)[...] = state[f"particles.{k}"]
+        p.load_state_dict(state)
         for k in _STATE_ARRAYS:
             setattr(self, k, state[f"dem.{k}"].copy())
         for k in _STATE_SCALARS:
@@ -464,8 +462,6 @@ class DEM:
                 self.stats.steps += 1
                 left -= 1
 
-    #: free flight is only looked for up to this many particles (brute-force gaps)
-    FREE_FLIGHT_MAX_PARTICLES = 32
 
     def _out_of_reach(self, dt: float) -> bool:
         """True when no particle can come within reach of a wall or another particle

@@ -38,7 +38,7 @@ class Plan:
     out: Path
     domain: object = None  # the TaggedMesh, None without a fluid
     bodies: object = None  # the Particles, None without particles
-    fixed: np.ndarray | None = None  # per particle: held in place (prescribed motion)
+    fixed: np.ndarray | None = None  # per particle at the start: held in place
     pours: list = dataclasses.field(default_factory=list)  # [group, inserted so far]
     virtual_mass: float | None = None
 
@@ -215,7 +215,10 @@ def make_plan(scene, comm, out: Path) -> Plan:
     settling_label = ("terminal velocity, Schiller-Naumann" if dim == 3 else
                       "terminal velocity, cylinder drag (White)")
     if scene.has_particles:
-        p, plan.fixed = scene.particles(dim)
+        p, fixed = scene.particles(dim)
+        # held in place (a prescribed motion), in the particles' registry: poured ones are free
+        p.register("fixed", dtype=bool, fill=False)[:] = fixed
+        plan.fixed = p["fixed"]
         plan.bodies, plan.particles = p, len(p)
         plan.pours = [[i, 1] for i, g in enumerate(data["particles"])
                       if g["generate"] == "poured"]

@@ -48,7 +48,7 @@ class Simulation:
         self.restart = Path(restart) if restart is not None else None
         self.quiet = quiet
         self.solver = self.dem = self.forcing = self.coupled = None
-        self.particles = self.fixed = None
+        self.particles = None
         self.pours: list[list[int]] = []
         self.domain = None
         self._plan: Plan | None = None
@@ -60,6 +60,11 @@ class Simulation:
         if not self.quiet and self.comm.rank == 0:
             print(*args, flush=True)
 
+    @property
+    def fixed(self) -> np.ndarray | None:
+        """Per particle: held in place (a prescribed motion); None without particles."""
+        return None if self.particles is None else self.particles["fixed"]
+
     # -- the plan ------------------------------------------------------------------------
     def plan(self) -> Plan:
         """Validate what needs the mesh and the particles, and choose the time steps
@@ -67,7 +72,7 @@ class Simulation:
         if self._plan is None:
             plan = self._plan = make_plan(self.scene, self.comm, self.out)
             self.dim, self.domain = plan.dim, plan.domain
-            self.particles, self.fixed, self.pours = plan.bodies, plan.fixed, plan.pours
+            self.particles, self.pours = plan.bodies, plan.pours
             self.virtual_mass = plan.virtual_mass
         return self._plan
 
@@ -213,7 +218,6 @@ class Simulation:
                                    material=mat, dim=self.dim)
             n_old = len(p)
             self.dem.add(new)
-            self.fixed = np.concatenate([self.fixed, np.zeros(len(pos), bool)])
             if self.coupled is not None:
                 self.coupled.grow(n_old)
             pour[1] += len(pos)
@@ -278,9 +282,6 @@ class Simulation:
             self.pours = [list(p) for p in meta["poured"]]
         restore(self.comm, meta["folder"], solver=self.solver, dem=self.dem,
                 coupling=self.coupled, particles=self.particles)
-        if self.fixed is not None and len(self.fixed) < len(self.particles):
-            self.fixed = np.concatenate([self.fixed, np.zeros(len(self.particles)
-                                                              - len(self.fixed), bool)])
         if self.dem is not None and self.solver is None:
             self.dem.time = meta["t"]
         self.log(f"restarted from {meta['folder']} at t = {meta['t']:.6g} s (step {meta['step']})")
