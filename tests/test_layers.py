@@ -11,7 +11,7 @@ ROOT = Path(fdcoupling.__file__).parent
 
 #: what each layer may import besides itself; the shared modules (the package's version,
 #: errors, the DOLFINx import order, the reference data) are open to every layer
-SHARED = {"fdcoupling", "errors", "_dolfinx", "data"}
+SHARED = {"fdcoupling", "errors", "_dolfinx", "_lazy", "data"}
 ALLOWED = {
     "meshing": set(),
     "dem": set(),

@@ -14,9 +14,9 @@ Names are imported on first use, so ``fdcoupling.coupling.base`` loads without D
 
 from __future__ import annotations
 
-import importlib
+from fdcoupling._lazy import lazy_exports
 
-_EXPORTS = {
+__getattr__, __all__ = lazy_exports(__name__, {
     "CoupledStep": "fdcoupling.coupling.step",
     "StepTimes": "fdcoupling.coupling.step",
     "DirectForcing": "fdcoupling.coupling.resolved.direct",
@@ -30,12 +30,4 @@ _EXPORTS = {
     "Neighbours": "fdcoupling.coupling.base",
     "RigidBodies": "fdcoupling.coupling.base",
     "auto_virtual_mass": "fdcoupling.coupling.base",
-}
-
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(_EXPORTS[name]), name)
+})

@@ -25,6 +25,7 @@ __all__ = [
     "QUADRATURE_DEGREE",
     "RUNNING_RESOLUTION",
     "SMOOTHING_WIDTH",
+    "VIRTUAL_MASS_RULE",
     "Forcing",
     "Neighbours",
     "RigidBodies",
@@ -58,11 +59,16 @@ LUBRICATION_RANGE = 1.0
 LUBRICATION_MIN_GAP = 1e-3
 
 
-def auto_virtual_mass(density_ratio: float) -> float:
-    """The default virtual mass (x rho_f V) at particle/fluid density ratio r:
-    max(1, 1 / r^2), the smallest that kept the explicit coupling stable from r = 0.5 to
-    1000 (docs/verification.md: density-ratio, ten-cate)."""
-    return max(1.0, 1.0 / density_ratio**2)
+#: the default virtual mass, in words (for plans and the scene documentation)
+VIRTUAL_MASS_RULE = "max(1, 1 / density ratio^2) of the lightest particle"
+
+
+def auto_virtual_mass(particle_density, fluid_density: float) -> float:
+    """The default virtual mass (x rho_f V) for particles of these densities: max(1, 1/r^2)
+    at the density ratio r of the lightest, the smallest that kept the explicit coupling
+    stable from r = 0.5 to 1000 (docs/verification.md: density-ratio, ten-cate)."""
+    ratio = float(np.min(particle_density)) / fluid_density
+    return max(1.0, 1.0 / ratio**2)
 
 
 class RigidBodies(typing.NamedTuple):

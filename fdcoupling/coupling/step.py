@@ -78,8 +78,7 @@ class CoupledStep:
             rho_f V: the particle is integrated as (m + m_v) dU/dt = F + m_v dU/dt|_previous,
             which converges to the same motion but keeps the explicit coupling stable near
             density ratio 1 (the fluid's added mass no longer outweighs the particle).
-            Default: :func:`~fdcoupling.coupling.base.auto_virtual_mass` of the lightest
-            particle.
+            Default: :func:`~fdcoupling.coupling.base.auto_virtual_mass`.
         implicit_drag: the linearised drag -D (U^{n+1} - U^n) taken implicitly, D in units
             of the Stokes drag, grown by R / gap near walls and particles
             (:meth:`_drag_rates`, :meth:`_gap_factor`): the explicit force alone oscillates
@@ -111,8 +110,7 @@ class CoupledStep:
                              "(fdcoupling.coupling.base.Forcing)")
         self.solver, self.dem, self.forcing = solver, dem, forcing
         if virtual_mass is None:
-            virtual_mass = auto_virtual_mass(float(dem.particles.density.min())
-                                             / solver.density)
+            virtual_mass = auto_virtual_mass(dem.particles.density, solver.density)
         self.virtual_mass = float(virtual_mass)
         self.implicit_drag = float(implicit_drag)
         forcing.check_resolution(dem.particles.radius)

@@ -6,9 +6,9 @@ Names are imported on first use, so ``fdcoupling.dem.materials`` loads without n
 
 from __future__ import annotations
 
-import importlib
+from fdcoupling._lazy import lazy_exports
 
-_EXPORTS = {
+__getattr__, __all__ = lazy_exports(__name__, {
     "Models": "fdcoupling.dem.contact.kernels",
     "Material": "fdcoupling.dem.materials",
     "PairTable": "fdcoupling.dem.materials",
@@ -23,12 +23,4 @@ _EXPORTS = {
     "Plane": "fdcoupling.dem.walls",
     "Walls": "fdcoupling.dem.walls",
     "box_walls": "fdcoupling.dem.walls",
-}
-
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(_EXPORTS[name]), name)
+})

@@ -6,9 +6,9 @@ Names are imported on first use, so ``fdcoupling.fluid.options`` loads without D
 
 from __future__ import annotations
 
-import importlib
+from fdcoupling._lazy import lazy_exports
 
-_EXPORTS = {
+__getattr__, __all__ = lazy_exports(__name__, {
     "BoundaryCondition": "fdcoupling.fluid.boundary",
     "MovingWall": "fdcoupling.fluid.boundary",
     "NoSlip": "fdcoupling.fluid.boundary",
@@ -18,12 +18,4 @@ _EXPORTS = {
     "ProjectionSolver": "fdcoupling.fluid.projection",
     "ELEMENT_PAIRS": "fdcoupling.fluid.options",
     "SolverOptions": "fdcoupling.fluid.options",
-}
-
-__all__ = sorted(_EXPORTS)
-
-
-def __getattr__(name: str):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    return getattr(importlib.import_module(_EXPORTS[name]), name)
+})

@@ -47,15 +47,15 @@ class RunOutput:
         self.sim, self.comm = sim, sim.comm
         self.out = sim.out
         t_end = sim.scene.data["numerics"]["t_end"]
-        fields = spec.get("fields_every")
+        fields = spec["fields_every"]
         self.fields_every = t_end / 20 if fields is None else fields
-        particles = spec.get("particles_every")
+        particles = spec["particles_every"]
         self.particles_every = self.fields_every if particles is None else particles
-        tracks = spec.get("tracks_every", 0.0)
+        tracks = spec["tracks_every"]
         if not tracks and sim.solver is None:  # DEM only: a row per output, not per step
             tracks = self.particles_every or t_end / 100
         self.tracks_every = tracks
-        self.plots = spec.get("plots", True)
+        self.plots = spec["plots"]
         self.checkpoint_folder = self.out / "checkpoint"
         intervals = [v for v in (self.particles_every, self.tracks_every) if v]
         #: DEM-only runs stop at multiples of this (set by the output, not by t_end)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
+from fdcoupling.coupling.base import VIRTUAL_MASS_RULE
 from fdcoupling.errors import InputError
 from fdcoupling.scene.build import build_mesh, velocity_profile
 from fdcoupling.scene.timesteps import (
@@ -135,7 +136,7 @@ def _virtual_mass(scene, particles) -> float:
     value = scene.data["numerics"]["virtual_mass"]
     if value is not None:
         return value
-    return auto_virtual_mass(float(particles.density.min()) / scene.data["fluid"]["density"])
+    return auto_virtual_mass(particles.density, scene.data["fluid"]["density"])
 
 
 def _fluid_line(scene, domain) -> str:
@@ -168,7 +169,7 @@ def _forcing_line(scene, virtual_mass: float | None) -> str:
     vm = ""
     if virtual_mass is not None:
         vm = (f", virtual mass {virtual_mass:.3g} rho_f V"
-              + (" (auto: max(1, 1 / density ratio^2))" if numerics["virtual_mass"] is None
+              + (f" (auto: {VIRTUAL_MASS_RULE})" if numerics["virtual_mass"] is None
                  else "")
               + f", implicit drag {numerics['implicit_drag']:g} x Stokes"
               + (f", lubrication below {numerics['lubrication_range']:g} cell(s)"

@@ -222,7 +222,7 @@ SCHEMA = Section({
                                  f"{coupling.QUADRATURE_DEGREE[2]} in 2D, "
                                  f"{coupling.QUADRATURE_DEGREE[3]} in 3D)", low=1, high=10),
         "virtual_mass": Key("float", None, doc="added-mass stabilisation (x rho_f V); default "
-                            "max(1, 1 / density ratio^2)", low=0.0),
+                            f"{coupling.VIRTUAL_MASS_RULE}", low=0.0),
         "implicit_drag": Key("float", coupling.IMPLICIT_DRAG,
                              doc="linearised drag taken implicitly in the particle "
                              "update (x the Stokes drag); 0: explicit", low=0.0, high=100.0),

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: MIT
 """Penalty forcing against the exact Stokes drag and torque; the coupled step with the DEM."""
 
+import time
+
 import numpy as np
 import pytest
 from mpi4py import MPI
@@ -60,7 +62,9 @@ def _settling(comm, d_over_h=5.0, t_end=0.3, x0=None, rtol=None, viscosity=0.05,
 
 @pytest.mark.mpi
 def test_settling_disk_accelerates_then_is_held_back_by_the_fluid():
+    start = time.perf_counter()
     sim, vy = _settling(MPI.COMM_WORLD)
+    wall = time.perf_counter() - start
     g_reduced = 10.0 * (1.5 - 1.0) / 1.5  # free fall with buoyancy, no drag
     # falls ever faster (sampled every 5 steps: the explicit coupling adds a small
     # sawtooth of a few steps' period at this density ratio)
@@ -69,8 +73,10 @@ def test_settling_disk_accelerates_then_is_held_back_by_the_fluid():
     assert -vy[-1] < 0.8 * g_reduced * 0.3
     # on the axis: no drift beyond what the unstructured (asymmetric) mesh causes
     assert np.abs(sim.dem.particles.x[0, 0] - 2.0) < 1e-3
-    shares = sim.times.shares()
-    assert set(shares) == {"dem", "fluid", "forcing"} and sim.times.steps == 30
+    # every part of the step timed once: positive, and together within the run's wall time
+    times = sim.times
+    assert times.steps == 30 and min(times.dem, times.fluid, times.forcing) > 0
+    assert times.dem + times.fluid + times.forcing < wall
 
 
 SCRIPT = """
@@ -101,9 +107,10 @@ def test_trajectory_is_the_same_on_1_and_2_ranks(ranks, tmp_path):
                              text=True, timeout=600)
         assert run.returncode == 0, run.stderr[-2000:]
         outs.append(np.load(out))
-    # the particle state is the same on every rank; forces are sums over ranks, whose
-    # order of summation (and the iterative solvers' partitions) differ at round-off level
-    assert np.allclose(outs[0], outs[1], rtol=1e-6, atol=1e-9)
+    if ranks == 1:  # a run repeats itself bit for bit (restarts rely on it)
+        np.testing.assert_array_equal(outs[0], outs[1])
+    else:  # forces are sums over ranks, whose order (and the solvers' partitions) differ
+        assert np.allclose(outs[0], outs[1], rtol=1e-6, atol=1e-9)
 
 
 def test_disk_next_to_a_wall_settles_without_oscillating():

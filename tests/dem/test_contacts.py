@@ -106,8 +106,18 @@ def test_energy_is_conserved_without_damping_and_friction():
 
 
 def test_unused_models_are_not_in_the_kernel():
+    from fdcoupling.dem import Interactions
     from fdcoupling.dem.contact.kernels import make_kernels
 
-    plain = make_kernels(Models())
-    assert make_kernels(Models()) is plain  # one compiled kernel per configuration
-    assert make_kernels(Models(van_der_waals=True)) is not plain
+    interactions = Interactions(hamaker=1e-20, vdw_cutoff=1e-4, surface_tension=0.07,
+                                rupture_distance=1e-4)
+    sizes = {}
+    for models in (Models(), Models(van_der_waals=True, capillary=True)):
+        p = Particles.create([[0, 0, 0], [2.1e-3, 0, 0]], 1e-3, 1000.0)
+        DEM(p, [Material(1e7, 0.3)], gravity=(0, 0, 0), models=models,
+            interactions=interactions, dt=1e-8).run(2)
+        pair_kernel = make_kernels(models)[0]
+        sizes[models.van_der_waals] = len("".join(pair_kernel.inspect_llvm().values()))
+    assert make_kernels(Models())[0] is make_kernels(Models())[0]  # one per configuration
+    # the switches are compile-time constants: the laws that are off leave no code behind
+    assert sizes[False] < 0.97 * sizes[True]

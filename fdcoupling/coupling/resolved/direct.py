@@ -29,6 +29,7 @@ from fdcoupling.coupling.base import (
     SMOOTHING_WIDTH,
     Neighbours,
     RigidBodies,
+    add_moments,
     rigid_velocity,
     sum_over_ranks,
 )
@@ -158,11 +159,8 @@ class DirectForcing:
             du_o, idx_o, own_o = du[mine], idx[mine], owner[mine]
             m = self.m[idx_o]
             np.add.at(force[:, :self.gdim], own_o, m[:, None] * du_o)
-            arm = self.c[idx_o] - X[mine] * m[:, None]
-            if self.gdim == 2:
-                np.add.at(torque[:, 2], own_o, arm[:, 0] * du_o[:, 1] - arm[:, 1] * du_o[:, 0])
-            else:
-                np.add.at(torque, own_o, np.cross(arm, du_o))
+            arm = self.c[idx_o] - X[mine] * m[:, None]  # int (x - X) phi_i dx
+            add_moments(torque, own_o, arm[:, None, :], du_o[:, None, :])
             solver.u_star.x.scatter_forward()
         scale = -solver.density / solver.dt
         zero = np.zeros((n, 3))
