@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fdcoupling.dem.contact.kernels import PARAM, Models, make_kernels
+from fdcoupling.dem.contact.kernels import PARAM, Bodies, Loads, Models, make_kernels
 from fdcoupling.dem.integrator import final_integrate, initial_integrate
 from fdcoupling.dem.materials import Material, PairTable
 from fdcoupling.dem.neighbours import build_pairs, pair_keys, transfer_history
@@ -391,22 +391,26 @@ class DEM:
         vmax = float(np.sqrt(np.max(np.sum(p.v**2, axis=1), initial=0.0)))
         self.stats.estimate = self.skin / (2 * vmax * self.dt) if vmax > 0 else math.inf
 
+    def _bodies(self) -> Bodies:
+        p = self.particles
+        return Bodies(p.x, p.v, p.omega, p.radius, p.mass, p.inertia, p.material, self.charge)
+
+    def _loads(self) -> Loads:
+        return Loads(self.force, self.torque, self.wall_force, self.m_eff, self.gravity,
+                     self.external_force, self.external_torque)
+
     def _compute_forces(self) -> None:
         p, t, w = self.particles, self.table, self.walls
         pi, pj = self.pairs
+        bodies = self._bodies()
         self.contacts = self._force_kernel(
-            p.x, p.v, p.omega, p.radius, p.mass, p.material, self.charge, pi, pj,
-            self.pair_history, w.plane_array, w.cylinder_array, self.wall_history, t.y_star,
-            t.g_star, t.beta, t.friction, t.rolling, self.params, self.force, self.torque,
-            self.wall_force, self.m_eff, self.gravity, self.external_force,
-            self.external_torque, p.dim == 2)
+            bodies, pi, pj, self.pair_history, w.plane_array, w.cylinder_array,
+            self.wall_history, t, self.params, self._loads(), p.dim == 2)
         if len(self.walls.triangles):
             mp, mt = self.mesh_pairs
             self.contacts += self._mesh_kernel(
-                p.x, p.v, p.omega, p.radius, p.mass, p.material, mp, mt, w.vertices,
-                w.triangles, w.triangle_info, self.mesh_history, t.y_star, t.g_star, t.beta,
-                t.friction, t.rolling, self.params, self.force, self.torque, self.wall_force,
-                w.num_primitives)
+                bodies, mp, mt, w.vertices, w.triangles, w.triangle_info, self.mesh_history, t,
+                self.params, self.force, self.torque, self.wall_force, w.num_primitives)
             if p.dim == 2:
                 self.force[:, 2] = 0.0
                 self.torque[:, :2] = 0.0
@@ -440,12 +444,9 @@ class DEM:
         while left > 0:
             pi, pj = self.pairs
             done, contacts, rebuild = self._run_kernel(
-                left, self.dt, (0.5 * self.skin) ** 2, p.x, p.v, p.omega, p.radius, p.mass,
-                p.inertia, p.material, self.charge, pi, pj, self.pair_history, w.plane_array,
-                w.cylinder_array, self.wall_history, t.y_star, t.g_star, t.beta, t.friction,
-                t.rolling, self.params, self.force, self.torque, self.wall_force, self.m_eff,
-                self.gravity, self.external_force, self.external_torque, p.dim == 2,
-                self._x_build)
+                left, self.dt, (0.5 * self.skin) ** 2, self._bodies(), pi, pj,
+                self.pair_history, w.plane_array, w.cylinder_array, self.wall_history, t,
+                self.params, self._loads(), p.dim == 2, self._x_build)
             self.time += done * self.dt
             self.step_count += done
             self.stats.steps += done

@@ -105,19 +105,42 @@ def test_energy_is_conserved_without_damping_and_friction():
     assert abs(dem.energy() - e0) / e0 < 1e-4
 
 
-def test_unused_models_are_not_in_the_kernel():
-    from fdcoupling.dem import Interactions
-    from fdcoupling.dem.contact.kernels import make_kernels
+KERNELS = """
+import json
+from fdcoupling.dem import DEM, Interactions, Material, Models, Particles
+from fdcoupling.dem.contact.kernels import make_kernels
 
-    interactions = Interactions(hamaker=1e-20, vdw_cutoff=1e-4, surface_tension=0.07,
-                                rupture_distance=1e-4)
-    sizes = {}
-    for models in (Models(), Models(van_der_waals=True, capillary=True)):
-        p = Particles.create([[0, 0, 0], [2.1e-3, 0, 0]], 1e-3, 1000.0)
-        DEM(p, [Material(1e7, 0.3)], gravity=(0, 0, 0), models=models,
-            interactions=interactions, dt=1e-8).run(2)
-        pair_kernel = make_kernels(models)[0]
-        sizes[models.van_der_waals] = len("".join(pair_kernel.inspect_llvm().values()))
-    assert make_kernels(Models())[0] is make_kernels(Models())[0]  # one per configuration
-    # the switches are compile-time constants: the laws that are off leave no code behind
-    assert sizes[False] < 0.97 * sizes[True]
+interactions = Interactions(hamaker=1e-20, vdw_cutoff=1e-4, surface_tension=0.07,
+                            rupture_distance=1e-4)
+out = {}
+for name, models in (("plain", Models()), ("cohesive", Models(van_der_waals=True,
+                                                             capillary=True))):
+    p = Particles.create([[0, 0, 0], [2.1e-3, 0, 0]], 1e-3, 1000.0)
+    DEM(p, [Material(1e7)], gravity=(0, 0, 0), models=models, interactions=interactions,
+        dt=1e-8, free_flight=False).run(2)
+    pair, run = make_kernels(models)[0], make_kernels(models)[4]
+    hits = sum(run.stats.cache_hits.values())
+    out[name] = {"hits": hits, "ir": 0 if hits else len("".join(pair.inspect_llvm().values()))}
+print(json.dumps(out))
+"""
+
+
+def test_unused_laws_leave_no_code_and_the_kernels_are_cached_on_disk(tmp_path):
+    import json
+    import os
+    import subprocess
+    import sys
+
+    def run():
+        env = os.environ | {"FDCOUPLING_CACHE": str(tmp_path)}
+        done = subprocess.run([sys.executable, "-c", KERNELS], capture_output=True, text=True,
+                              env=env, timeout=600, check=True)
+        return json.loads(done.stdout.strip().splitlines()[-1])
+
+    first, second = run(), run()
+    # compiled in the first process; the switches are compile-time constants, so the laws
+    # that are off leave no code behind
+    assert first["plain"]["hits"] == first["cohesive"]["hits"] == 0
+    assert first["plain"]["ir"] < 0.97 * first["cohesive"]["ir"]
+    # a new process loads both from the disk cache instead of compiling them
+    assert second["plain"]["hits"] > 0 and second["cohesive"]["hits"] > 0
