@@ -161,8 +161,12 @@ class Forcing(typing.Protocol):
     #: refuse particles resolved by fewer cells per diameter than this
     min_cells_per_diameter: float
     #: per particle, the smallest cell that carried its forcing at the last update (all
-    #: ranks; inf: it covered none)
+    #: ranks; inf: it covered none): how far the mesh resolves its gaps
     cell_size: np.ndarray
+    #: per particle, its resolution at the last update: the smallest cell whose midpoint
+    #: lies inside it (all ranks; inf: none), as the up-front check measures it
+    #: (:func:`fdcoupling.coupling.resolved.locate.smallest_cell_inside`)
+    resolution: np.ndarray
     #: force and torque (n x 3) on each particle, after :meth:`reduce`
     force: np.ndarray
     torque: np.ndarray

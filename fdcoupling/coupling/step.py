@@ -212,7 +212,7 @@ class CoupledStep:
 
     def _check_resolution(self) -> None:
         """Stop when a particle has moved into cells too coarse for the forcing."""
-        size = self.forcing.cell_size
+        size = self.forcing.resolution
         if not len(size):
             return
         minimum = self.forcing.min_cells_per_diameter * RUNNING_RESOLUTION
@@ -223,7 +223,7 @@ class CoupledStep:
             where = np.round(p.x[worst, :p.dim], 6).tolist()
             found = (f"is resolved by {per_d[worst]:.2f} cells per diameter"
                      f" (smallest cell under it {size[worst]:.3g})" if np.isfinite(size[worst])
-                     else "covers no quadrature point of the mesh")
+                     else "covers no cell midpoint of the mesh")
             raise SimulationError(
                 f"coupling: particle {worst} at {where} {found} at t = {self.solver.t:.6g}; "
                 f"below {minimum:g} cells per diameter the forcing is not resolved: refine the "

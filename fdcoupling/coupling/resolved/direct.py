@@ -34,7 +34,7 @@ from fdcoupling.coupling.base import (
     sum_over_ranks,
 )
 from fdcoupling.coupling.resolved.indicator import refuse_under_resolved, solid_fraction
-from fdcoupling.coupling.resolved.locate import DofLocator
+from fdcoupling.coupling.resolved.locate import DofLocator, cell_midpoints, smallest_cell_inside
 from fdcoupling.errors import InputError
 
 __all__ = ["DirectForcing"]
@@ -89,7 +89,8 @@ class DirectForcing:
         self.neighbours: Neighbours | None = None
         self.force = np.zeros((0, 3))
         self.torque = np.zeros((0, 3))
-        self.cell_size = np.zeros(0)
+        self.cell_size = self.resolution = np.zeros(0)
+        self._owned_tree, self._owned_h = cell_midpoints(solver.mesh)
         self._sums = [np.zeros((0, 3))] * 4
         self._free = ~solver.prescribed_velocity_dofs()
 
@@ -107,19 +108,22 @@ class DirectForcing:
             solver.pre_projection_hooks.append(self)
 
     def update(self, bodies: RigidBodies, neighbours: Neighbours | None = None) -> None:
-        """The particle state to force towards in the next step; ``cell_size`` per particle
-        from the dofs it covers."""
+        """The particle state to force towards in the next step; per particle the smallest
+        cell carrying its forcing (``cell_size``, from the dofs it covers) and its
+        ``resolution``."""
         self.bodies = bodies
         n = len(bodies.radius)
         if n > 1 and neighbours is None:
             neighbours = Neighbours(bodies.x[:, :self.gdim], bodies.radius)
         self.neighbours = neighbours
         self._idx, self._owner, self._chi = self._forced(bodies)
-        size = np.full(n, np.inf)
+        sizes = np.full((2, n), np.inf)
         forced = self._chi > 0
-        np.minimum.at(size, self._owner[forced], self.locator.h[self._idx[forced]])
-        self.solver.comm.Allreduce(MPI.IN_PLACE, size, op=MPI.MIN)
-        self.cell_size = size
+        np.minimum.at(sizes[0], self._owner[forced], self.locator.h[self._idx[forced]])
+        sizes[1] = smallest_cell_inside(self._owned_tree, self._owned_h, bodies.x,
+                                        bodies.radius)
+        self.solver.comm.Allreduce(MPI.IN_PLACE, sizes, op=MPI.MIN)
+        self.cell_size, self.resolution = sizes
 
     def _forced(self, bodies: RigidBodies) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The dofs near the particles (all at once: ``owner`` says whose) and the solid

@@ -14,7 +14,8 @@ from scipy.spatial import cKDTree
 from fdcoupling._dolfinx import MPI, dolfinx
 from fdcoupling.meshing import cell_sizes, finest_cell_size
 
-__all__ = ["DofLocator", "ball_members", "local_cell_size", "points_inside"]
+__all__ = ["DofLocator", "ball_members", "cell_midpoints", "local_cell_size", "points_inside",
+           "smallest_cell_inside"]
 
 
 def ball_members(tree: cKDTree, centres: np.ndarray,
@@ -58,22 +59,39 @@ class DofLocator:
         return ball_members(self.tree, centers[:, : self.points.shape[1]], radii)
 
 
-def local_cell_size(mesh: dolfinx.mesh.Mesh, centres: np.ndarray,
-                    radius: np.ndarray) -> np.ndarray:
-    """The smallest cell size (``mesh.h``) among the cells whose midpoints lie inside each
-    ball, over all ranks; the nearest cell's size for a ball that holds no midpoint."""
+def smallest_cell_inside(tree: cKDTree, h: np.ndarray, centres: np.ndarray,
+                         radius: np.ndarray) -> np.ndarray:
+    """The local resolution of each particle, the one definition the up-front and the
+    running checks share: the smallest cell size ``h`` among the cells whose midpoints (the
+    points of ``tree``) lie inside it; inf where none does (this rank's cells only)."""
+    size = np.full(len(radius), np.inf)
+    if tree is not None and len(radius):
+        inside, owner = ball_members(tree, centres[:, : tree.m], radius)
+        np.minimum.at(size, owner, h[inside])
+    return size
+
+
+def cell_midpoints(mesh: dolfinx.mesh.Mesh) -> tuple[cKDTree | None, np.ndarray]:
+    """A k-d tree over the midpoints of this rank's owned cells, and their sizes."""
     tdim, gdim = mesh.topology.dim, mesh.geometry.dim
     cells = np.arange(mesh.topology.index_map(tdim).size_local, dtype=np.int32)
+    if not len(cells):
+        return None, np.zeros(0)
+    mid = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, :gdim]
+    return cKDTree(mid), cell_sizes(mesh)[: len(cells)]
+
+
+def local_cell_size(mesh: dolfinx.mesh.Mesh, centres: np.ndarray,
+                    radius: np.ndarray) -> np.ndarray:
+    """:func:`smallest_cell_inside` over all ranks; the nearest cell's size for a ball that
+    holds no midpoint."""
     n = len(radius)
-    size, nearest = np.full(n, np.inf), np.full((n, 2), np.inf)
-    if len(cells) and n:
-        mid = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, :gdim]
-        h = cell_sizes(mesh)[: len(cells)]
-        tree = cKDTree(mid)
-        centres = np.asarray(centres)[:, :gdim]
-        inside, owner = ball_members(tree, centres, radius)
-        np.minimum.at(size, owner, h[inside])
-        dist, idx = tree.query(centres)
+    tree, h = cell_midpoints(mesh)
+    centres = np.asarray(centres)
+    size = smallest_cell_inside(tree, h, centres, radius)
+    nearest = np.full((n, 2), np.inf)
+    if tree is not None and n:
+        dist, idx = tree.query(centres[:, : tree.m])
         nearest = np.column_stack([dist, h[idx]])
     mesh.comm.Allreduce(MPI.IN_PLACE, size, op=MPI.MIN)
     # balls without a midpoint: the size of the cell nearest to the centre on any rank

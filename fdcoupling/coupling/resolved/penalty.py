@@ -38,7 +38,11 @@ from fdcoupling.coupling.base import (
     sum_over_ranks,
 )
 from fdcoupling.coupling.resolved.indicator import refuse_under_resolved, solid_fraction
-from fdcoupling.coupling.resolved.locate import ball_members
+from fdcoupling.coupling.resolved.locate import (
+    ball_members,
+    cell_midpoints,
+    smallest_cell_inside,
+)
 from fdcoupling.errors import InputError
 from fdcoupling.meshing import cell_sizes, finest_cell_size
 
@@ -106,6 +110,7 @@ class PenaltyForcing:
         self.h_min = finest_cell_size(mesh)
         self.midpoints = mid = self.qx.mean(axis=1)
         self.tree = cKDTree(mid)
+        self._owned_tree, self._owned_h = cell_midpoints(mesh)
         self.h_max = float(self.h.max()) if ncells else 0.0
         self._dofs = self.chi.function_space.dofmap.list  # (ncells, nq)
         self._points = pts
@@ -116,7 +121,7 @@ class PenaltyForcing:
         self.force = np.zeros((0, 3))
         self.torque = np.zeros((0, 3))
         self.bodies: RigidBodies | None = None
-        self.cell_size = np.zeros(0)
+        self.cell_size = self.resolution = np.zeros(0)
         self._sums = [np.zeros((0, 3))] * 4  # this rank's force, torque, momentum changes
         self._free = np.ones(ncells)  # cells free of prescribed velocities (set by attach)
 
@@ -183,13 +188,14 @@ class PenaltyForcing:
             if neighbours is None:
                 neighbours = Neighbours(centres, bodies.radius)
             frac *= neighbours.apart(self.midpoints[cells], owner, self.h[cells])[:, None]
-        #: per particle, the smallest cell carrying its forcing (all ranks; inf: none), the
-        #: local counterpart of the h_min that check_resolution uses
-        size = np.full(n, np.inf)
+        # per particle, the smallest cell carrying its forcing, and its resolution (all
+        # ranks; inf: none)
+        sizes = np.full((2, n), np.inf)
         forced = frac.any(axis=1)
-        np.minimum.at(size, owner[forced], self.h[cells[forced]])
-        self.mesh.comm.Allreduce(MPI.IN_PLACE, size, op=MPI.MIN)
-        self.cell_size = size
+        np.minimum.at(sizes[0], owner[forced], self.h[cells[forced]])
+        sizes[1] = smallest_cell_inside(self._owned_tree, self._owned_h, centres, bodies.radius)
+        self.mesh.comm.Allreduce(MPI.IN_PLACE, sizes, op=MPI.MIN)
+        self.cell_size, self.resolution = sizes
         self._cells, self._owner, self._frac, self._rel = cells, owner, frac, rel
         dofs = self._dofs[cells]
         np.add.at(chi, dofs, self.kappa * frac)
