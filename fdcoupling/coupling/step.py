@@ -129,10 +129,9 @@ class CoupledStep:
         self._neighbours: Neighbours | None = None
 
     # -- per-particle state ---------------------------------------------------------------
-    def grow(self, n_old: int) -> None:
-        """Particles were added to the DEM after the first ``n_old``: check that the mesh
-        resolves them (their state grew with the particles' registry: no hydrodynamic
-        force yet)."""
+    def grow(self) -> None:
+        """Particles were added to the DEM: check that the mesh resolves them (their state
+        grew with the particles' registry: no hydrodynamic force yet)."""
         self.forcing.check_resolution(self.dem.particles.radius)
 
     def state_dict(self) -> dict[str, np.ndarray]:

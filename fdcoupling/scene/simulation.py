@@ -216,10 +216,9 @@ class Simulation:
                 velocity[:, : self.dim] = group["velocity"]
             new = Particles.create(pos, group["radius"], group["density"], velocities=velocity,
                                    material=mat, dim=self.dim)
-            n_old = len(p)
             self.dem.add(new)
             if self.coupled is not None:
-                self.coupled.grow(n_old)
+                self.coupled.grow()
             pour[1] += len(pos)
 
     def _advance(self, dt: float, t_end: float) -> None:
