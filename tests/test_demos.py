@@ -21,7 +21,7 @@ REDUCED = {  # demo: (arguments, outputs, ranks)
                        ["particles.pvd", "particles_000002.vtu", "dem_packing.png"], 1),
     "sedimenting_sphere.py": (["--t-end", "0.1"],
                               ["velocity.bp", "particles.pvd", "ten_cate_E1_velocity.png"], 2),
-    "stokes_drag_convergence.py": (["--sizes", "8"],
+    "stokes_drag_convergence.py": (["--sizes", "4"],
                                    ["errors.csv", "stokes_drag_convergence.png"], 2),
     "dkt_2d.py": (["--t-end", "0.03", "--d-over-h", "5"],
                   ["velocity.bp", "particles.pvd", "tracks.csv", "dkt_2d_trajectories.png"], 2),

@@ -90,27 +90,35 @@ if MPI.COMM_WORLD.rank == 0:
 """
 
 
-@pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="launches its own mpiexec")
-@pytest.mark.parametrize("ranks", [1, 2])
-def test_trajectory_is_the_same_on_1_and_2_ranks(ranks, tmp_path):
+def _track(ranks: int, folder) -> np.ndarray:
+    """The settling disk's track from a fresh process on ``ranks`` ranks."""
     import subprocess
     import sys
     from pathlib import Path
 
-    tests = str(Path(__file__).parent.parent)
-    outs = []
-    for n in (1, ranks):
-        out = tmp_path / f"track{n}.npy"
-        code = SCRIPT.format(tests=tests, out=str(out))
-        launch = [str(Path(sys.executable).with_name("mpiexec")), "-n", str(n)] if n > 1 else []
-        run = subprocess.run([*launch, sys.executable, "-c", code], capture_output=True,
-                             text=True, timeout=600)
-        assert run.returncode == 0, run.stderr[-2000:]
-        outs.append(np.load(out))
+    out = folder / f"track{ranks}.npy"
+    code = SCRIPT.format(tests=str(Path(__file__).parent.parent), out=str(out))
+    launch = [str(Path(sys.executable).with_name("mpiexec")), "-n", str(ranks)] if ranks > 1 else []
+    run = subprocess.run([*launch, sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    return np.load(out)
+
+
+@pytest.fixture(scope="module")
+def serial_track(tmp_path_factory):
+    """One serial run, shared by the comparisons below."""
+    return _track(1, tmp_path_factory.mktemp("serial"))
+
+
+@pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="launches its own mpiexec")
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_trajectory_is_the_same_on_1_and_2_ranks(ranks, serial_track, tmp_path):
+    track = _track(ranks, tmp_path)
     if ranks == 1:  # a run repeats itself bit for bit (restarts rely on it)
-        np.testing.assert_array_equal(outs[0], outs[1])
+        np.testing.assert_array_equal(serial_track, track)
     else:  # forces are sums over ranks, whose order (and the solvers' partitions) differ
-        assert np.allclose(outs[0], outs[1], rtol=1e-6, atol=1e-9)
+        assert np.allclose(serial_track, track, rtol=1e-6, atol=1e-9)
 
 
 def test_disk_next_to_a_wall_settles_without_oscillating():
