@@ -7,7 +7,8 @@
 - :mod:`.resolved`: particles larger than the cells: the implicit penalty (Brinkman)
   forcing at quadrature points (the default), the explicit direct forcing, the indicator
   and the locating of points near particles;
-- :mod:`.step`: the coupled time step (:class:`CoupledStep`).
+- :mod:`.step`: the coupled time step (:class:`CoupledStep`);
+- :mod:`.unresolved`: particles smaller than the cells (so far: the drag closures).
 
 Names are imported on first use, so ``fdcoupling.coupling.base`` loads without DOLFINx.
 """

@@ -1,0 +1,55 @@
+# SPDX-License-Identifier: MIT
+"""Drag closures of unresolved coupling: the force of the fluid on one particle in a
+suspension of fluid fraction eps, from the slip velocity w = u - v.
+
+Each closure is a file with one function, ``coefficient(d, eps, speed, rho, mu)``: the
+drag per slip velocity K (N s/m for spheres), so that F = K w. It is the form the coupled
+step needs, F explicit on the particle and K (u - v) semi-implicit in the fluid. Closures
+are chosen by name (:data:`CLOSURES`, :func:`drag_force`) and imported only when used.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+
+from fdcoupling.errors import InputError
+
+__all__ = ["CLOSURES", "coefficient", "drag_force", "particle_reynolds"]
+
+#: name -> (module, what it is)
+CLOSURES = {
+    "schiller-naumann": ("schiller_naumann", "single sphere (Schiller & Naumann 1933), no "
+                         "crowding"),
+    "di-felice": ("di_felice", "Di Felice (1994): the single-sphere drag times eps^(2-chi)"),
+    "gidaspow": ("gidaspow", "Gidaspow (1994): Ergun (eps < 0.8), Wen & Yu (eps >= 0.8)"),
+    "beetstra": ("beetstra", "Beetstra, van der Hoef & Kuipers (2007), lattice-Boltzmann "
+                 "fit for monodisperse arrays"),
+}
+
+
+def particle_reynolds(d, eps, speed, rho: float, mu: float) -> np.ndarray:
+    """Re_p = rho eps d |w| / mu (the superficial slip velocity's Reynolds number)."""
+    return rho * np.asarray(eps) * np.asarray(d) * np.asarray(speed) / mu
+
+
+def coefficient(name: str, d, eps, speed, rho: float, mu: float) -> np.ndarray:
+    """The drag per slip velocity K of the closure ``name`` for particles of diameter ``d``
+    at fluid fraction ``eps`` and slip speed ``speed`` (arrays broadcast together)."""
+    if name not in CLOSURES:
+        raise InputError(f"coupling: unknown drag closure {name!r}; known: "
+                         f"{', '.join(sorted(CLOSURES))}")
+    eps = np.asarray(eps, dtype=float)
+    if np.any((eps <= 0.0) | (eps > 1.0)):
+        raise InputError("coupling: the fluid fraction must be in (0, 1]")
+    module = importlib.import_module(f"{__name__}.{CLOSURES[name][0]}")
+    return module.coefficient(np.asarray(d, dtype=float), eps,
+                              np.asarray(speed, dtype=float), float(rho), float(mu))
+
+
+def drag_force(name: str, d, eps, slip: np.ndarray, rho: float, mu: float) -> np.ndarray:
+    """The drag on each particle, F = K w, for slip velocities ``slip`` (n x 3)."""
+    slip = np.asarray(slip, dtype=float)
+    k = coefficient(name, d, eps, np.linalg.norm(slip, axis=-1), rho, mu)
+    return k[..., None] * slip

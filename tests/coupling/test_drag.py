@@ -1,0 +1,74 @@
+# SPDX-License-Identifier: MIT
+"""The drag closures of unresolved coupling against their physical limits and against
+the Ergun (1952) equation they are built on."""
+
+import numpy as np
+import pytest
+
+from fdcoupling.coupling.unresolved.drag import CLOSURES, coefficient, drag_force
+from fdcoupling.errors import InputError
+
+RHO, MU, D = 1000.0, 1e-3, 1e-3
+
+
+def _stokes_ratio(name, eps, speed):
+    return coefficient(name, D, eps, speed, RHO, MU) / (3 * np.pi * MU * D)
+
+
+@pytest.mark.parametrize("name", sorted(CLOSURES))
+def test_a_lone_sphere_in_creeping_flow_feels_the_stokes_drag(name):
+    # Re = 1e-9: every closure tends to 3 pi mu d w at eps = 1; Di Felice's Dallavalle
+    # coefficient (0.63 + 4.8 / sqrt(Re))^2 tends to 23.04 / Re, not 24 / Re
+    expected = 4.8**2 / 24 if name == "di-felice" else 1.0
+    assert _stokes_ratio(name, 1.0, 1e-9) == pytest.approx(expected, rel=1e-3)
+
+
+@pytest.mark.parametrize("name", ["di-felice", "gidaspow"])
+def test_a_lone_sphere_at_finite_reynolds_is_close_to_schiller_naumann(name):
+    re = np.array([1.0, 10.0, 100.0])
+    speed = re * MU / (RHO * D)
+    ratio = _stokes_ratio(name, 1.0, speed) / _stokes_ratio("schiller-naumann", 1.0, speed)
+    # Wen & Yu at eps = 1 is Schiller-Naumann; Di Felice's is Dallavalle's C_D, 7-13 % above
+    tolerance = 1e-12 if name == "gidaspow" else 0.14
+    assert np.all(np.abs(ratio - 1.0) <= tolerance), ratio
+
+
+@pytest.mark.parametrize("eps", [0.4, 0.5])
+def test_beetstra_in_a_dense_creeping_bed_is_carman_kozeny(eps):
+    # the lattice-Boltzmann Stokes fit (van der Hoef et al. 2005) agrees with the
+    # Carman-Kozeny bed permeability (Kozeny constant 5: 180 (1 - eps)^2 mu U / (eps^3 d^2))
+    volume = np.pi * D**3 / 6
+    carman = 180 * (1 - eps) * MU * volume / (eps * D**2)
+    assert coefficient("beetstra", D, eps, 1e-12, RHO, MU) == pytest.approx(carman, rel=0.03)
+
+
+def test_crowding_raises_the_drag_of_every_suspension_closure():
+    speed = 10.0 * MU / (RHO * D)
+    for name in ("di-felice", "gidaspow", "beetstra"):
+        k = coefficient(name, D, np.array([0.95, 0.8, 0.6, 0.45]), speed, RHO, MU)
+        assert np.all(np.diff(k) > 0), name
+
+
+@pytest.mark.parametrize("eps", [0.4, 0.5, 0.7])
+def test_gidaspow_in_a_packed_bed_gives_the_ergun_pressure_drop(eps):
+    # a fixed bed at superficial velocity U: the fluid's momentum balance (model A),
+    # eps dp/dx = n K w with n = (1 - eps) / V_p particles per volume and w = U / eps,
+    # must be Ergun's dp/L = 150 mu U (1 - eps)^2 / (eps^3 d^2) + 1.75 rho U^2 (1 - eps) / (eps^3 d)
+    for superficial in (1e-4, 1e-2, 0.5):
+        w = superficial / eps
+        n = (1.0 - eps) / (np.pi * D**3 / 6)
+        gradient = n * coefficient("gidaspow", D, eps, w, RHO, MU) * w / eps
+        ergun = (150 * MU * superficial * (1 - eps) ** 2 / (eps**3 * D**2)
+                 + 1.75 * RHO * superficial**2 * (1 - eps) / (eps**3 * D))
+        assert gradient == pytest.approx(ergun, rel=1e-12)
+
+
+def test_the_force_is_along_the_slip_and_bad_names_are_refused():
+    slip = np.array([[1e-3, 0.0, 0.0], [0.0, -2e-3, 0.0], [0.0, 0.0, 0.0]])
+    force = drag_force("beetstra", D, 0.6, slip, RHO, MU)
+    assert force[0, 0] > 0 and force[1, 1] < 0 and np.all(force[2] == 0)
+    assert np.allclose(np.cross(force, slip), 0.0)
+    with pytest.raises(InputError, match="unknown drag closure 'wen-yu'.*beetstra"):
+        coefficient("wen-yu", D, 0.6, 1e-3, RHO, MU)
+    with pytest.raises(InputError, match=r"fluid fraction must be in \(0, 1\]"):
+        coefficient("gidaspow", D, 1.2, 1e-3, RHO, MU)
