@@ -36,7 +36,7 @@ def registered(name: str, particles: str = "particles") -> property:
 
 
 class Field(typing.NamedTuple):
-    """A registered per-particle field: its array is (n, *shape); particles added later
+    """A registered per-particle field: its array is ``(n, *shape)``; particles added later
     get ``fill``; ``saved`` fields are part of :meth:`Particles.state_dict`."""
 
     shape: tuple[int, ...] = ()
@@ -148,7 +148,7 @@ class Particles:
     # -- the registry of per-particle fields ----------------------------------------------
     def register(self, name: str, shape: tuple[int, ...] = (), dtype=float, fill=0.0,
                  saved: bool = True) -> np.ndarray:
-        """Add the per-particle field ``name`` (n, *shape), every entry ``fill``; returns
+        """Add the per-particle field ``name``, ``(n, *shape)``, every entry ``fill``; returns
         it. Registering a name again keeps its values (a layer rebuilt on the same
         particles)."""
         field = Field(tuple(shape), dtype, fill, saved)

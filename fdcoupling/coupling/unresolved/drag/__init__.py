@@ -30,7 +30,7 @@ CLOSURES = {
 
 
 def particle_reynolds(d, eps, speed, rho: float, mu: float) -> np.ndarray:
-    """Re_p = rho eps d |w| / mu (the superficial slip velocity's Reynolds number)."""
+    """Re_p = rho eps d ``|w|`` / mu (the superficial slip velocity's Reynolds number)."""
     return rho * np.asarray(eps) * np.asarray(d) * np.asarray(speed) / mu
 
 
