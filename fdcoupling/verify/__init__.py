@@ -47,6 +47,9 @@ CASES: dict[str, Entry] = {
     "density-ratio": Entry("fdcoupling.verify.settling_disk:density_ratio",
                            "disk in a channel at Ga = 1, density ratio 0.5 ... 1000: terminal "
                            "velocity against Faxén's confined Stokes drag; neutral at rest"),
+    "coarse-graining": Entry("fdcoupling.verify.coarse_graining:coarse_graining",
+                             "unresolved coupling's coarse graining (centroid, kernel, "
+                             "diffusion): conservation, adjoint, variance, convergence"),
     "dkt-2d": Entry("fdcoupling.verify.dkt:dkt_2d",
                     "two disks drafting, kissing and tumbling (Glowinski et al. 2001): "
                     "kiss and tumble times, trajectories"),

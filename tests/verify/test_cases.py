@@ -104,3 +104,12 @@ def test_ten_cate_case_option_is_checked(capsys):
     assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "E1" in err)
     code, _, err = run_cli(["verify", "cavity", "--case", "E1"], capsys)
     assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "no sub-cases" in err)
+
+
+@pytest.mark.mpi
+def test_coarse_graining(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "coarse-graining", "--json", "--out", str(shared_tmp)],
+                              capsys)
+    assert code == 0
+    _check(record, "coarse-graining", ["conservation_error", "adjoint_error", "variance_kernel",
+                                       "variance_diffusion", "peak_kernel", "centroid_diverges"])

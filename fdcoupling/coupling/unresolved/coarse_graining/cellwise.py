@@ -1,0 +1,76 @@
+# SPDX-License-Identifier: MIT
+"""What the cellwise methods (centroid, kernel) share: a piecewise-constant (DG0) field,
+each particle's weights over the owned cells, the deposit and its adjoint."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fdcoupling._dolfinx import MPI, dolfinx, ufl
+
+__all__ = ["Cellwise"]
+
+
+class Cellwise:
+    """A DG0 coarse graining whose particle kernels are weights W_ic over the owned cells
+    (sum_c W_ic = 1 over all ranks): rho_c = sum_i q_i W_ic / |c|, u_i = sum_c W_ic u_c.
+
+    Subclasses define :meth:`weights`.
+    """
+
+    def __init__(self, mesh) -> None:
+        self.mesh = mesh
+        self.space = dolfinx.fem.functionspace(mesh, ("DG", 0))
+        v = ufl.TestFunction(self.space)
+        volume = dolfinx.fem.assemble_vector(dolfinx.fem.form(v * ufl.dx)).array
+        self.num_owned = mesh.topology.index_map(mesh.topology.dim).size_local
+        self.num_dofs = len(volume)
+        #: the dof of each owned cell, and the volume of each owned cell and owned dof
+        self.dof_of_cell = self.space.dofmap.list[: self.num_owned, 0].astype(np.int64)
+        self.cell_volume = volume[self.dof_of_cell]
+        self.dof_volume = volume[: self.space.dofmap.index_map.size_local].copy()
+
+    def weights(self, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(particle, owned cell, weight) of every nonzero W_ic on this rank (cells as local
+        cell indices)."""
+        raise NotImplementedError
+
+    def field(self) -> dolfinx.fem.Function:
+        """A DG0 function to hold a deposited component."""
+        return dolfinx.fem.Function(self.space)
+
+    def deposit(self, centres: np.ndarray, quantities: np.ndarray) -> np.ndarray:
+        """The density of ``quantities`` (n or n x k) as DG0 dof values (owned, then ghosts),
+        (ndofs,) or (ndofs, k)."""
+        q = np.asarray(quantities, dtype=float)
+        flat = q.reshape(len(q), -1)
+        particle, cell, w = self.weights(centres)
+        out = np.zeros((self.num_dofs, flat.shape[1]))
+        np.add.at(out, self.dof_of_cell[cell], w[:, None] * flat[particle])
+        owned = len(self.dof_volume)
+        out[:owned] /= self.dof_volume[:, None]
+        func = self.field()
+        for k in range(flat.shape[1]):  # ghost cells take their owners' values
+            func.x.array[:] = out[:, k]
+            func.x.scatter_forward()
+            out[:, k] = func.x.array
+        return out.reshape((len(out),) + q.shape[1:])
+
+    def interpolate(self, centres: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """The adjoint of :meth:`deposit`: u_i = sum_c W_ic u_c for DG0 dof values
+        ``values`` ((ndofs,) or (ndofs, k)), on every rank."""
+        u = np.asarray(values, dtype=float)
+        flat = u.reshape(len(u), -1)
+        particle, cell, w = self.weights(centres)
+        out = np.zeros((len(centres), flat.shape[1]))
+        np.add.at(out, particle, w[:, None] * flat[self.dof_of_cell[cell]])
+        self.mesh.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
+        return out.reshape((len(centres),) + u.shape[1:])
+
+    def integral(self, values: np.ndarray) -> np.ndarray:
+        """int rho dx over the whole mesh (all ranks) of a deposited field."""
+        v = np.asarray(values, dtype=float)
+        flat = v.reshape(len(v), -1)[: len(self.dof_volume)]
+        total = (self.dof_volume[:, None] * flat).sum(axis=0)
+        self.mesh.comm.Allreduce(MPI.IN_PLACE, total, op=MPI.SUM)
+        return total.reshape(v.shape[1:])

@@ -1,0 +1,129 @@
+# SPDX-License-Identifier: MIT
+"""Diffusion-based coarse graining (Sun & Xiao 2015, J. Comput. Phys. 297:149): the point
+quantities, projected onto the continuous P1 space (int rho v dx = sum_i q_i v(X_i)),
+are diffused for a pseudo-time T = b^2 / 4 by ``steps`` implicit (backward Euler) steps of
+d rho / d tau = lap rho with no-flux walls: (M + dtau K) rho^{k+1} = M rho^k.
+
+Since the rows of K sum to zero, every step keeps int rho dx: the quantity is conserved
+to the round-off of the direct solves. The bandwidth has the meaning of the Gaussian
+kernel's (its variance b^2 / 2 per direction is the pseudo-time's 2 T); three steps with
+b = 6 d_p are what the authors recommend. The adjoint (fluid to particles) diffuses the
+field the same way and evaluates it at the centres.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
+from fdcoupling.coupling.unresolved.coarse_graining import owned_cells
+from fdcoupling.errors import InputError
+
+__all__ = ["METHOD", "Diffusion"]
+
+_petsc = dolfinx.fem.petsc
+
+
+def _direct(comm, A, prefix: str) -> PETSc.KSP:
+    ksp = PETSc.KSP().create(comm)
+    ksp.setOperators(A)
+    ksp.setType("preonly")
+    ksp.getPC().setType("cholesky")
+    ksp.getPC().setFactorSolverType("mumps")
+    ksp.setOptionsPrefix(prefix)
+    return ksp
+
+
+class Diffusion:
+    """Diffusion coarse graining of ``bandwidth`` b in ``steps`` pseudo-time steps."""
+
+    def __init__(self, mesh, bandwidth: float, steps: int = 3) -> None:
+        if not bandwidth > 0 or int(steps) < 1:
+            raise InputError("coupling: diffusion coarse graining needs a positive bandwidth "
+                             f"and at least one step, got b = {bandwidth}, steps = {steps}")
+        self.mesh, self.bandwidth, self.steps = mesh, float(bandwidth), int(steps)
+        self.space = V = dolfinx.fem.functionspace(mesh, ("Lagrange", 1))
+        u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
+        dtau = self.bandwidth**2 / 4.0 / self.steps
+        self.M = _petsc.assemble_matrix(dolfinx.fem.form(u * v * ufl.dx))
+        self.M.assemble()
+        self.A = _petsc.assemble_matrix(dolfinx.fem.form(
+            u * v * ufl.dx + dtau * ufl.inner(ufl.grad(u), ufl.grad(v)) * ufl.dx))
+        self.A.assemble()
+        self._solve_m = _direct(mesh.comm, self.M, "fdc_cg_mass_")
+        self._solve_a = _direct(mesh.comm, self.A, "fdc_cg_diffusion_")
+        self._rho = dolfinx.fem.Function(V)
+        self._work = dolfinx.fem.Function(V)
+        self._rhs = self.M.createVecLeft()
+        self._integral = dolfinx.fem.form(self._rho * ufl.dx)
+        self._coords = V.tabulate_dof_coordinates()[:, : mesh.geometry.dim]
+
+    def field(self) -> dolfinx.fem.Function:
+        return dolfinx.fem.Function(self.space)
+
+    def _basis(self, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(particle, dofs (m x d+1), P1 basis values there) of the particles this rank
+        owns: the barycentric coordinates of the centre in its cell."""
+        cells = owned_cells(self.mesh, centres)
+        mine = np.flatnonzero(cells >= 0)
+        dofs = self.space.dofmap.list[cells[mine]]
+        gdim = self.mesh.geometry.dim
+        vertices = self._coords[dofs]  # (m, d+1, d)
+        edges = np.transpose(vertices[:, 1:] - vertices[:, :1], (0, 2, 1))  # (m, d, d)
+        rest = np.linalg.solve(edges, (np.asarray(centres)[mine, :gdim]
+                                       - vertices[:, 0])[..., None])[..., 0]
+        return mine, dofs, np.column_stack([1.0 - rest.sum(axis=1), rest])
+
+    def _smooth(self, func: dolfinx.fem.Function) -> None:
+        """``steps`` times: func <- (M + dtau K)^-1 M func."""
+        for _ in range(self.steps):
+            self.M.mult(func.x.petsc_vec, self._rhs)
+            self._solve_a.solve(self._rhs, func.x.petsc_vec)
+            func.x.scatter_forward()
+
+    def deposit(self, centres: np.ndarray, quantities: np.ndarray) -> np.ndarray:
+        """The density of ``quantities`` (n or n x k) as P1 dof values (owned, then ghosts),
+        (ndofs,) or (ndofs, k)."""
+        q = np.asarray(quantities, dtype=float)
+        flat = q.reshape(len(q), -1)
+        mine, dofs, phi = self._basis(centres)
+        out = []
+        for k in range(flat.shape[1]):
+            load = self._work
+            load.x.array[:] = 0.0
+            np.add.at(load.x.array, dofs, phi * flat[mine, k][:, None])
+            load.x.scatter_reverse(dolfinx.la.InsertMode.add)
+            load.x.scatter_forward()
+            self._solve_m.solve(load.x.petsc_vec, self._rho.x.petsc_vec)
+            self._rho.x.scatter_forward()
+            self._smooth(self._rho)
+            out.append(self._rho.x.array.copy())
+        return np.stack(out, axis=1).reshape((len(out[0]),) + q.shape[1:])
+
+    def interpolate(self, centres: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """The adjoint of :meth:`deposit`: the P1 field ``values`` ((ndofs,) or
+        (ndofs, k)) diffused the same way and evaluated at the centres, on every rank."""
+        u = np.asarray(values, dtype=float)
+        flat = u.reshape(len(u), -1)
+        mine, dofs, phi = self._basis(centres)
+        out = np.zeros((len(centres), flat.shape[1]))
+        for k in range(flat.shape[1]):
+            self._work.x.array[:] = flat[:, k]
+            self._smooth(self._work)
+            out[mine, k] = np.sum(phi * self._work.x.array[dofs], axis=1)
+        self.mesh.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
+        return out.reshape((len(centres),) + u.shape[1:])
+
+    def integral(self, values: np.ndarray) -> np.ndarray:
+        """int rho dx over the whole mesh (all ranks) of a deposited field."""
+        v = np.asarray(values, dtype=float)
+        flat = v.reshape(len(v), -1)
+        total = np.zeros(flat.shape[1])
+        for k in range(flat.shape[1]):
+            self._rho.x.array[:] = flat[:, k]
+            total[k] = dolfinx.fem.assemble_scalar(self._integral)
+        self.mesh.comm.Allreduce(MPI.IN_PLACE, total, op=MPI.SUM)
+        return total.reshape(v.shape[1:])
+
+
+METHOD = Diffusion

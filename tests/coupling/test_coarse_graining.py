@@ -1,0 +1,90 @@
+# SPDX-License-Identifier: MIT
+"""Coarse graining: every method conserves what it deposits, its interpolation is the
+adjoint of its deposit (no momentum lost between the phases), the smooth methods have the
+variance of their bandwidth and converge as the mesh is refined, the centroid method
+does not."""
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from fdcoupling import meshing
+from fdcoupling._dolfinx import dolfinx, ufl
+from fdcoupling.coupling.unresolved.coarse_graining import make
+from fdcoupling.errors import InputError
+
+B = 0.15
+METHODS = [("centroid", {}), ("kernel", {"bandwidth": B}), ("diffusion", {"bandwidth": B})]
+
+
+def _particles(n=40, seed=1):
+    rng = np.random.default_rng(seed)
+    x = np.zeros((n, 3))
+    x[:, :2] = rng.uniform(0.01, 0.99, (n, 2))  # some within a bandwidth of the walls
+    return x, rng.uniform(1e-4, 3e-4, n)
+
+
+def _integral(mesh, integrand):
+    form = dolfinx.fem.form(integrand * ufl.dx)
+    return mesh.comm.allreduce(dolfinx.fem.assemble_scalar(form), op=MPI.SUM)
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize(("name", "options"), METHODS)
+def test_deposit_conserves_and_interpolation_is_its_adjoint(name, options):
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), h=0.05)
+    cg = make(name, domain.mesh, **options)
+    x, volume = _particles()
+    rho = cg.deposit(x, volume)
+    assert cg.integral(rho) == pytest.approx(volume.sum(), rel=1e-12)
+    # vectors too: a momentum per particle, each component conserved
+    momentum = np.column_stack([volume, -2 * volume])
+    assert np.allclose(cg.integral(cg.deposit(x, momentum)), momentum.sum(axis=0), rtol=1e-12)
+    # sum_i q_i u(X_i)~ = int rho u dx for any field u
+    u = cg.field()
+    u.interpolate(lambda p: np.sin(3 * p[0]) + p[1] ** 2)
+    f = cg.field()
+    f.x.array[:] = rho
+    assert float(volume @ cg.interpolate(x, u.x.array)) == pytest.approx(
+        _integral(domain.mesh, f * u), rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["kernel", "diffusion"])
+def test_the_smooth_methods_spread_with_the_variance_of_their_bandwidth(name):
+    # one particle far from the walls: variance b^2 / 2 per direction, the Gaussian
+    # exp(-r^2 / b^2) / (pi b^2)'s, as diffusion for a pseudo-time b^2 / 4 gives
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), h=B / 6)
+    cg = make(name, domain.mesh, bandwidth=B)
+    f = cg.field()
+    f.x.array[:] = cg.deposit(np.array([[0.5, 0.5, 0.0]]), np.array([1.0]))
+    x = ufl.SpatialCoordinate(domain.mesh)
+    for k in range(2):
+        variance = _integral(domain.mesh, f * (x[k] - 0.5) ** 2)
+        assert variance == pytest.approx(B**2 / 2, rel=0.02)
+    if name == "kernel":
+        peak = MPI.COMM_WORLD.allreduce(float(f.x.array.max()), op=MPI.MAX)
+        assert peak == pytest.approx(1 / (np.pi * B**2), rel=0.01)
+
+
+def test_refining_the_mesh_converges_the_smooth_methods_but_not_the_centroid():
+    peaks = {}
+    for h in (B / 3, B / 6):
+        domain = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), h=h)
+        for name, options in METHODS:
+            cg = make(name, domain.mesh, **options)
+            rho = cg.deposit(np.array([[0.5, 0.5, 0.0]]), np.array([1.0]))
+            peaks.setdefault(name, []).append(
+                MPI.COMM_WORLD.allreduce(float(rho.max()), op=MPI.MAX))
+    ratio = {name: p[1] / p[0] for name, p in peaks.items()}
+    assert ratio["centroid"] > 3.0  # one cell's share: grows like h^-2
+    assert abs(ratio["kernel"] - 1) < 0.01 and abs(ratio["diffusion"] - 1) < 0.1
+
+
+def test_bad_coarse_graining_is_refused():
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), h=0.2)
+    with pytest.raises(InputError, match="unknown coarse graining 'smooth'"):
+        make("smooth", domain.mesh)
+    with pytest.raises(InputError, match="bandwidth must be positive"):
+        make("kernel", domain.mesh, bandwidth=0.0)
+    with pytest.raises(InputError, match="outside the fluid mesh"):
+        make("centroid", domain.mesh).deposit(np.array([[2.0, 0.5, 0.0]]), np.array([1.0]))
