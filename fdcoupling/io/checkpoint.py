@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -64,8 +65,15 @@ def read_checkpoint(comm, folder: str | Path) -> dict:
     if not meta_file.is_file():
         raise InputError(f"restart: {folder} holds no checkpoint (no checkpoint.json); give "
                          "the output folder of the run or its checkpoint folder")
-    meta = json.loads(meta_file.read_text())
-    if meta["ranks"] != comm.size:
+    try:
+        meta = json.loads(meta_file.read_text())
+        ranks = int(meta["ranks"])
+        for key in ("t", "step", "dt", "physics_hash", "scene"):
+            meta[key]
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise InputError(f"restart: checkpoint {folder} is unreadable: {err!r}; restart from "
+                         "another checkpoint or start the run again") from None
+    if ranks != comm.size:
         raise InputError(f"restart: the checkpoint in {folder} was written by {meta['ranks']} "
                          f"rank(s); restart it with mpiexec -n {meta['ranks']} (this run has "
                          f"{comm.size})")
@@ -73,22 +81,43 @@ def read_checkpoint(comm, folder: str | Path) -> dict:
     return meta
 
 
+#: what each rank's fluid file must hold (ProjectionSolver.state_dict)
+_FLUID_KEYS = {"u", "u_n", "u_nm1", "p", "V_coords", "Q_coords", "scalars"}
+
+
 def restore(comm, folder: str | Path, *, solver=None, dem=None, coupling=None,
             particles=None) -> None:
-    """Load a checkpoint (see :func:`read_checkpoint`) into the parts."""
+    """Load a checkpoint (see :func:`read_checkpoint`) into the parts. A file that cannot
+    be read (truncated, empty, garbled, missing), on any rank, is bad input on all."""
     folder = Path(folder)
+    fluid = state = problem = None
+    try:
+        if solver is not None:
+            fluid = dict(np.load(folder / f"fluid_rank{comm.rank}.npz"))
+            if missing := sorted(_FLUID_KEYS - set(fluid)):
+                raise ValueError(f"fluid_rank{comm.rank}.npz lacks {missing}")
+        state = dict(np.load(folder / "state.npz"))
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        problem = f"{err!r}"
+    problems = [p for p in comm.allgather(problem) if p]
+    if problems:
+        raise InputError(f"restart: checkpoint {folder} is unreadable: {problems[0]}; restart "
+                         "from another checkpoint or start the run again")
     if solver is not None:
         try:
-            solver.load_state_dict(dict(np.load(folder / f"fluid_rank{comm.rank}.npz")))
+            solver.load_state_dict(fluid)
         except InputError as err:
             raise InputError(f"restart: checkpoint {folder}: {err}") from None
-    state = dict(np.load(folder / "state.npz"))
-    if dem is not None:
-        dem.load_state_dict(state)
-    elif particles is not None:
-        for k in _PARTICLES:
-            getattr(particles, k)[...] = state[f"particles.{k}"]
-    if coupling is not None:
-        prefix = "coupling."
-        coupling.load_state_dict({k[len(prefix):]: v for k, v in state.items()
-                                  if k.startswith(prefix)})
+    try:
+        if dem is not None:
+            dem.load_state_dict(state)
+        elif particles is not None:
+            for k in _PARTICLES:
+                getattr(particles, k)[...] = state[f"particles.{k}"]
+        if coupling is not None:
+            prefix = "coupling."
+            coupling.load_state_dict({k[len(prefix):]: v for k, v in state.items()
+                                      if k.startswith(prefix)})
+    except (KeyError, ValueError) as err:  # the same file on every rank: no rank waits
+        raise InputError(f"restart: checkpoint {folder} is unreadable: state.npz: {err!r}; "
+                         "restart from another checkpoint or start the run again") from None

@@ -41,6 +41,7 @@ class Key(typing.NamedTuple):
     low: float | None = None  # inclusive lower bound
     positive: bool = False  # > 0 (exclusive)
     high: float | None = None  # inclusive upper bound
+    above: float | None = None  # exclusive lower bound
 
 
 class Section(typing.NamedTuple):
@@ -119,7 +120,7 @@ SCHEMA = Section({
     "materials": Section({
         "young": _pos("Pa", "Young's modulus"),
         "poisson": Key("float", _MATERIAL["poisson"],
-                       doc="Poisson ratio, in (-1, 0.5)", low=-1.0, high=0.4999),
+                       doc="Poisson ratio, in (-1, 0.5)", above=-1.0, high=0.4999),
         "restitution": Key("float", _MATERIAL["restitution"],
                            doc="coefficient of restitution, in (0, 1]",
                            positive=True, high=1.0),

@@ -159,8 +159,8 @@ class Simulation:
                     break
         except SimulationError as err:
             where = (f"; the last checkpoint is {last_ck['folder']} (t = {last_ck['t']:.6g} s): "
-                     f"continue with --restart {self.out}" if last_ck else "; no checkpoint "
-                     "was written")
+                     f"continue with {self._continue_command()}" if last_ck
+                     else "; no checkpoint was written")
             error = SimulationError(f"{self.scene.source}: {err}{where}")
             self.status = "failed"
         finally:
@@ -173,8 +173,7 @@ class Simulation:
             self.status = "interrupted"
             last_ck = self.checkpoint(output.checkpoint_folder, self.time)
             self.log(f"interrupted (signal {signum}) at t = {self.time:.6g} s; checkpoint "
-                     f"written: continue with fdcoupling run {self.scene.source} --restart "
-                     f"{self.out}")
+                     f"written: continue with {self._continue_command()}")
         elif error is None:
             self.status = "completed"
             if every_ck:
@@ -184,6 +183,10 @@ class Simulation:
             raise error
         self.exit_code = 128 + signum if signum else 0
         return summary
+
+    def _continue_command(self) -> str:
+        """The command that continues this run into the same folder."""
+        return (f"fdcoupling run {self.scene.source} --out {self.out} --restart {self.out}")
 
     @property
     def time(self) -> float:

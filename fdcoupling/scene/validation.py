@@ -56,6 +56,8 @@ def _check_value(key: Key, value, where: str):
             raise InputError(f"{where}: must be > 0{unit}, got {value!r}")
         if key.low is not None and value < key.low:
             raise InputError(f"{where}: must be >= {key.low}{unit}, got {value!r}")
+        if key.above is not None and not value > key.above:
+            raise InputError(f"{where}: must be > {key.above}{unit}, got {value!r}")
         if key.high is not None and value > key.high:
             raise InputError(f"{where}: must be <= {key.high}{unit}, got {value!r}")
     return value

@@ -124,6 +124,30 @@ def test_restart_refuses_another_scene(shared_tmp):
                    quiet=True).run()
 
 
+@pytest.mark.mpi
+@pytest.mark.parametrize("damage", ["truncated state", "empty metadata", "garbled fluid"])
+def test_a_damaged_checkpoint_is_bad_input_on_every_rank(damage, shared_tmp):
+    from fdcoupling.errors import InputError
+
+    doc = scene(numerics__t_end=0.04)
+    doc["output"] = {"checkpoint_every": 0.02, "fields_every": 0.0, "plots": False}
+    out = shared_tmp / "damaged"
+    Simulation(Scene.from_dict(doc), out=out, quiet=True).run()
+    folder = out / "checkpoint"
+    if MPI.COMM_WORLD.rank == 0:
+        if damage == "truncated state":
+            data = (folder / "state.npz").read_bytes()
+            (folder / "state.npz").write_bytes(data[: len(data) // 2])
+        elif damage == "empty metadata":
+            (folder / "checkpoint.json").write_text("")
+        else:  # one rank's fluid file only: no rank may wait for the others
+            (folder / f"fluid_rank{MPI.COMM_WORLD.size - 1}.npz").write_bytes(b"not a zip")
+    MPI.COMM_WORLD.barrier()
+    longer = scene(doc, numerics__t_end=0.08)
+    with pytest.raises(InputError, match=r"checkpoint .* is unreadable"):
+        Simulation(Scene.from_dict(longer), out=out, restart=out, quiet=True).run()
+
+
 def _write_toml(doc: dict, path: Path) -> Path:
     """A scene dict as TOML (enough of TOML for the test scenes)."""
     def value(v):
@@ -179,7 +203,7 @@ def test_sigint_checkpoints_and_the_restart_continues_the_same_run(tmp_path):
     assert "Traceback" not in stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["t"] < 0.3
-    assert "--restart" in stdout
+    assert f"--out {out} --restart {out}" in stdout  # followed literally, it goes on here
     resumed = subprocess.run([exe, "run", path, "--out", out, "--restart", out, "--quiet"],
                              capture_output=True, text=True, timeout=600)
     assert resumed.returncode == 0, resumed.stderr[-2000:]

@@ -31,6 +31,16 @@ def test_physics_hash_ignores_output_and_end_time():
     c = Scene.from_dict(scene(fluid__viscosity=0.06))
     assert a.physics_hash == b.physics_hash != c.physics_hash
     assert a.hash != b.hash
+    # a copy of the scene under another name and description restarts from it
+    d = Scene.from_dict(scene(scene__name="longer", scene__description="to t = 9 s"))
+    assert d.physics_hash == a.physics_hash
+
+
+def test_a_poisson_ratio_of_minus_one_is_refused():
+    doc = scene()
+    doc["materials"]["disk"]["poisson"] = -1.0
+    with pytest.raises(InputError, match=r"materials.disk.poisson'?: must be > -1.0"):
+        Scene.from_dict(doc, "my.toml")
 
 
 def test_every_key_is_documented():
