@@ -33,13 +33,35 @@ from fdcoupling.fluid.boundary import BoundaryCondition, MovingWall, NoSlip, Out
 from fdcoupling.fluid.options import ELEMENT_PAIRS, ELEMENTS, SolverOptions
 from fdcoupling.meshing import TaggedMesh, cell_sizes
 
-__all__ = ["ELEMENT_PAIRS", "ProjectionSolver", "SolverOptions", "count_dofs"]
+__all__ = ["ELEMENT_PAIRS", "ProjectionSolver", "SolverOptions", "VolumeAveraging",
+           "count_dofs"]
 
 
 _fem = dolfinx.fem
 _petsc = dolfinx.fem.petsc
 #: the fields of the state (checkpoints)
 _STATE = ("u", "u_n", "u_nm1", "p")
+
+
+class VolumeAveraging(typing.NamedTuple):
+    """The volume-averaged Navier–Stokes terms (VANS, model A of Zhou, Kuang, Chu & Yu
+    2010, J. Fluid Mech. 661:482): the fluid occupies the fraction ``fraction`` (eps, in
+    (0, 1]) of space,
+
+        rho eps (du/dt + u . grad u) = -eps grad p + div(eps mu grad u) - beta (u - v_s) + f,
+        d eps / dt + div(eps u) = 0,
+
+    with the exchange coefficient ``exchange`` (beta, drag per slip velocity and volume,
+    taken implicitly) towards ``solid_velocity`` (v_s), and ``rate`` the d eps / dt of the
+    continuity constraint (None: left out). Each is a DOLFINx Function (or UFL
+    expression) the coupling updates; after changing ``fraction``, call
+    :meth:`ProjectionSolver.update_fluid_fraction`.
+    """
+
+    fraction: typing.Any
+    rate: typing.Any = None
+    exchange: typing.Any = None
+    solid_velocity: typing.Any = None
 
 
 def count_dofs(mesh: dolfinx.mesh.Mesh, elements: str = ELEMENTS) -> int:
@@ -96,6 +118,8 @@ class ProjectionSolver:
         options: PETSc options of the three solves (default: :meth:`SolverOptions.default`).
         petsc_options_prefix: unique prefix of this solver's PETSc objects.
         max_velocity: stop with an error when max ``|u|`` exceeds this (blow-up detection).
+        volume_averaging: the volume-averaged equations (unresolved particles); None: the
+            plain incompressible equations.
     """
 
     def __init__(
@@ -112,6 +136,7 @@ class ProjectionSolver:
         options: SolverOptions | None = None,
         petsc_options_prefix: str = "fdc_ns_",
         max_velocity: float | None = None,
+        volume_averaging: VolumeAveraging | None = None,
     ) -> None:
         for name, value in (("density", density), ("viscosity", viscosity), ("dt", dt)):
             if not (np.isfinite(value) and value > 0):
@@ -191,23 +216,43 @@ class ProjectionSolver:
         dt_ = self._dt
         dx = ufl.dx
         extra_a, extra_L = extra_terms(u, v) if extra_terms is not None else (None, None)
-        a_const = (a0 * rho / dt_ * ufl.inner(u, v) * dx
-                   + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx)
         ue = self.u_ext
-        a_conv = (rho * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx
-                  + 0.5 * rho * ufl.div(ue) * ufl.inner(u, v) * dx)
+        self.volume_averaging = va = volume_averaging
+        if va is None:
+            a_const = (a0 * rho / dt_ * ufl.inner(u, v) * dx
+                       + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx)
+            a_conv = (rho * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx
+                      + 0.5 * rho * ufl.div(ue) * ufl.inner(u, v) * dx)
+            L_mom = (rho / dt_ * ufl.inner(-a1 * self.u_n - a2 * self.u_nm1, v) * dx
+                     + self.p * ufl.div(v) * dx + ufl.inner(f, v) * dx)
+            a_p = ufl.inner(ufl.grad(phi), ufl.grad(q)) * dx
+            L_p = -a0 * rho / dt_ * ufl.div(self.u_star) * q * dx
+        else:
+            eps = va.fraction
+            a_const = (a0 * rho / dt_ * eps * ufl.inner(u, v) * dx
+                       + eps * mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx)
+            # skew-symmetric: rho eps (u_e . grad) u + rho/2 div(eps u_e) u
+            a_conv = (rho * eps * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx
+                      + 0.5 * rho * ufl.div(eps * ue) * ufl.inner(u, v) * dx)
+            L_mom = (rho / dt_ * eps * ufl.inner(-a1 * self.u_n - a2 * self.u_nm1, v) * dx
+                     + self.p * ufl.div(eps * v) * dx + ufl.inner(f, v) * dx)
+            if va.exchange is not None:  # the drag, implicit in u, assembled every step
+                a_conv += va.exchange * ufl.inner(u, v) * dx
+                if va.solid_velocity is not None:
+                    L_mom += va.exchange * ufl.inner(va.solid_velocity, v) * dx
+            a_p = eps * ufl.inner(ufl.grad(phi), ufl.grad(q)) * dx
+            source = ufl.div(eps * self.u_star) + (va.rate if va.rate is not None else 0)
+            L_p = -a0 * rho / dt_ * source * q * dx
         if extra_a is not None:  # assembled with the convection, every step
             a_conv += extra_a
-        L_mom = (rho / dt_ * ufl.inner(-a1 * self.u_n - a2 * self.u_nm1, v) * dx
-                 + self.p * ufl.div(v) * dx + ufl.inner(f, v) * dx)
         if extra_L is not None:
             L_mom += extra_L
         self._a_const = _fem.form(a_const)
         self._a_conv = _fem.form(a_conv)
         self._a_full = _fem.form(a_const + a_conv)
         self._L_mom = _fem.form(L_mom)
-        self._a_p = _fem.form(ufl.inner(ufl.grad(phi), ufl.grad(q)) * dx)
-        self._L_p = _fem.form(-a0 * rho / dt_ * ufl.div(self.u_star) * q * dx)
+        self._a_p = _fem.form(a_p)
+        self._L_p = _fem.form(L_p)
         self._a_m = _fem.form(ufl.inner(u, v) * dx)
         self._L_c = _fem.form(ufl.inner(self.u_star, v) * dx
                               - dt_ / (a0 * rho) * ufl.inner(ufl.grad(self.phi), v) * dx)
@@ -270,6 +315,17 @@ class ProjectionSolver:
         """Local cells (owned and ghost) holding a velocity dof fixed by a boundary
         condition, as a boolean array."""
         return self.prescribed_velocity_dofs()[self.V.dofmap.list].any(axis=1)
+
+    def update_fluid_fraction(self) -> None:
+        """Re-assemble what the fluid fraction enters once it has changed: the constant part
+        of the momentum matrix and the pressure Poisson matrix (with its preconditioner)."""
+        if self.volume_averaging is None:
+            raise InputError("fluid: the solver has no volume averaging")
+        self._assemble_constant_part()
+        self.A_p.zeroEntries()
+        _petsc.assemble_matrix(self.A_p, self._a_p, bcs=self._pressure_bcs)
+        self.A_p.assemble()
+        self.ksp_pressure.setOperators(self.A_p)
 
     def _assemble_constant_part(self) -> None:
         self.A_const.zeroEntries()

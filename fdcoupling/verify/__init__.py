@@ -47,6 +47,9 @@ CASES: dict[str, Entry] = {
     "density-ratio": Entry("fdcoupling.verify.settling_disk:density_ratio",
                            "disk in a channel at Ga = 1, density ratio 0.5 ... 1000: terminal "
                            "velocity against Faxén's confined Stokes drag; neutral at rest"),
+    "vans-mms": Entry("fdcoupling.verify.vans:vans_mms",
+                      "volume-averaged Navier-Stokes, variable fluid fraction: spatial orders "
+                      "against a manufactured solution"),
     "coarse-graining": Entry("fdcoupling.verify.coarse_graining:coarse_graining",
                              "unresolved coupling's coarse graining (centroid, kernel, "
                              "diffusion): conservation, adjoint, variance, convergence"),

@@ -113,3 +113,10 @@ def test_coarse_graining(capsys, shared_tmp):
     assert code == 0
     _check(record, "coarse-graining", ["conservation_error", "adjoint_error", "variance_kernel",
                                        "variance_diffusion", "peak_kernel", "centroid_diverges"])
+
+
+@pytest.mark.mpi
+def test_vans_mms(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "vans-mms", "--json", "--out", str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "vans-mms", ["order_space_P2P1", "order_space_P1P1"])
