@@ -74,9 +74,10 @@ class Models(typing.NamedTuple):
     limit_force: bool = False  # clip an attractive (negative) normal contact force to zero
 
 
-#: the modules whose code the composed kernels run (a change to any makes new kernels)
-_SOURCES = ("composed", "cohesion", "hertz", "linear", "lubrication", "repulsion", "rolling",
-            "tangential")
+#: the modules whose code or constants (PARAM) the composed kernels use: a change to any
+#: makes new kernels
+_SOURCES = ("composed", "kernels", "cohesion", "hertz", "linear", "lubrication", "repulsion",
+            "rolling", "tangential")
 _CONFIG = re.compile(r"# --- configuration ---\n.*?# --- end of configuration ---", re.S)
 
 
