@@ -4,6 +4,8 @@ and the coupled step, each from the scene's tables and only when the scene has i
 
 from __future__ import annotations
 
+import ast
+
 import numpy as np
 
 from fdcoupling.errors import InputError
@@ -12,21 +14,60 @@ __all__ = ["build_coupling", "build_dem", "build_fluid", "build_mesh", "velocity
 
 _SAFE_NAMES = ("sin", "cos", "tan", "exp", "log", "sqrt", "abs", "tanh", "arctan", "pi",
                "minimum", "maximum", "where", "ones_like", "zeros_like")
+#: the longest expression a scene may give, in characters and in syntax-tree nodes
+MAX_EXPRESSION = 1000
+_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Call, ast.Name, ast.Load, ast.Constant,
+          ast.Compare, ast.BoolOp, ast.IfExp, ast.operator, ast.unaryop, ast.cmpop, ast.boolop)
+
+
+class _Floats(ast.NodeTransformer):
+    """Integer literals become floats: ``10**10**10`` overflows at once instead of building
+    a ten-billion-digit integer."""
+
+    def visit_Constant(self, node: ast.Constant) -> ast.Constant:
+        if isinstance(node.value, int) and not isinstance(node.value, bool):
+            return ast.copy_location(ast.Constant(float(node.value)), node)
+        return node
+
+
+def _compile(source: str, key: str, expression) -> object:
+    """An expression of the allowed names and arithmetic only, compiled."""
+    where = f"{source}: key {key!r}"
+    if not isinstance(expression, str) or len(expression) > MAX_EXPRESSION:
+        raise InputError(f"{where}: an expression must be a string of at most "
+                         f"{MAX_EXPRESSION} characters")
+    try:
+        tree = ast.parse(expression, mode="eval")
+    except SyntaxError as err:
+        raise InputError(f"{where}: not a valid expression: {err.text!r}") from None
+    nodes = list(ast.walk(tree))
+    allowed = {"x", "y", "z", "t", *_SAFE_NAMES}
+    for node in nodes:
+        bad = (not isinstance(node, _NODES)
+               or (isinstance(node, ast.Name) and node.id not in allowed)
+               or (isinstance(node, ast.Call) and not isinstance(node.func, ast.Name))
+               or (isinstance(node, ast.Constant) and not isinstance(node.value, int | float)))
+        if bad:
+            what = node.id if isinstance(node, ast.Name) else type(node).__name__
+            raise InputError(f"{where}: {expression!r} uses {what!r}; expressions may use "
+                             f"numbers, arithmetic and x, y, z, t, {', '.join(_SAFE_NAMES)}")
+    if len(nodes) > MAX_EXPRESSION:
+        raise InputError(f"{where}: the expression is too long ({len(nodes)} terms)")
+    return compile(ast.fix_missing_locations(_Floats().visit(tree)), f"{source}:{key}", "eval")
 
 
 def velocity_profile(source: str, key: str, expressions: list[str], dim: int):
-    """A profile(x, t) -> (dim, n) from expression strings in x, y, z, t."""
+    """A profile(x, t) -> (dim, n) from expression strings in x, y, z, t: arithmetic and
+    the numpy functions of ``_SAFE_NAMES`` only, numbers as floats."""
     namespace = {name: getattr(np, name) for name in _SAFE_NAMES}
-    try:
-        codes = [compile(e, f"{source}:{key}", "eval") for e in expressions]
-    except SyntaxError as err:
-        raise InputError(f"{source}: key {key!r}: not a valid expression: {err.text!r}") from None
+    codes = [_compile(source, key, e) for e in expressions]
 
     def profile(x, t):
         env = {**namespace, "x": x[0], "y": x[1], "z": x[2], "t": t, "__builtins__": {}}
         out = np.zeros((dim, x.shape[1]))
-        for k, code in enumerate(codes):
-            out[k] = eval(code, env)  # noqa: S307 (restricted namespace, no builtins)
+        with np.errstate(all="ignore"):  # no warnings from a frame without builtins
+            for k, code in enumerate(codes):
+                out[k] = eval(code, env)  # noqa: S307 (checked syntax tree, no builtins)
         return out
 
     try:
@@ -89,7 +130,8 @@ def _boundary_conditions(scene, domain, dim: int) -> list:
             prof = velocity_profile(scene.source, f"boundary.{name}.expression",
                                     bc["expression"], dim)
             bcs.append(Velocity(name, prof, time_dependent=any(
-                "t" in compile(e, "", "eval").co_names for e in bc["expression"])))
+                "t" in _compile(scene.source, f"boundary.{name}.expression", e).co_names
+                for e in bc["expression"])))
     return bcs
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -58,7 +59,8 @@ def _fail(scene, key: str, message: str):
 
 
 def check_output(scene, comm, out: Path) -> None:
-    """The output folder must be creatable and writable (checked, nothing created)."""
+    """The output folder must be creatable and writable: a folder is made and removed again
+    in its nearest existing parent (permission bits say yes to root on a read-only disk)."""
     ok, reason = True, ""
     if comm.rank == 0:
         probe = out.resolve()
@@ -66,8 +68,11 @@ def check_output(scene, comm, out: Path) -> None:
             probe = probe.parent
         if not probe.is_dir():
             ok, reason = False, f"{probe} is a file"
-        elif not os.access(probe, os.W_OK | os.X_OK):
-            ok, reason = False, f"{probe} is not writable"
+        else:
+            try:
+                os.rmdir(tempfile.mkdtemp(prefix=".fdcoupling-probe-", dir=probe))
+            except OSError as err:
+                ok, reason = False, f"{probe} is not writable ({err.strerror})"
     ok, reason = comm.bcast((ok, reason), root=0)
     if not ok:
         raise InputError(f"{scene.source}: key 'output.folder': cannot write the output to "
@@ -122,8 +127,13 @@ def _boundary_speed(scene, comm, domain, dim: int) -> float:
         elif bc["expression"] is not None:
             prof = velocity_profile(scene.source, f"boundary.{name}.expression",
                                     bc["expression"], dim)
-            local = float(np.max(np.linalg.norm(prof(coords, 0.0), axis=0), initial=0.0))
-            speed = max(speed, comm.allreduce(local, op=MPI.MAX))
+            with np.errstate(all="ignore"):
+                local = float(np.max(np.linalg.norm(prof(coords, 0.0), axis=0), initial=0.0))
+            local = comm.allreduce(local if np.isfinite(local) else np.inf, op=MPI.MAX)
+            if not np.isfinite(local):
+                _fail(scene, f"boundary.{name}.expression", f"{bc['expression']} is not finite "
+                      "everywhere on the mesh at t = 0")
+            speed = max(speed, local)
     if scene.data["fluid"]["initial_velocity"] is not None:
         speed = max(speed, float(np.linalg.norm(scene.data["fluid"]["initial_velocity"])))
     return speed

@@ -161,6 +161,14 @@ class Scene:
             self._fail(key, f"needs {dim} components for this {dim}D scene, got {value}")
 
     def _check(self) -> None:
+        name = self.data["scene"]["name"]
+        if not name or name in (".", "..") or any(c in name for c in "/\\\0"):
+            self._fail("scene.name", f"must be a plain name (it names the folder results/NAME), "
+                       f"got {name!r}")
+        folder = self.data["output"]["folder"]
+        if folder is not None and ".." in Path(folder).parts:
+            self._fail("output.folder", f"must not climb out with '..', got {folder!r}; give "
+                       "a folder below the working directory or an absolute path")
         d = self.data["domain"]
         builder = d["builder"]
         needed, allowed = _BUILDER_KEYS[builder]
