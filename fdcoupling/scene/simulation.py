@@ -27,6 +27,9 @@ from fdcoupling.scene.scene import Scene
 
 __all__ = ["Plan", "Simulation"]
 
+#: a DEM-only run checks for signals after about this many particle-steps (0.1-0.3 s)
+DEM_PIECE = 200_000
+
 
 class Simulation:
     """A scene, built and run.
@@ -225,7 +228,7 @@ class Simulation:
             pour[1] += len(pos)
 
     def _advance(self, dt: float, t_end: float) -> None:
-        """One fluid step, or (DEM only) the DEM steps to the next output time."""
+        """One fluid step, or (DEM only) DEM steps towards the next output time."""
         if self.pours:
             self._pour()
         if self.coupled is not None:
@@ -238,9 +241,11 @@ class Simulation:
                 self.forcing.update(RigidBodies(p.x, p.v, p.omega, p.radius))
             self.solver.step()
         else:
-            # to the next multiple of the output interval: the same stops in every run
+            # to the next multiple of the output interval (the same stops in every run), in
+            # pieces of about DEM_PIECE particle-steps, so that a signal is answered soon
             target = min((np.floor(self.dem.time / self._chunk + 1e-9) + 1) * self._chunk, t_end)
-            self.dem.run(max(1, int(np.ceil((target - self.dem.time) / dt - 1e-9))))
+            steps = max(1, int(np.ceil((target - self.dem.time) / dt - 1e-9)))
+            self.dem.run(min(steps, max(1, DEM_PIECE // max(1, len(self.particles)))))
 
     def hydro_force(self) -> np.ndarray | None:
         """Hydrodynamic force on each particle at the current time (None without fluid)."""

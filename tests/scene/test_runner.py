@@ -211,6 +211,29 @@ def test_sigint_checkpoints_and_the_restart_continues_the_same_run(tmp_path):
 
 
 @serial_only
+def test_a_dem_only_run_answers_sigterm_within_a_fraction_of_a_second(tmp_path):
+    # one output interval for the whole run: the signal must not wait for the next output
+    exe = Path(sys.executable).with_name("fdcoupling")
+    doc = scene(PILE, numerics__t_end=50.0)
+    doc["output"] = {"particles_every": 50.0, "checkpoint_every": 0.0, "plots": False}
+    path = _write_toml(doc, tmp_path / "long.toml")
+    out = tmp_path / "long"
+    proc = subprocess.Popen([exe, "run", path, "--out", out, "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (out / "tracks.csv").is_file() and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)  # well into the DEM steps
+    sent = time.time()
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    latency = time.time() - sent
+    assert proc.returncode == 128 + signal.SIGTERM, stderr[-2000:]
+    assert latency < 3.0, f"answered after {latency:.1f} s"
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+
+
+@serial_only
 def test_two_ranks_give_the_serial_trajectory(tmp_path):
     """Coupled scene under mpiexec -n 2 against the serial run: 1e-8 relative.
 
