@@ -38,11 +38,7 @@ from fdcoupling.coupling.base import (
     sum_over_ranks,
 )
 from fdcoupling.coupling.resolved.indicator import refuse_under_resolved, solid_fraction
-from fdcoupling.coupling.resolved.locate import (
-    ball_members,
-    cell_midpoints,
-    smallest_cell_inside,
-)
+from fdcoupling.coupling.resolved.locate import ball_members, smallest_cell_inside
 from fdcoupling.errors import InputError
 from fdcoupling.meshing import cell_sizes, finest_cell_size
 
@@ -110,7 +106,6 @@ class PenaltyForcing:
         self.h_min = finest_cell_size(mesh)
         self.midpoints = mid = self.qx.mean(axis=1)
         self.tree = cKDTree(mid)
-        self._owned_tree, self._owned_h = cell_midpoints(mesh)
         self.h_max = float(self.h.max()) if ncells else 0.0
         self._dofs = self.chi.function_space.dofmap.list  # (ncells, nq)
         self._points = pts
@@ -193,7 +188,8 @@ class PenaltyForcing:
         sizes = np.full((2, n), np.inf)
         forced = frac.any(axis=1)
         np.minimum.at(sizes[0], owner[forced], self.h[cells[forced]])
-        sizes[1] = smallest_cell_inside(self._owned_tree, self._owned_h, centres, bodies.radius)
+        # over owned and ghost cells: a ghost has its owner's size, the MIN is the same
+        sizes[1] = smallest_cell_inside(self.tree, self.h, centres, bodies.radius)
         self.mesh.comm.Allreduce(MPI.IN_PLACE, sizes, op=MPI.MIN)
         self.cell_size, self.resolution = sizes
         self._cells, self._owner, self._frac, self._rel = cells, owner, frac, rel
