@@ -8,7 +8,8 @@
   forcing at quadrature points (the default), the explicit direct forcing, the indicator
   and the locating of points near particles;
 - :mod:`.step`: the coupled time step (:class:`CoupledStep`);
-- :mod:`.unresolved`: particles smaller than the cells (so far: the drag closures).
+- :mod:`.unresolved`: particles smaller than the cells: drag closures, coarse graining,
+  the phase fields and the unresolved coupled step.
 
 Names are imported on first use, so ``fdcoupling.coupling.base`` loads without DOLFINx.
 """
@@ -19,6 +20,8 @@ from fdcoupling._lazy import lazy_exports
 
 __getattr__, __all__ = lazy_exports(__name__, {
     "CoupledStep": "fdcoupling.coupling.step",
+    "PhaseFields": "fdcoupling.coupling.unresolved.fields",
+    "UnresolvedStep": "fdcoupling.coupling.unresolved.step",
     "StepTimes": "fdcoupling.coupling.step",
     "DirectForcing": "fdcoupling.coupling.resolved.direct",
     "PenaltyForcing": "fdcoupling.coupling.resolved.penalty",

@@ -15,12 +15,21 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 __all__ = [
+    "BANDWIDTH_DIAMETERS",
+    "COARSE_GRAINING",
+    "COARSE_GRAININGS",
+    "DRAG",
+    "FRACTION_RATE",
     "IMPLICIT_DRAG",
     "INDICATOR",
     "INDICATORS",
     "LUBRICATION_MIN_GAP",
     "LUBRICATION_RANGE",
+    "MAX_DIAMETER_PER_CELL",
     "MIN_CELLS_PER_DIAMETER",
+    "MIN_FLUID_FRACTION",
+    "MODE",
+    "MODES",
     "PENALTY",
     "QUADRATURE_DEGREE",
     "RUNNING_RESOLUTION",
@@ -57,6 +66,27 @@ IMPLICIT_DRAG = 1.0
 LUBRICATION_RANGE = 1.0
 #: the gap below which that force stops growing (roughness), x the smallest diameter
 LUBRICATION_MIN_GAP = 1e-3
+
+
+#: the coupling modes a scene may ask for
+MODES = ("resolved", "unresolved")
+MODE = "resolved"
+#: unresolved coupling: the coarse-graining methods (each a module of
+#: :mod:`fdcoupling.coupling.unresolved.coarse_graining`), the default, its bandwidth in
+#: largest particle diameters (Sun & Xiao 2015 recommend 6 d_p), the default drag closure
+COARSE_GRAININGS = ("centroid", "kernel", "diffusion")
+COARSE_GRAINING = "diffusion"
+BANDWIDTH_DIAMETERS = 6.0
+DRAG = "di-felice"
+#: the fluid fraction the fluid sees is bounded below by this (it happens only where the
+#: particles' coarse-grained volume exceeds a dense packing: the centroid method with cells
+#: near the particle size); the extremes before bounding are reported
+MIN_FLUID_FRACTION = 0.2
+#: d eps / dt in the continuity constraint of the volume-averaged fluid
+FRACTION_RATE = True
+#: an unresolved particle may be at most this many of the smallest cells across
+#: (diffusion coarse graining is stable up to about two, Sun & Xiao 2015)
+MAX_DIAMETER_PER_CELL = 2.0
 
 
 #: the default virtual mass, in words (for plans and the scene documentation)

@@ -12,6 +12,7 @@ __getattr__, __all__ = lazy_exports(__name__, {
     "BoundaryCondition": "fdcoupling.fluid.boundary",
     "MovingWall": "fdcoupling.fluid.boundary",
     "NoSlip": "fdcoupling.fluid.boundary",
+    "Slip": "fdcoupling.fluid.boundary",
     "Outflow": "fdcoupling.fluid.boundary",
     "Velocity": "fdcoupling.fluid.boundary",
     "Probe": "fdcoupling.fluid.probes",

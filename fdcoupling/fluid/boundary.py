@@ -5,6 +5,9 @@
 - :class:`Velocity`: u = g(x, t), a prescribed (possibly time-dependent) profile.
 - :class:`MovingWall`: u = U, a constant wall velocity (a lid, a moving belt).
 - :class:`Outflow`: do-nothing, (mu grad u - p I) n = 0, so p = 0 for the pressure.
+- :class:`Slip`: u . n = 0 and no shear stress, on planes normal to an axis (the normal
+  component held at zero: exact, no penalty); the walls of a column or a box whose
+  friction the scene should not carry.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-__all__ = ["BoundaryCondition", "MovingWall", "NoSlip", "Outflow", "Velocity"]
+__all__ = ["BoundaryCondition", "MovingWall", "NoSlip", "Outflow", "Slip", "Velocity"]
 
 #: A velocity profile: ``g(x, t)`` with ``x`` of shape (3, n) returns shape (gdim, n).
 Profile = Callable[[np.ndarray, float], np.ndarray]
@@ -47,4 +50,10 @@ class Outflow(typing.NamedTuple):
     boundary: str
 
 
-BoundaryCondition = NoSlip | Velocity | MovingWall | Outflow
+class Slip(typing.NamedTuple):
+    """u . n = 0, free tangential velocity, on ``boundary`` (a plane normal to x, y or z)."""
+
+    boundary: str
+
+
+BoundaryCondition = NoSlip | Velocity | MovingWall | Outflow | Slip

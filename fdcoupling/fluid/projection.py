@@ -15,9 +15,14 @@ without history) and the extrapolated velocity u_e = 2 u^n - u^{n-1}:
 4. velocity correction u^{n+1} = u* - dt / (a0 rho) grad phi (an L2 projection with the
    mass matrix) and p^{n+1} = p^n + phi.
 
+With volume averaging and an implicit drag beta, steps 3 and 4 use the mobility
+eps / (a0 rho eps / dt + beta) in place of dt / (a0 rho): the increment then carries the
+drag as the tentative solve did (as PISO's 1/A does in the peers' solvers).
+
 The mass, viscous and Poisson matrices are assembled once (again only when dt or the BDF
-order changes); only the convection matrix is assembled every step. The Poisson solver
-(CG + GAMG) keeps its preconditioner for the whole run.
+order changes); only the convection matrix is assembled every step (with volume
+averaging the whole momentum matrix, and the Poisson matrix when the fraction changes).
+The Poisson solver (CG + GAMG) keeps its preconditioner for the whole run.
 """
 
 from __future__ import annotations
@@ -29,7 +34,14 @@ import numpy as np
 
 from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
 from fdcoupling.errors import InputError, SimulationError
-from fdcoupling.fluid.boundary import BoundaryCondition, MovingWall, NoSlip, Outflow, Velocity
+from fdcoupling.fluid.boundary import (
+    BoundaryCondition,
+    MovingWall,
+    NoSlip,
+    Outflow,
+    Slip,
+    Velocity,
+)
 from fdcoupling.fluid.options import ELEMENT_PAIRS, ELEMENTS, SolverOptions
 from fdcoupling.meshing import TaggedMesh, cell_sizes
 
@@ -39,6 +51,8 @@ __all__ = ["ELEMENT_PAIRS", "ProjectionSolver", "SolverOptions", "VolumeAveragin
 
 _fem = dolfinx.fem
 _petsc = dolfinx.fem.petsc
+#: the PETSc type of the velocity matrices
+_BLOCKED = "baij"
 #: the fields of the state (checkpoints)
 _STATE = ("u", "u_n", "u_nm1", "p")
 
@@ -48,11 +62,12 @@ class VolumeAveraging(typing.NamedTuple):
     2010, J. Fluid Mech. 661:482): the fluid occupies the fraction ``fraction`` (eps, in
     (0, 1]) of space,
 
-        rho eps (du/dt + u . grad u) = -eps grad p + div(eps mu grad u) - beta (u - v_s) + f,
+        rho eps (du/dt + u . grad u) = -eps grad p + div(eps mu grad u) - beta u + m + f,
         d eps / dt + div(eps u) = 0,
 
     with the exchange coefficient ``exchange`` (beta, drag per slip velocity and volume,
-    taken implicitly) towards ``solid_velocity`` (v_s), and ``rate`` the d eps / dt of the
+    taken implicitly), the ``exchange_momentum`` m = beta v_s the particles' motion gives
+    (v_s their velocity; None: particles at rest) and ``rate`` the d eps / dt of the
     continuity constraint (None: left out). Each is a DOLFINx Function (or UFL
     expression) the coupling updates; after changing ``fraction``, call
     :meth:`ProjectionSolver.update_fluid_fraction`.
@@ -61,7 +76,29 @@ class VolumeAveraging(typing.NamedTuple):
     fraction: typing.Any
     rate: typing.Any = None
     exchange: typing.Any = None
-    solid_velocity: typing.Any = None
+    exchange_momentum: typing.Any = None
+
+
+def _normal_axis(mesh, facets: np.ndarray, name: str) -> int:
+    """The axis a boundary's facets are all normal to (all ranks), else InputError."""
+    gdim, fdim = mesh.geometry.dim, mesh.topology.dim - 1
+    aligned = np.ones(gdim)  # per axis: the smallest |n_k| over the facets (1: all normal)
+    if len(facets):
+        vertices = dolfinx.mesh.entities_to_geometry(mesh, fdim, facets)
+        x = mesh.geometry.x[vertices][:, :, :gdim]
+        if gdim == 3:
+            normal = np.cross(x[:, 1] - x[:, 0], x[:, 2] - x[:, 0])
+        else:
+            edge = x[:, 1] - x[:, 0]
+            normal = np.column_stack([-edge[:, 1], edge[:, 0]])
+        aligned = np.ascontiguousarray(
+            np.abs(normal / np.linalg.norm(normal, axis=1)[:, None]).min(axis=0))
+    mesh.comm.Allreduce(MPI.IN_PLACE, aligned, op=MPI.MIN)
+    axis = int(np.argmax(aligned))
+    if aligned[axis] < 1.0 - 1e-8:
+        raise InputError(f"fluid: slip boundary {name!r} is not a plane normal to x, y or z; "
+                         "slip is available on such planes only (use no_slip there)")
+    return axis
 
 
 def count_dofs(mesh: dolfinx.mesh.Mesh, elements: str = ELEMENTS) -> int:
@@ -193,6 +230,12 @@ class ProjectionSolver:
                 dofs = _fem.locate_dofs_topological(Q, fdim, facets)
                 pressure_bcs.append(_fem.dirichletbc(PETSc.ScalarType(0), dofs, Q))
                 continue
+            if isinstance(bc, Slip):
+                axis = _normal_axis(mesh, facets, bc.boundary)
+                dofs = _fem.locate_dofs_topological(V.sub(axis), fdim, facets)
+                self._velocity_bcs.append(_fem.dirichletbc(PETSc.ScalarType(0), dofs,
+                                                           V.sub(axis)))
+                continue
             dofs = _fem.locate_dofs_topological(V, fdim, facets)
             g = _fem.Function(V)
             if isinstance(bc, MovingWall):
@@ -238,11 +281,21 @@ class ProjectionSolver:
                      + self.p * ufl.div(eps * v) * dx + ufl.inner(f, v) * dx)
             if va.exchange is not None:  # the drag, implicit in u, assembled every step
                 a_conv += va.exchange * ufl.inner(u, v) * dx
-                if va.solid_velocity is not None:
-                    L_mom += va.exchange * ufl.inner(va.solid_velocity, v) * dx
-            a_p = eps * ufl.inner(ufl.grad(phi), ufl.grad(q)) * dx
+            if va.exchange_momentum is not None:
+                L_mom += ufl.inner(va.exchange_momentum, v) * dx
             source = ufl.div(eps * self.u_star) + (va.rate if va.rate is not None else 0)
-            L_p = -a0 * rho / dt_ * source * q * dx
+            if va.exchange is None:
+                a_p = eps * ufl.inner(ufl.grad(phi), ufl.grad(q)) * dx
+                L_p = -a0 * rho / dt_ * source * q * dx
+            else:
+                # the correction feels the drag as the tentative solve did,
+                # (a0 rho eps / dt + beta) (u - u*) = -eps grad phi: with the drag left out,
+                # a drag-dominated bed would gain only rho eps / (beta dt) of its pressure
+                # drop per step
+                mobility = eps / (a0 * rho * eps / dt_ + va.exchange)
+                a_p = eps * mobility * ufl.inner(ufl.grad(phi), ufl.grad(q)) * dx
+                L_p = -source * q * dx
+                correction = mobility
         if extra_a is not None:  # assembled with the convection, every step
             a_conv += extra_a
         if extra_L is not None:
@@ -254,13 +307,17 @@ class ProjectionSolver:
         self._a_p = _fem.form(a_p)
         self._L_p = _fem.form(L_p)
         self._a_m = _fem.form(ufl.inner(u, v) * dx)
+        if va is None or va.exchange is None:
+            correction = dt_ / (a0 * rho)
         self._L_c = _fem.form(ufl.inner(self.u_star, v) * dx
-                              - dt_ / (a0 * rho) * ufl.inner(ufl.grad(self.phi), v) * dx)
+                              - correction * ufl.inner(ufl.grad(self.phi), v) * dx)
 
         # Matrices and solvers (constant ones assembled once)
         bcu = self._velocity_bcs
-        self.A = _petsc.create_matrix(self._a_full)
-        self.A_const = _petsc.create_matrix(self._a_const)
+        # the velocity matrices in blocks of gdim x gdim (BAIJ): the assembly inserts a block
+        # per node pair instead of gdim^2 values (4x faster for P2 in 3D)
+        self.A = _petsc.create_matrix(self._a_full, _BLOCKED)
+        self.A_const = _petsc.create_matrix(self._a_const, _BLOCKED)
         self._assemble_constant_part()
         self.b_mom = _petsc.create_vector(V)
         self.b_p = _petsc.create_vector(Q)
@@ -271,7 +328,7 @@ class ProjectionSolver:
         if not pressure_bcs:
             self._nullspace = PETSc.NullSpace().create(constant=True, comm=self.comm)
             A_p.setNullSpace(self._nullspace)
-        M = self.M = _petsc.assemble_matrix(self._a_m, bcs=bcu)
+        M = self.M = _petsc.assemble_matrix(self._a_m, bcs=bcu)  # once (AIJ: Cholesky)
         M.assemble()
         prefix = petsc_options_prefix
         options = options or SolverOptions.default(gdim, parallel=self.comm.size > 1)
@@ -317,17 +374,18 @@ class ProjectionSolver:
         return self.prescribed_velocity_dofs()[self.V.dofmap.list].any(axis=1)
 
     def update_fluid_fraction(self) -> None:
-        """Re-assemble what the fluid fraction enters once it has changed: the constant part
-        of the momentum matrix and the pressure Poisson matrix (with its preconditioner)."""
+        """Re-assemble the pressure Poisson matrix (and its preconditioner) once the fluid
+        fraction has changed (the momentum matrix is assembled whole every step)."""
         if self.volume_averaging is None:
             raise InputError("fluid: the solver has no volume averaging")
-        self._assemble_constant_part()
         self.A_p.zeroEntries()
         _petsc.assemble_matrix(self.A_p, self._a_p, bcs=self._pressure_bcs)
         self.A_p.assemble()
         self.ksp_pressure.setOperators(self.A_p)
 
     def _assemble_constant_part(self) -> None:
+        if self.volume_averaging is not None:  # assembled with the rest, every step
+            return
         self.A_const.zeroEntries()
         _petsc.assemble_matrix(self.A_const, self._a_const, bcs=self._velocity_bcs, diag=1.0)
         self.A_const.assemble()
@@ -356,6 +414,8 @@ class ProjectionSolver:
             for c, value in zip(self._a, coeffs, strict=True):
                 c.value = value
             self._assemble_constant_part()
+            if self.volume_averaging is not None and self.volume_averaging.exchange is not None:
+                self.update_fluid_fraction()  # the drag's mobility holds a0
 
     def _solve(self, ksp: PETSc.KSP, b: PETSc.Vec, x: _fem.Function, name: str) -> None:
         ksp.solve(b, x.x.petsc_vec)
@@ -402,9 +462,13 @@ class ProjectionSolver:
             self.u_ext.x.array[:] = self.u_n.x.array
         A, bcu = self.A, self._velocity_bcs
         A.zeroEntries()
-        _petsc.assemble_matrix(A, self._a_conv, bcs=bcu, diag=0.0)
-        A.assemble()
-        A.axpy(1.0, self.A_const, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        if self.volume_averaging is None:
+            _petsc.assemble_matrix(A, self._a_conv, bcs=bcu, diag=0.0)
+            A.assemble()
+            A.axpy(1.0, self.A_const, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        else:  # the fluid fraction changes every coupled step: nothing is constant
+            _petsc.assemble_matrix(A, self._a_full, bcs=bcu, diag=1.0)
+            A.assemble()
         b = self.b_mom
         with b.localForm() as loc:
             loc.set(0.0)

@@ -111,7 +111,7 @@ def build_mesh(scene, comm):
 
 
 def _boundary_conditions(scene, domain, dim: int) -> list:
-    from fdcoupling.fluid import MovingWall, NoSlip, Outflow, Velocity
+    from fdcoupling.fluid import MovingWall, NoSlip, Outflow, Slip, Velocity
 
     bcs = []
     for name in domain.boundary_names:
@@ -120,6 +120,8 @@ def _boundary_conditions(scene, domain, dim: int) -> list:
             bcs.append(NoSlip(name))
         elif bc["type"] == "outflow":
             bcs.append(Outflow(name))
+        elif bc["type"] == "slip":
+            bcs.append(Slip(name))
         elif bc["type"] == "moving_wall":
             bcs.append(MovingWall(name, tuple(bc["value"])))
         elif bc["value"] is not None:
@@ -135,16 +137,28 @@ def _boundary_conditions(scene, domain, dim: int) -> list:
     return bcs
 
 
-def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float):
-    """The forcing (None without particles) and the fluid solver: the penalty forcing is
-    made first (it adds terms to the momentum equation), the direct forcing after (it
-    corrects the solver's tentative velocity)."""
+def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float,
+                particles=None):
+    """The forcing or, unresolved, the phase fields (None without particles) and the fluid
+    solver: the penalty forcing and the phase fields are made first (they add terms to the
+    momentum equation), the direct forcing after (it corrects the solver's tentative
+    velocity)."""
     from fdcoupling.coupling import DirectForcing, PenaltyForcing
     from fdcoupling.fluid import ProjectionSolver, SolverOptions
 
-    numerics, fluid = scene.data["numerics"], scene.data["fluid"]
-    forcing = None
-    if scene.has_particles and numerics["forcing"] == "penalty":
+    numerics, fluid, coupling = (scene.data[k] for k in ("numerics", "fluid", "coupling"))
+    forcing = averaging = None
+    unresolved = scene.has_particles and coupling["mode"] == "unresolved"
+    if unresolved:
+        from fdcoupling.coupling import PhaseFields
+
+        forcing = PhaseFields(domain.mesh, 2 * float(particles.radius.max()),
+                              coarse_graining=coupling["coarse_graining"],
+                              bandwidth=coupling["bandwidth"],
+                              fraction_rate=coupling["fraction_rate"],
+                              min_fluid_fraction=coupling["min_fluid_fraction"])
+        averaging = forcing.volume_averaging
+    elif scene.has_particles and numerics["forcing"] == "penalty":
         forcing = PenaltyForcing(domain.mesh, indicator=numerics["indicator"],
                                  width=numerics["smoothing_width"],
                                  quadrature_degree=numerics["quadrature_degree"],
@@ -156,9 +170,9 @@ def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float)
     solver = ProjectionSolver(
         domain, _boundary_conditions(scene, domain, dim), density=fluid["density"],
         viscosity=fluid["viscosity"], dt=dt, elements=numerics["elements"], options=options,
-        extra_terms=forcing.terms if forcing is not None else None,
-        max_velocity=100.0 * velocity_scale)
-    if scene.has_particles and numerics["forcing"] == "direct":
+        extra_terms=forcing.terms if forcing is not None and not unresolved else None,
+        max_velocity=100.0 * velocity_scale, volume_averaging=averaging)
+    if scene.has_particles and not unresolved and numerics["forcing"] == "direct":
         forcing = DirectForcing(solver, indicator=numerics["indicator"],
                                 width=numerics["smoothing_width"])
     if fluid["initial_velocity"] is not None:
@@ -180,10 +194,12 @@ def build_dem(scene, particles, dim: int, dt_dem: float):
 
 
 def build_coupling(scene, solver, dem, forcing, virtual_mass: float):
-    """The coupled step of fluid and DEM through the forcing."""
-    from fdcoupling.coupling import CoupledStep
+    """The coupled step of fluid and DEM through the forcing (or the phase fields)."""
+    from fdcoupling.coupling import CoupledStep, UnresolvedStep
 
-    numerics = scene.data["numerics"]
+    numerics, coupling = scene.data["numerics"], scene.data["coupling"]
+    if coupling["mode"] == "unresolved":
+        return UnresolvedStep(solver, dem, forcing, drag=coupling["drag"])
     return CoupledStep(solver, dem, forcing, virtual_mass=virtual_mass,
                        implicit_drag=numerics["implicit_drag"],
                        lubrication_range=numerics["lubrication_range"],

@@ -77,7 +77,8 @@ class RunOutput:
         if sim.solver is not None and self.fields_every:
             from fdcoupling.io import FieldWriter
 
-            self.fields = FieldWriter(self.comm, self.out, [sim.solver.u, sim.solver.p],
+            self.fields = FieldWriter(self.comm, self.out, [sim.solver.u, sim.solver.p]
+                                      + sim.extra_fields(),
                                       suffix=segment)
         self.pwriter = self.tracks = None
         if sim.particles is not None and self.comm.rank == 0:

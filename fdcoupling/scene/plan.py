@@ -105,6 +105,49 @@ def _check_resolution(scene, domain, particles) -> None:
               f"with h <= {d_min / MIN_CELLS_PER_DIAMETER:.3g} around the particles")
 
 
+def _check_unresolved(scene, domain, particles, dim: int) -> None:
+    """Unresolved particles: spheres, free, no wider than the cells allow, and a bandwidth
+    of at least one diameter."""
+    from fdcoupling.coupling.base import MAX_DIAMETER_PER_CELL, MIN_CELLS_PER_DIAMETER
+    from fdcoupling.coupling.unresolved.fields import equivalent_cell_size
+
+    if dim != 3:
+        _fail(scene, "coupling.mode", "unresolved coupling needs a 3D scene (its drag "
+              "closures are for spheres)")
+    if particles["fixed"].any():
+        _fail(scene, "particles.motion", "unresolved coupling moves its particles by the DEM; "
+              "fixed particles are not supported in this mode yet")
+    d_max = 2 * float(particles.radius.max())
+    h = equivalent_cell_size(domain.mesh)
+    if d_max > MAX_DIAMETER_PER_CELL * h:
+        _fail(scene, "domain.h", f"the largest particle (d = {d_max:.3g} m) spans "
+              f"{d_max / h:.2f} of the smallest cells (h = {h:.3g} m); unresolved coupling "
+              f"takes at most {MAX_DIAMETER_PER_CELL:g}: coarsen the mesh to h >= "
+              f"{d_max / MAX_DIAMETER_PER_CELL:.3g} m, or use coupling.mode = \"resolved\" "
+              f"with h <= {d_max / MIN_CELLS_PER_DIAMETER:.3g} m around the particles (or the "
+              "hybrid mode, when built, for a mix of sizes)")
+    coupling = scene.data["coupling"]
+    b = coupling["bandwidth"]
+    if coupling["coarse_graining"] != "centroid" and b is not None and b < d_max:
+        _fail(scene, "coupling.bandwidth", f"{b:.3g} m is smaller than the largest particle "
+              f"(d = {d_max:.3g} m); give at least one diameter (6 d = {6 * d_max:.3g} m is "
+              "the usual choice)")
+
+
+def _coupling_line(scene, particles) -> str:
+    from fdcoupling.coupling.base import BANDWIDTH_DIAMETERS
+
+    coupling = scene.data["coupling"]
+    method = coupling["coarse_graining"]
+    d_max = 2 * float(particles.radius.max())
+    b = coupling["bandwidth"] or BANDWIDTH_DIAMETERS * d_max
+    spread = "" if method == "centroid" else f", b = {b:.3g} m ({b / d_max:.3g} d)"
+    return (f"unresolved: {method} coarse graining{spread}, {coupling['drag']} drag "
+            "(semi-implicit), model A (-V grad p on the particles), d eps/dt "
+            + ("on" if coupling["fraction_rate"] else "off")
+            + f", fluid fraction bounded below by {coupling['min_fluid_fraction']:g}")
+
+
 def _check_overlaps(scene, particles) -> None:
     from fdcoupling.dem.neighbours import build_pairs
 
@@ -233,9 +276,13 @@ def make_plan(scene, comm, out: Path) -> Plan:
         plan.bodies, plan.particles = p, len(p)
         plan.pours = [[i, 1] for i, g in enumerate(data["particles"])
                       if g["generate"] == "poured"]
+        unresolved = scene.has_fluid and data["coupling"]["mode"] == "unresolved"
         if scene.has_fluid:
             _check_inside(scene, domain, p, dim)
-            _check_resolution(scene, domain, p)
+            if unresolved:
+                _check_unresolved(scene, domain, p, dim)
+            else:
+                _check_resolution(scene, domain, p)
         _check_overlaps(scene, p)
         if plan.fixed.all():
             models.append(("DEM", "not built: every particle is fixed (prescribed motion)"))
@@ -255,8 +302,11 @@ def make_plan(scene, comm, out: Path) -> Plan:
                                for r, rho in zip(p.radius, p.density, strict=True))
                 tau = relaxation_time(p.radius, p.density, fluid["viscosity"])
                 nu = fluid["viscosity"] / fluid["density"]
-                plan.virtual_mass = _virtual_mass(scene, p)
-        if scene.has_fluid:
+                if not unresolved:
+                    plan.virtual_mass = _virtual_mass(scene, p)
+        if unresolved:
+            models.append(("coupling", _coupling_line(scene, p)))
+        elif scene.has_fluid:
             models.append(("forcing", _forcing_line(scene, plan.virtual_mass)))
     else:
         models.append(("DEM", "not built: the scene has no particles (fluid only)"))

@@ -13,6 +13,7 @@ import dataclasses
 import typing
 
 from fdcoupling.coupling import base as coupling
+from fdcoupling.coupling.unresolved.drag import CLOSURES
 from fdcoupling.dem.contact.kernels import Models
 from fdcoupling.dem.materials import Material
 from fdcoupling.dem.system import FREE_FLIGHT, SKIN_FRACTION, Interactions
@@ -109,8 +110,10 @@ SCHEMA = Section({
         "initial_velocity": Key("vector", None, "m/s", "uniform initial velocity (default 0)"),
     }, "the fluid; leave the section out for a DEM-only scene"),
     "boundary": Section({
-        "type": Key("str", "no_slip", choices=("no_slip", "velocity", "moving_wall", "outflow"),
-                    doc="kind of condition"),
+        "type": Key("str", "no_slip",
+                    choices=("no_slip", "velocity", "moving_wall", "outflow", "slip"),
+                    doc="kind of condition (slip: no normal velocity, no shear; planes "
+                        "normal to x, y or z)"),
         "value": Key("vector", None, "m/s", "velocity, moving_wall: the constant velocity"),
         "expression": Key("strs", None, "m/s",
                           "velocity: one expression per component in x, y, z, t (numpy "
@@ -195,6 +198,25 @@ SCHEMA = Section({
         "repulsion_range": Key("float", _INTERACTIONS["repulsion_range"],
                                "m", "repulsion: range", low=0.0),
     }, "parameters of the optional laws"),
+    "coupling": Section({
+        "mode": Key("str", coupling.MODE, choices=coupling.MODES,
+                    doc="resolved (particles larger than the cells, fictitious domain) or "
+                        "unresolved (smaller: volume-averaged fluid, drag closures)"),
+        "coarse_graining": Key("str", coupling.COARSE_GRAINING,
+                               choices=coupling.COARSE_GRAININGS,
+                               doc="unresolved: particles to fields (centroid PCM, Gaussian "
+                                   "kernel, diffusion)"),
+        "bandwidth": Key("float", None, "m", "unresolved, kernel and diffusion: bandwidth b "
+                         f"(default {coupling.BANDWIDTH_DIAMETERS:g} largest diameters)",
+                         positive=True),
+        "drag": Key("str", coupling.DRAG, choices=tuple(CLOSURES),
+                    doc="unresolved: drag closure"),
+        "fraction_rate": Key("bool", coupling.FRACTION_RATE,
+                             doc="unresolved: d eps/dt in the continuity constraint"),
+        "min_fluid_fraction": Key("float", coupling.MIN_FLUID_FRACTION,
+                                  doc="unresolved: the fluid fraction the fluid sees is "
+                                      "bounded below by this", above=0.0, high=0.99),
+    }, "how particles and fluid are coupled (with both in the scene)"),
     "numerics": Section({
         "t_end": _pos("s", "simulated time"),
         "elements": Key("str", fluid.ELEMENTS,

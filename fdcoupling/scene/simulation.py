@@ -89,7 +89,7 @@ class Simulation:
             if scene.has_fluid:
                 self.forcing, self.solver = build_fluid(
                     scene, self.comm, self.domain, self.dim, plan.steps.dt,
-                    plan.steps.velocity_scale or 1.0)
+                    plan.steps.velocity_scale or 1.0, self.particles)
             if scene.has_particles and not self.fixed.all():
                 self.dem = build_dem(scene, self.particles, self.dim, plan.steps.dt_dem)
             if self.solver is not None and self.dem is not None:
@@ -246,6 +246,12 @@ class Simulation:
             target = min((np.floor(self.dem.time / self._chunk + 1e-9) + 1) * self._chunk, t_end)
             steps = max(1, int(np.ceil((target - self.dem.time) / dt - 1e-9)))
             self.dem.run(min(steps, max(1, DEM_PIECE // max(1, len(self.particles)))))
+
+    def extra_fields(self) -> list:
+        """Fields written beside velocity and pressure: unresolved, the fluid fraction."""
+        if self.forcing is None or self.scene.data["coupling"]["mode"] != "unresolved":
+            return []
+        return [self.forcing.fraction]
 
     def hydro_force(self) -> np.ndarray | None:
         """Hydrodynamic force on each particle at the current time (None without fluid)."""

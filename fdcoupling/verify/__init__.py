@@ -53,6 +53,22 @@ CASES: dict[str, Entry] = {
     "coarse-graining": Entry("fdcoupling.verify.coarse_graining:coarse_graining",
                              "unresolved coupling's coarse graining (centroid, kernel, "
                              "diffusion): conservation, adjoint, variance, convergence"),
+    "single-particle-unresolved": Entry(
+        "fdcoupling.verify.single_particle_unresolved:single_particle_unresolved",
+        "one unresolved sphere settling through cells of 10 to 2/3 diameters (Lethe's "
+        "scene, Di Felice drag): terminal velocity against the closure's force balance"),
+    "ergun-packed-bed": Entry(
+        "fdcoupling.verify.ergun:ergun_packed_bed",
+        "gas through a poured bed of 10 000 spheres, inlet ramped through minimum "
+        "fluidisation (CFDEM ErgunTestMPI): pressure drop against Ergun, then the weight"),
+    "hindered-settling": Entry(
+        "fdcoupling.verify.hindered_settling:hindered_settling",
+        "a homogeneous suspension (phi 0.05 ... 0.3) settling between slip walls: mean "
+        "settling velocity against Richardson & Zaki (1954)"),
+    "richardson-zaki": Entry(
+        "fdcoupling.verify.richardson_zaki:richardson_zaki",
+        "a liquid-fluidised bed of alumina spheres (Lethe's particles) between slip walls: "
+        "bed fluid fraction from particles and pressure slope against Richardson & Zaki"),
     "dkt-2d": Entry("fdcoupling.verify.dkt:dkt_2d",
                     "two disks drafting, kissing and tumbling (Glowinski et al. 2001): "
                     "kiss and tumble times, trajectories"),

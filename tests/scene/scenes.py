@@ -24,3 +24,20 @@ def scene(base: dict = BOUNCING_DISK, **changes) -> dict:
         section, name = key.split("__")
         doc.setdefault(section, {})[name] = value
     return doc
+
+
+#: spheres smaller than the cells settling through a liquid, unresolved (Lethe's
+#: sedimentation particles, d = 2 mm, rho_p = 1200 in rho = 1115.6, mu = 1.975e-3)
+UNRESOLVED_SETTLING = {
+    "gravity": [0.0, 0.0, -9.81],
+    "domain": {"builder": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.02, 0.02, 0.04],
+               "n": [5, 5, 10]},
+    "fluid": {"density": 1115.6, "viscosity": 1.975e-3},
+    "materials": {"glass": {"young": 1e6}},
+    "particles": [{"radius": 1e-3, "density": 1200.0, "generate": "lattice",
+                   "lower": [0.005, 0.005, 0.026], "upper": [0.015, 0.015, 0.036],
+                   "spacing": 0.0033}],
+    "coupling": {"mode": "unresolved"},
+    "numerics": {"t_end": 0.2, "dt": 0.01},
+    "output": {"fields_every": 0.1, "checkpoint_every": 0.1},
+}

@@ -7,7 +7,13 @@ import inspect
 
 import pytest
 
-from fdcoupling.coupling import CoupledStep, DirectForcing, PenaltyForcing
+from fdcoupling.coupling import (
+    CoupledStep,
+    DirectForcing,
+    PenaltyForcing,
+    PhaseFields,
+    UnresolvedStep,
+)
 from fdcoupling.coupling.base import QUADRATURE_DEGREE
 from fdcoupling.dem import DEM, Interactions, Material, Models
 from fdcoupling.fluid import ProjectionSolver, SolverOptions
@@ -34,6 +40,11 @@ MAPPED = {
     ("numerics", "free_flight"): _parameter(DEM, "free_flight"),
     ("numerics", "dem_dt"): _parameter(DEM, "dt"),
     ("numerics", "dem_skin"): _parameter(DEM, "skin"),
+    ("coupling", "coarse_graining"): _parameter(PhaseFields, "coarse_graining"),
+    ("coupling", "bandwidth"): _parameter(PhaseFields, "bandwidth"),
+    ("coupling", "fraction_rate"): _parameter(PhaseFields, "fraction_rate"),
+    ("coupling", "min_fluid_fraction"): _parameter(PhaseFields, "min_fluid_fraction"),
+    ("coupling", "drag"): _parameter(UnresolvedStep, "drag"),
     **{("materials", k): v for k, v in Material._field_defaults.items()},
     **{("models", k): Models._field_defaults[k] for k in SCHEMA.keys["models"].keys},
     **{("interactions", f.name): f.default for f in dataclasses.fields(Interactions)

@@ -120,3 +120,38 @@ def test_vans_mms(capsys, shared_tmp):
     code, record, _ = run_cli(["verify", "vans-mms", "--json", "--out", str(shared_tmp)], capsys)
     assert code == 0
     _check(record, "vans-mms", ["order_space_P2P1", "order_space_P1P1"])
+
+
+@pytest.mark.slow
+def test_single_particle_unresolved(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "single-particle-unresolved", "--json", "--out",
+                               str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "single-particle-unresolved", ["terminal_velocity_diffusion_dh0.2",
+                                                  "terminal_velocity_diffusion_dh0.5"])
+
+
+@pytest.mark.slow
+def test_ergun_packed_bed(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "ergun-packed-bed", "--json", "--out",
+                               str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "ergun-packed-bed", ["dp_ergun_error"])
+    assert (shared_tmp / "ergun_packed_bed.csv").is_file()
+
+
+@pytest.mark.slow
+def test_hindered_settling(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "hindered-settling", "--json", "--out",
+                               str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "hindered-settling", ["settling_velocity_phi0.1", "settling_velocity_phi0.3"])
+
+
+@pytest.mark.slow
+def test_richardson_zaki(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "richardson-zaki", "--json", "--out", str(shared_tmp)],
+                              capsys)
+    assert code == 0
+    _check(record, "richardson-zaki", ["fluid_fraction_particles_U0.157",
+                                       "fluid_fraction_pressure_U0.157"])

@@ -3,8 +3,20 @@
 
 - :mod:`.drag`: the drag closures, each a file, chosen by name;
 - :mod:`.coarse_graining`: particle quantities to fields and back (centroid, Gaussian
-  kernel, diffusion), conservative and adjoint.
+  kernel, diffusion), conservative and adjoint;
+- :mod:`.fields`: the fluid fraction and exchange fields the volume-averaged fluid takes,
+  and the fluid read back at the particles;
+- :mod:`.step`: the unresolved coupled step (:class:`~.step.UnresolvedStep`).
 
-The volume-averaged fluid and the unresolved coupled step are not built yet
-(docs/method.md, "Unresolved coupling").
+Scenes do not reach this mode yet (docs/method.md, "Unresolved coupling").
 """
+
+from __future__ import annotations
+
+from fdcoupling._lazy import lazy_exports
+
+__getattr__, __all__ = lazy_exports(__name__, {
+    "PhaseFields": "fdcoupling.coupling.unresolved.fields",
+    "UnresolvedStep": "fdcoupling.coupling.unresolved.step",
+    "relaxation_time": "fdcoupling.coupling.unresolved.step",
+})

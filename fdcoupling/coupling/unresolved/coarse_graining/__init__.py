@@ -23,13 +23,14 @@ import importlib
 
 import numpy as np
 
-from fdcoupling._dolfinx import MPI, dolfinx
+from fdcoupling._dolfinx import MPI, dolfinx, ufl
+from fdcoupling.coupling.base import COARSE_GRAININGS
 from fdcoupling.errors import InputError
 
-__all__ = ["METHODS", "make", "owned_cells"]
+__all__ = ["METHODS", "OwnedCells", "component_loads", "make"]
 
-#: name -> module
-METHODS = {"centroid": "centroid", "kernel": "kernel", "diffusion": "diffusion"}
+#: name -> module (the names are the coupling layer's)
+METHODS = {name: name for name in COARSE_GRAININGS}
 
 
 def make(method: str, mesh, **parameters):
@@ -41,24 +42,67 @@ def make(method: str, mesh, **parameters):
     return module.METHOD(mesh, **parameters)
 
 
-def owned_cells(mesh, points: np.ndarray) -> np.ndarray:
-    """For each point (n x 3), the local index of the owned cell holding it on the one rank
-    that takes it (the lowest that has one), -1 on the others (collective)."""
-    tdim = mesh.topology.dim
-    owned = np.arange(mesh.topology.index_map(tdim).size_local, dtype=np.int32)
-    points = np.ascontiguousarray(points, dtype=float)
-    cells = np.full(len(points), -1, dtype=np.int32)
-    if len(owned) and len(points):
-        tree = dolfinx.geometry.bb_tree(mesh, tdim, entities=owned)
-        candidates = dolfinx.geometry.compute_collisions_points(tree, points)
-        colliding = dolfinx.geometry.compute_colliding_cells(mesh, candidates, points)
-        found = np.diff(colliding.offsets) > 0
-        cells[found] = colliding.array[colliding.offsets[:-1][found]]
-    rank = np.where(cells >= 0, mesh.comm.rank, mesh.comm.size).astype(np.int64)
-    first = np.empty_like(rank)
-    mesh.comm.Allreduce(rank, first, op=MPI.MIN)
-    if np.any(first == mesh.comm.size):
-        i = int(np.argmax(first == mesh.comm.size))
-        raise InputError(f"coupling: particle {i} at {points[i].tolist()} lies outside the "
-                         "fluid mesh")
-    return np.where(first == mesh.comm.rank, cells, -1)
+def component_loads(space, expression) -> list:
+    """The forms int e_k v dx of each component e_k of the UFL ``expression`` (one for a
+    scalar) tested with ``space``: the right-hand sides of its L2 projection there."""
+    v = ufl.TestFunction(space)
+    shape = expression.ufl_shape
+    parts = [expression] if not shape else [expression[k] for k in range(shape[0])]
+    return [dolfinx.fem.form(e * v * ufl.dx) for e in parts]
+
+
+class OwnedCells:
+    """Which owned cell holds each point, on the one rank that takes it (collective): a
+    bounding-box tree of the owned cells and each cell's inverse affine map, built once
+    (candidates from the tree, then barycentric coordinates of all of them at once), and
+    the last answer kept, since a step deposits and interpolates at the same centres.
+    Affine (straight-sided) simplices."""
+
+    #: a point this far outside a cell (in barycentric coordinates) still counts as in it
+    TOLERANCE = 1e-10
+
+    def __init__(self, mesh) -> None:
+        self.mesh = mesh
+        tdim, gdim = mesh.topology.dim, mesh.geometry.dim
+        owned = np.arange(mesh.topology.index_map(tdim).size_local, dtype=np.int32)
+        self.tree = dolfinx.geometry.bb_tree(mesh, tdim, entities=owned) if len(owned) else None
+        vertices = mesh.geometry.x[mesh.geometry.dofmaps[0][owned]][:, :, :gdim]
+        self._origin = vertices[:, 0]
+        edges = np.transpose(vertices[:, 1:] - vertices[:, :1], (0, 2, 1))
+        self._inverse = np.linalg.inv(edges) if len(owned) else np.zeros((0, gdim, gdim))
+        self._last: tuple[np.ndarray, np.ndarray] | None = None
+
+    def _find(self, points: np.ndarray) -> np.ndarray:
+        cells = np.full(len(points), -1, dtype=np.int32)
+        if self.tree is None or not len(points):
+            return cells
+        candidates = dolfinx.geometry.compute_collisions_points(self.tree, points)
+        point = np.repeat(np.arange(len(points)), np.diff(candidates.offsets))
+        cell = candidates.array
+        gdim = self._origin.shape[1]
+        rest = np.einsum("cij,cj->ci", self._inverse[cell],
+                         points[point, :gdim] - self._origin[cell])
+        lowest = np.minimum(rest.min(axis=1), 1.0 - rest.sum(axis=1))
+        inside = lowest >= -self.TOLERANCE
+        first = np.unique(point[inside], return_index=True)
+        cells[first[0]] = cell[inside][first[1]]
+        return cells
+
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        """For each point (n x 3), the local index of the owned cell holding it on the one
+        rank that takes it (the lowest that has one), -1 on the others."""
+        points = np.ascontiguousarray(points, dtype=float)
+        if self._last is not None and np.array_equal(self._last[0], points):
+            return self._last[1]
+        mesh = self.mesh
+        cells = self._find(points)
+        rank = np.where(cells >= 0, mesh.comm.rank, mesh.comm.size).astype(np.int64)
+        first = np.empty_like(rank)
+        mesh.comm.Allreduce(rank, first, op=MPI.MIN)
+        if np.any(first == mesh.comm.size):
+            i = int(np.argmax(first == mesh.comm.size))
+            raise InputError(f"coupling: particle {i} at {points[i].tolist()} lies outside "
+                             "the fluid mesh")
+        result = np.where(first == mesh.comm.rank, cells, -1)
+        self._last = (points.copy(), result)
+        return result

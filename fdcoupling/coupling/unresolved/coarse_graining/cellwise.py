@@ -4,9 +4,12 @@ each particle's weights over the owned cells, the deposit and its adjoint."""
 
 from __future__ import annotations
 
+import typing
+
 import numpy as np
 
 from fdcoupling._dolfinx import MPI, dolfinx, ufl
+from fdcoupling.coupling.unresolved.coarse_graining import OwnedCells, component_loads
 
 __all__ = ["Cellwise"]
 
@@ -18,9 +21,12 @@ class Cellwise:
     Subclasses define :meth:`weights`.
     """
 
+    #: the fields' element
+    ELEMENT = ("DG", 0)
+
     def __init__(self, mesh) -> None:
         self.mesh = mesh
-        self.space = dolfinx.fem.functionspace(mesh, ("DG", 0))
+        self.space = dolfinx.fem.functionspace(mesh, self.ELEMENT)
         v = ufl.TestFunction(self.space)
         volume = dolfinx.fem.assemble_vector(dolfinx.fem.form(v * ufl.dx)).array
         self.num_owned = mesh.topology.index_map(mesh.topology.dim).size_local
@@ -29,6 +35,7 @@ class Cellwise:
         self.dof_of_cell = self.space.dofmap.list[: self.num_owned, 0].astype(np.int64)
         self.cell_volume = volume[self.dof_of_cell]
         self.dof_volume = volume[: self.space.dofmap.index_map.size_local].copy()
+        self._locate = OwnedCells(mesh)
 
     def weights(self, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(particle, owned cell, weight) of every nonzero W_ic on this rank (cells as local
@@ -64,6 +71,40 @@ class Cellwise:
         particle, cell, w = self.weights(centres)
         out = np.zeros((len(centres), flat.shape[1]))
         np.add.at(out, particle, w[:, None] * flat[self.dof_of_cell[cell]])
+        self.mesh.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
+        return out.reshape((len(centres),) + u.shape[1:])
+
+    def projection(self, expression) -> typing.Callable[[], np.ndarray]:
+        """A callable giving the cell averages of the UFL ``expression`` (scalar or vector)
+        as DG0 dof values ((ndofs,) or (ndofs, k)): its L2 projection, the input that makes
+        :meth:`interpolate` the exact adjoint of :meth:`deposit` for the fluid's own
+        fields (int rho u dx = sum_i q_i u_i)."""
+        forms, shape = component_loads(self.space, expression), expression.ufl_shape
+        owned = len(self.dof_volume)
+        work = self.field()
+
+        def project() -> np.ndarray:
+            out = np.empty((self.num_dofs, len(forms)))
+            for k, form in enumerate(forms):
+                work.x.array[:] = 0.0
+                dolfinx.fem.assemble_vector(work.x.array, form)
+                work.x.scatter_reverse(dolfinx.la.InsertMode.add)
+                work.x.array[:owned] /= self.dof_volume
+                work.x.scatter_forward()
+                out[:, k] = work.x.array
+            return out if shape else out[:, 0]
+
+        return project
+
+    def evaluate(self, centres: np.ndarray, values: np.ndarray) -> np.ndarray:
+        """The field ``values`` ((ndofs,) or (ndofs, k)) at the centres: the value of the
+        cell holding each (on every rank)."""
+        u = np.asarray(values, dtype=float)
+        flat = u.reshape(len(u), -1)
+        cells = self._locate(centres)
+        mine = np.flatnonzero(cells >= 0)
+        out = np.zeros((len(centres), flat.shape[1]))
+        out[mine] = flat[self.dof_of_cell[cells[mine]]]
         self.mesh.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
         return out.reshape((len(centres),) + u.shape[1:])
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from fdcoupling.coupling.unresolved.coarse_graining import owned_cells
 from fdcoupling.coupling.unresolved.coarse_graining.cellwise import Cellwise
 
 __all__ = ["METHOD", "Centroid"]
@@ -17,7 +16,7 @@ class Centroid(Cellwise):
     """PCM on the cells of ``mesh``."""
 
     def weights(self, centres):
-        cells = owned_cells(self.mesh, centres)
+        cells = self._locate(centres)
         mine = np.flatnonzero(cells >= 0)
         return mine, cells[mine].astype(np.int64), np.ones(len(mine))
 

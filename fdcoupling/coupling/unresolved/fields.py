@@ -1,0 +1,191 @@
+# SPDX-License-Identifier: MIT
+"""The Eulerian side of unresolved coupling: the fluid fraction, its rate, the exchange
+coefficient and the exchange momentum on the fluid mesh, made by one coarse graining from
+the particles, and the fluid's velocity, pressure gradient and fraction read back at the
+particles by that coarse graining's adjoint.
+
+The fluid solver takes :attr:`PhaseFields.volume_averaging` (model A of Zhou et al. 2010:
+-eps grad p in the fluid, -V_p grad p on each particle). Whatever the method, the fluid
+sees a continuous (P1) fluid fraction: the diffusion method gives it directly, the cellwise
+ones by a lumped projection of their cell values (conservative and bounded by them). The
+exchange terms stay in the method's own space, so that the momentum the fluid loses,
+int beta (u - v_s) dx, is what the particles gain, sum_i K_i (u_i - v_i), to round-off
+(:meth:`PhaseFields.fluid_at` reads u_i as the adjoint of the deposit).
+"""
+
+from __future__ import annotations
+
+import typing
+
+import numpy as np
+
+from fdcoupling._dolfinx import MPI, dolfinx, ufl
+from fdcoupling.coupling.base import (
+    BANDWIDTH_DIAMETERS,
+    COARSE_GRAINING,
+    FRACTION_RATE,
+    MIN_FLUID_FRACTION,
+)
+from fdcoupling.coupling.unresolved.coarse_graining import make
+from fdcoupling.errors import InputError
+from fdcoupling.fluid.projection import VolumeAveraging
+
+__all__ = ["Extremes", "PhaseFields", "equivalent_cell_size"]
+
+
+class Extremes(typing.NamedTuple):
+    """The fluid fraction's range at the last deposit, before bounding, and how many values
+    were bounded (all ranks), over the fluid's P1 field and the method's own field (the
+    one the particles read)."""
+
+    minimum: float
+    maximum: float
+    bounded: int
+
+
+def equivalent_cell_size(mesh) -> float:
+    """The smallest cell's size (6 V)^(1/3), the edge of a cube that splits into six such
+    tetrahedra (all ranks): the h that unresolved particles are measured against."""
+    v = ufl.TestFunction(dolfinx.fem.functionspace(mesh, ("DG", 0)))
+    volume = dolfinx.fem.assemble_vector(dolfinx.fem.form(v * ufl.dx)).array
+    owned = volume[: mesh.topology.index_map(mesh.topology.dim).size_local]
+    local = float((6.0 * owned.min()) ** (1.0 / 3.0)) if len(owned) else np.inf
+    return mesh.comm.allreduce(local, op=MPI.MIN)
+
+
+class PhaseFields:
+    """The coarse-grained fields of the particles on ``mesh``.
+
+    Args:
+        mesh: the fluid mesh (3D).
+        diameter: the largest particle diameter (the default bandwidth's unit).
+        coarse_graining: ``"diffusion"``, ``"kernel"`` or ``"centroid"``
+            (:mod:`fdcoupling.coupling.unresolved.coarse_graining`).
+        bandwidth: b of the smooth methods (m); default ``BANDWIDTH_DIAMETERS`` x
+            ``diameter``; refused below one diameter.
+        steps: pseudo-time steps of the diffusion method (its own default when None).
+        fraction_rate: put d eps / dt in the continuity constraint.
+        min_fluid_fraction: the fluid fraction the fluid sees is bounded below by this.
+    """
+
+    def __init__(self, mesh, diameter: float, *, coarse_graining: str = COARSE_GRAINING,
+                 bandwidth: float | None = None, steps: int | None = None,
+                 fraction_rate: bool = FRACTION_RATE,
+                 min_fluid_fraction: float = MIN_FLUID_FRACTION) -> None:
+        if not 0.0 < min_fluid_fraction < 1.0:
+            raise InputError(f"coupling: min_fluid_fraction must be in (0, 1), got "
+                             f"{min_fluid_fraction}")
+        self.mesh = mesh
+        self.min_fluid_fraction = float(min_fluid_fraction)
+        parameters: dict = {}
+        if coarse_graining != "centroid":
+            b = BANDWIDTH_DIAMETERS * diameter if bandwidth is None else float(bandwidth)
+            if not b >= diameter:
+                raise InputError(f"coupling: the bandwidth {b:.3g} m is smaller than the "
+                                 f"particles' diameter {diameter:.3g} m; give at least one "
+                                 f"diameter ({BANDWIDTH_DIAMETERS:g} is the usual choice)")
+            parameters["bandwidth"] = b
+            if steps is not None and coarse_graining == "diffusion":
+                parameters["steps"] = steps
+        self.bandwidth = parameters.get("bandwidth")
+        self.method = make(coarse_graining, mesh, **parameters)
+        gdim = mesh.geometry.dim
+        space = self.method.space
+        family, degree = self.method.ELEMENT
+        vector = dolfinx.fem.functionspace(mesh, (family, degree, (gdim,)))
+        self._continuous = self.method.ELEMENT == ("Lagrange", 1)
+        P1 = self._p1 = (space if self._continuous
+                         else dolfinx.fem.functionspace(mesh, ("Lagrange", 1)))
+        #: the fluid fraction eps (P1) the fluid sees, and its value one deposit before
+        self.fraction = dolfinx.fem.Function(P1, name="fluid_fraction")
+        self.fraction.x.array[:] = 1.0
+        self._previous = self.fraction.x.array.copy()
+        #: d eps / dt (P1), or None
+        self.rate = dolfinx.fem.Function(P1, name="fluid_fraction_rate") if fraction_rate \
+            else None
+        #: beta (drag per slip velocity and volume) and m = beta v_s, in the method's space
+        self.exchange = dolfinx.fem.Function(space, name="exchange_coefficient")
+        self.exchange_momentum = dolfinx.fem.Function(vector, name="exchange_momentum")
+        #: the solid fraction 1 - eps in the method's space (eps_i is its value at X_i)
+        self.solid = dolfinx.fem.Function(space, name="solid_fraction")
+        self.volume_averaging = VolumeAveraging(self.fraction, self.rate, self.exchange,
+                                                self.exchange_momentum)
+        self.extremes = Extremes(1.0, 1.0, 0)
+        if not self._continuous:  # the lumped projection onto P1: int phi_j over its support
+            v = ufl.TestFunction(P1)
+            self._lumped = dolfinx.fem.form(self.solid * v * ufl.dx)
+            weight = dolfinx.fem.Function(P1)
+            dolfinx.fem.assemble_vector(weight.x.array, dolfinx.fem.form(v * ufl.dx))
+            weight.x.scatter_reverse(dolfinx.la.InsertMode.add)
+            weight.x.scatter_forward()
+            self._weight = weight.x.array.copy()
+        self._read: typing.Callable[[], np.ndarray] | None = None
+        #: the smallest cell's size (:func:`equivalent_cell_size`)
+        self.cell_size = equivalent_cell_size(mesh)
+
+    # -- the fluid's fields at the particles --------------------------------------------
+    def attach(self, solver) -> None:
+        """Read the velocity and pressure gradient of ``solver`` at the particles."""
+        if solver.volume_averaging is not self.volume_averaging:
+            raise InputError("coupling: the fluid solver was not made with these fields' "
+                             "volume_averaging")
+        velocity = self.method.projection(solver.u)
+        gradient = self.method.projection(ufl.grad(solver.p))
+        self._read = lambda: np.column_stack([velocity(), gradient()])
+
+    def fluid_at(self, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The fluid velocity u_i and pressure gradient (grad p)_i (n x 3) at the particles
+        by the adjoint of the deposit (what the fluid loses, the particles gain), and the
+        fluid fraction eps_i (n, bounded as the fluid's): the deposited field's value at
+        each centre (smoothing it once more would thin a bed's edges further)."""
+        if self._read is None:
+            raise InputError("coupling: attach the fluid solver first")
+        values = self.method.interpolate(centres, self._read())
+        solid = self.method.evaluate(centres, self.solid.x.array)
+        eps = np.clip(1.0 - solid, self.min_fluid_fraction, 1.0)
+        return values[:, 0:3], values[:, 3:6], eps
+
+    # -- the particles' fields on the mesh ----------------------------------------------
+    def deposit(self, centres: np.ndarray, volume: np.ndarray, drag: np.ndarray,
+                velocity: np.ndarray, dt: float | None = None) -> None:
+        """Coarse-grain the particles' ``volume`` (solid fraction), drag per slip velocity
+        ``drag`` (beta) and drag times ``velocity`` (beta v_s) in one pass; ``dt``: the time
+        since the last deposit (for d eps / dt; None: the rate is zero)."""
+        q = np.column_stack([volume, drag, drag[:, None] * velocity])
+        values = self.method.deposit(centres, q)
+        self.solid.x.array[:] = values[:, 0]
+        self.exchange.x.array[:] = values[:, 1]
+        gdim = self.mesh.geometry.dim
+        self.exchange_momentum.x.array[:] = values[:, 2:2 + gdim].reshape(-1)
+        self._previous[:] = self.fraction.x.array
+        self.fraction.x.array[:] = 1.0 - self._solid_on_p1()
+        # the range over both the fluid's field and the method's own (what the drag sees)
+        eps = np.concatenate([
+            self.fraction.x.array[: self._p1.dofmap.index_map.size_local],
+            1.0 - self.solid.x.array[: self.method.space.dofmap.index_map.size_local]])
+        comm = self.mesh.comm
+        low = comm.allreduce(float(eps.min(initial=1.0)), op=MPI.MIN)
+        high = comm.allreduce(float(eps.max(initial=0.0)), op=MPI.MAX)
+        bounded = comm.allreduce(int(np.count_nonzero((eps < self.min_fluid_fraction)
+                                                      | (eps > 1.0 + 1e-12))), op=MPI.SUM)
+        self.extremes = Extremes(low, high, bounded)
+        np.clip(self.fraction.x.array, self.min_fluid_fraction, 1.0,
+                out=self.fraction.x.array)
+        if self.rate is not None:
+            self.rate.x.array[:] = (0.0 if dt is None else
+                                    (self.fraction.x.array - self._previous) / dt)
+
+    def _solid_on_p1(self) -> np.ndarray:
+        if self._continuous:
+            return self.solid.x.array
+        out = np.zeros_like(self._weight)
+        dolfinx.fem.assemble_vector(out, self._lumped)
+        func = dolfinx.fem.Function(self._p1)
+        func.x.array[:] = out
+        func.x.scatter_reverse(dolfinx.la.InsertMode.add)
+        func.x.scatter_forward()
+        return func.x.array / self._weight
+
+    def solid_volume(self) -> float:
+        """int (1 - eps) dx as deposited (before bounding), all ranks."""
+        return float(self.method.integral(self.solid.x.array))

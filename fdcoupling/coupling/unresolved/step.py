@@ -1,0 +1,167 @@
+# SPDX-License-Identifier: MIT
+"""The coupled time step of unresolved CFD–DEM, in the order of the literature's algorithm
+(Tsuji et al. 1993; Zhou et al. 2010; docs/method.md, "Unresolved coupling"):
+
+1. DEM: advance the particles over the fluid step dt (sub-cycled at the DEM step, chosen
+   from the Rayleigh time) with the fluid force of the last step held, its drag taken
+   semi-implicitly;
+2. locate and coarse-grain: the solid fraction, the exchange coefficient beta and the
+   exchange momentum beta v_s on the fluid mesh, each particle's drag coefficient K_i from
+   the closure at its fluid fraction and slip;
+3. the volume-averaged fluid solve (model A, beta u^{n+1} implicit);
+4. interpolate (the adjoint of 2) the velocity, pressure gradient and fluid fraction back
+   to the particles;
+5. the fluid force on each particle, F_i = K_i (u_i - v_i) - V_i (grad p)_i, held for 1.
+
+Gravity acts on the particles only, with buoyancy (the DEM's ``fluid_density``); the
+fluid's pressure is the dynamic one, so its gradient carries the bed's weight.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fdcoupling.coupling.base import DRAG, MAX_DIAMETER_PER_CELL
+from fdcoupling.coupling.step import StepTimes
+from fdcoupling.coupling.unresolved.drag import coefficient
+from fdcoupling.coupling.unresolved.fields import PhaseFields
+from fdcoupling.dem.particles import registered
+from fdcoupling.errors import InputError
+
+__all__ = ["UnresolvedStep", "relaxation_time"]
+
+#: the unresolved step's per-particle vectors and scalars, in the particles' registry
+_VECTORS = ("hydro_force", "fluid_velocity", "pressure_gradient")
+_SCALARS = ("drag_coefficient", "fluid_fraction")
+
+
+def relaxation_time(particles, viscosity: float) -> float:
+    """The shortest particle relaxation time rho_p d^2 / (18 mu) (Stokes drag): below it
+    the explicit drag would be unstable, the semi-implicit one is not."""
+    d = 2.0 * particles.radius
+    return float(np.min(particles.density * d**2 / (18.0 * viscosity), initial=np.inf))
+
+
+class UnresolvedStep:
+    """A volume-averaged fluid solver, a DEM system and the fields between them.
+
+    Args:
+        solver: the ProjectionSolver (its dt is the coupling interval), made with
+            ``volume_averaging=fields.volume_averaging``.
+        dem: the DEM system (spheres), made with ``fluid_density`` = the fluid's (buoyancy).
+        fields: the :class:`~fdcoupling.coupling.unresolved.fields.PhaseFields` on the
+            solver's mesh.
+        drag: the drag closure's name (:data:`~fdcoupling.coupling.unresolved.drag.CLOSURES`).
+        pressure_gradient: the force -V_p grad p on the particles (model A; off only to
+            study its effect: without it a bed is not carried by the pressure).
+    """
+
+    hydro_force = registered("hydro_force", "dem.particles")
+    fluid_velocity = registered("fluid_velocity", "dem.particles")
+    pressure_gradient = registered("pressure_gradient", "dem.particles")
+    drag_coefficient = registered("drag_coefficient", "dem.particles")
+    fluid_fraction = registered("fluid_fraction", "dem.particles")
+
+    def __init__(self, solver, dem, fields: PhaseFields, *, drag: str = DRAG,
+                 pressure_gradient: bool = True) -> None:
+        p = dem.particles
+        if p.dim != 3:
+            raise InputError("coupling: unresolved coupling needs spheres (3D); its drag "
+                             "closures are for spheres")
+        if dem.fluid_density is None or not np.isclose(dem.fluid_density, solver.density):
+            raise InputError(f"coupling: give the DEM fluid_density = {solver.density:g} (the "
+                             "fluid's): the particles' buoyancy is theirs to carry")
+        coefficient(drag, np.ones(1), np.ones(1), np.ones(1), 1.0, 1.0)  # the name exists
+        self.solver, self.dem, self.fields, self.drag = solver, dem, fields, drag
+        self.pressure_gradient_force = bool(pressure_gradient)
+        self.h_min = fields.cell_size
+        fields.attach(solver)
+        for name in _VECTORS:
+            p.register(name, (3,))
+        for name in _SCALARS:
+            p.register(name, fill=1.0 if name == "fluid_fraction" else 0.0)
+        self.grow()
+        self.times = StepTimes()
+        self._deposit(dt=None)
+        self._read()
+
+    def grow(self) -> None:
+        """Particles were added: refuse any that are too large for the cells."""
+        p = self.dem.particles
+        if not len(p):
+            return
+        per_cell = 2.0 * float(p.radius.max()) / self.h_min
+        if per_cell > MAX_DIAMETER_PER_CELL:
+            raise InputError(
+                f"coupling: the largest particle spans {per_cell:.2f} of the smallest cells "
+                f"(h = (6 V)^(1/3) = {self.h_min:.3g} m); unresolved coupling takes at most "
+                f"{MAX_DIAMETER_PER_CELL:g}: coarsen the mesh, or use the resolved mode "
+                "(at least 4 cells per diameter) or the hybrid mode for such particles")
+
+    @property
+    def relaxation_time(self) -> float:
+        """The shortest particle relaxation time (s)."""
+        return relaxation_time(self.dem.particles, self.solver.viscosity)
+
+    # -- the parts ----------------------------------------------------------------------
+    def _volumes(self) -> np.ndarray:
+        p = self.dem.particles
+        return p.mass / p.density
+
+    def _deposit(self, dt: float | None) -> None:
+        """2: each particle's drag coefficient from its fluid fraction and slip, then the
+        fields (the solver's matrices that hold the fluid fraction re-assembled)."""
+        p, solver = self.dem.particles, self.solver
+        slip = np.linalg.norm(self.fluid_velocity - p.v, axis=1)
+        self.drag_coefficient = coefficient(self.drag, 2.0 * p.radius, self.fluid_fraction,
+                                            slip, solver.density, solver.viscosity)
+        self.fields.deposit(p.x, self._volumes(), self.drag_coefficient, p.v, dt)
+        solver.update_fluid_fraction()
+
+    def _read(self) -> None:
+        """4 and 5: the fluid at the particles, and the force held for the next DEM
+        advance."""
+        p = self.dem.particles
+        u, grad_p, eps = self.fields.fluid_at(p.x)
+        self.fluid_velocity, self.pressure_gradient, self.fluid_fraction = u, grad_p, eps
+        force = self.drag_coefficient[:, None] * (u - p.v)
+        if self.pressure_gradient_force:
+            force -= self._volumes()[:, None] * grad_p
+        self.hydro_force = force
+
+    def _semi_implicit(self) -> np.ndarray:
+        """The external force for the DEM that realises the semi-implicit drag
+
+            (m + dt K) (v^{n+1} - v^n) / dt = F^n + W
+
+        (W the buoyant weight): contacts keep acting on m alone, and a particle whose
+        relaxation time is below dt relaxes to its slip instead of overshooting it."""
+        p, dt = self.dem.particles, self.solver.dt
+        m = p.mass[:, None]
+        weight = self.dem.m_eff[:, None] * self.dem.gravity[None, :]
+        rate = dt * self.drag_coefficient[:, None] / m
+        return (self.hydro_force + weight) / (1.0 + rate) - weight
+
+    # -- the step -----------------------------------------------------------------------
+    def step(self) -> None:
+        """One coupled step of length ``solver.dt``."""
+        timing, dt = self.times.timing, self.solver.dt
+        with timing("dem"):
+            self.dem.advance(dt, self._semi_implicit())                   # 1. DEM
+        with timing("forcing"):
+            self._deposit(dt)                                             # 2. fields
+        with timing("fluid"):
+            self.solver.step()                                            # 3. fluid
+        with timing("forcing"):
+            self._read()                                                  # 4, 5.
+        self.times.steps += 1
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """What the particles' registry does not hold: the fluid fraction of the last
+        deposit (for d eps / dt)."""
+        return {"fraction": self.fields.fraction.x.array.copy()}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore :meth:`state_dict` (the particles' registry holds the held force and the
+        drag coefficients; the next step deposits the fields anew)."""
+        self.fields.fraction.x.array[:] = state["fraction"]

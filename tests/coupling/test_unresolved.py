@@ -1,0 +1,117 @@
+# SPDX-License-Identifier: MIT
+"""Unresolved coupling: the fields conserve the particles' volume and exchange momentum
+without loss, the fluid fraction stays bounded and says how far it was, the step refuses
+what it cannot do, and a settling sphere reaches its closure's terminal velocity."""
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+from scipy.optimize import brentq
+
+from fdcoupling import meshing
+from fdcoupling._dolfinx import dolfinx, ufl
+from fdcoupling.coupling.unresolved.drag import coefficient
+from fdcoupling.coupling.unresolved.fields import PhaseFields
+from fdcoupling.coupling.unresolved.step import UnresolvedStep
+from fdcoupling.dem import DEM, Material, Particles
+from fdcoupling.dem.walls import box_walls
+from fdcoupling.errors import InputError
+from fdcoupling.fluid import NoSlip, ProjectionSolver
+
+L = 0.04
+D = 2e-3
+METHODS = ["centroid", "kernel", "diffusion"]
+
+
+def _setup(method, n=6, **options):
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (L, L, L), n=(n, n, n))
+    fields = PhaseFields(domain.mesh, D, coarse_graining=method, **options)
+    solver = ProjectionSolver(domain, [NoSlip(b) for b in domain.boundary_names],
+                              density=1000.0, viscosity=1e-3, dt=0.01, elements="P1/P1",
+                              volume_averaging=fields.volume_averaging)
+    return domain, fields, solver
+
+
+def _cloud(n=30, seed=3):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(0.1 * L, 0.9 * L, (n, 3)), rng.uniform(-0.01, 0.01, (n, 3))
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("method", METHODS)
+def test_volume_is_conserved_and_momentum_exchanged_without_loss(method):
+    domain, fields, solver = _setup(method)
+    fields.attach(solver)
+    x, v = _cloud()
+    volume = np.full(len(x), np.pi * D**3 / 6)
+    drag = np.linspace(1e-3, 3e-3, len(x))
+    fields.deposit(x, volume, drag, v)
+    assert fields.solid_volume() == pytest.approx(volume.sum(), rel=1e-12)
+    # a fluid velocity field, as the solver holds it (P1 vector)
+    solver.u.interpolate(lambda p: np.vstack([np.sin(40 * p[1]), p[0] * p[2] * 300,
+                                              np.cos(30 * p[0])]))
+    solver.u.x.scatter_forward()
+    u_i, _, _ = fields.fluid_at(x)
+    # what the fluid loses, int beta u - beta v_s dx, the particles gain: sum K (u_i - v_i)
+    beta, m = fields.exchange, fields.exchange_momentum
+    fluid = np.array([MPI.COMM_WORLD.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
+        (beta * solver.u[k] - m[k]) * ufl.dx)), op=MPI.SUM) for k in range(3)])
+    particles = (drag[:, None] * (u_i - v)).sum(axis=0)
+    assert np.allclose(fluid, particles, rtol=1e-11, atol=1e-14 * np.abs(particles).max())
+
+
+def test_the_fluid_fraction_is_bounded_and_its_extremes_reported():
+    # PCM with particles larger than the tetrahedra: a solid fraction above one
+    _, fields, _ = _setup("centroid", n=12)
+    x = np.array([[0.02, 0.02, 0.02], [0.0201, 0.02, 0.0199]])
+    fields.deposit(x, np.full(2, 4 * np.pi * D**3 / 6), np.zeros(2), np.zeros((2, 3)))
+    assert fields.extremes.minimum < 0.0 and fields.extremes.bounded > 0
+    assert fields.fraction.x.array.min() >= fields.min_fluid_fraction
+    assert fields.fraction.x.array.max() <= 1.0
+    # the same particles by diffusion stay well inside (0, 1]: nothing bounded
+    _, smooth, _ = _setup("diffusion", n=12)
+    smooth.deposit(x, np.full(2, 4 * np.pi * D**3 / 6), np.zeros(2), np.zeros((2, 3)))
+    assert smooth.extremes.bounded == 0 and 0.9 < smooth.extremes.minimum < 1.0
+
+
+def test_bad_set_ups_are_refused_with_what_to_change():
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (L, L, L), n=(4, 4, 4))
+    with pytest.raises(InputError, match="smaller than the particles' diameter"):
+        PhaseFields(domain.mesh, D, bandwidth=0.5 * D)
+    with pytest.raises(InputError, match="unknown coarse graining"):
+        PhaseFields(domain.mesh, D, coarse_graining="nope")
+    domain, fields, solver = _setup("diffusion", n=4)
+    p = Particles.create([[0.02, 0.02, 0.02]], D / 2, 2500.0)
+    with pytest.raises(InputError, match="fluid_density"):
+        UnresolvedStep(solver, DEM(p.copy(), [Material(1e6)]), fields)
+    with pytest.raises(InputError, match="unknown drag closure"):
+        UnresolvedStep(solver, DEM(p.copy(), [Material(1e6)], fluid_density=1000.0), fields,
+                       drag="nope")
+    big = Particles.create([[0.02, 0.02, 0.02]], 0.011, 2500.0)  # 2.2 cells of 0.01
+    with pytest.raises(InputError, match="resolved mode"):
+        UnresolvedStep(solver, DEM(big, [Material(1e6)], fluid_density=1000.0), fields)
+
+
+@pytest.mark.mpi
+def test_a_sphere_settles_at_its_closures_terminal_velocity():
+    # Lethe's unresolved sedimentation: d = 2 mm, rho_p = 1200 in rho = 1115.6, nu = 1.77e-6
+    diameter, density, fluid, nu = 2e-3, 1200.0, 1115.6, 1.77e-6
+    weight = (density - fluid) * 9.81 * np.pi * diameter**3 / 6
+    terminal = brentq(lambda w: coefficient("di-felice", diameter, 1.0, w, fluid, fluid * nu) * w
+                      - weight, 1e-6, 1.0)
+    width, height = 0.02, 0.04
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (width, width, height), n=(4, 4, 8))
+    fields = PhaseFields(domain.mesh, diameter)
+    solver = ProjectionSolver(domain, [NoSlip(b) for b in domain.boundary_names],
+                              density=fluid, viscosity=fluid * nu, dt=0.02, elements="P1/P1",
+                              volume_averaging=fields.volume_averaging)
+    p = Particles.create([[0.01, 0.01, 0.035]], diameter / 2, density)
+    dem = DEM(p, [Material(1e6)], walls=box_walls((0, 0, 0), (width, width, height)),
+              fluid_density=fluid)
+    step = UnresolvedStep(solver, dem, fields)
+    assert step.relaxation_time == pytest.approx(density * diameter**2 / (18 * fluid * nu))
+    for _ in range(20):
+        step.step()
+    assert -p.v[0, 2] == pytest.approx(terminal, rel=0.01)
+    # at terminal velocity the force held for the DEM carries the buoyant weight
+    assert step.hydro_force[0, 2] == pytest.approx(weight, rel=0.01)
