@@ -137,8 +137,7 @@ def _boundary_conditions(scene, domain, dim: int) -> list:
     return bcs
 
 
-def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float,
-                particles=None):
+def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float):
     """The forcing or, unresolved, the phase fields (None without particles) and the fluid
     solver: the penalty forcing and the phase fields are made first (they add terms to the
     momentum equation), the direct forcing after (it corrects the solver's tentative
@@ -152,7 +151,7 @@ def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float,
     if unresolved:
         from fdcoupling.coupling import PhaseFields
 
-        forcing = PhaseFields(domain.mesh, 2 * float(particles.radius.max()),
+        forcing = PhaseFields(domain.mesh, scene.largest_diameter(),
                               coarse_graining=coupling["coarse_graining"],
                               bandwidth=coupling["bandwidth"],
                               fraction_rate=coupling["fraction_rate"],

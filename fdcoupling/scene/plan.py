@@ -117,7 +117,7 @@ def _check_unresolved(scene, domain, particles, dim: int) -> None:
     if particles["fixed"].any():
         _fail(scene, "particles.motion", "unresolved coupling moves its particles by the DEM; "
               "fixed particles are not supported in this mode yet")
-    d_max = 2 * float(particles.radius.max())
+    d_max = scene.largest_diameter()
     h = equivalent_cell_size(domain.mesh)
     if d_max > MAX_DIAMETER_PER_CELL * h:
         _fail(scene, "domain.h", f"the largest particle (d = {d_max:.3g} m) spans "
@@ -134,12 +134,12 @@ def _check_unresolved(scene, domain, particles, dim: int) -> None:
               "the usual choice)")
 
 
-def _coupling_line(scene, particles) -> str:
+def _coupling_line(scene) -> str:
     from fdcoupling.coupling.base import BANDWIDTH_DIAMETERS
 
     coupling = scene.data["coupling"]
     method = coupling["coarse_graining"]
-    d_max = 2 * float(particles.radius.max())
+    d_max = scene.largest_diameter()
     b = coupling["bandwidth"] or BANDWIDTH_DIAMETERS * d_max
     spread = "" if method == "centroid" else f", b = {b:.3g} m ({b / d_max:.3g} d)"
     return (f"unresolved: {method} coarse graining{spread}, {coupling['drag']} drag "
@@ -305,7 +305,7 @@ def make_plan(scene, comm, out: Path) -> Plan:
                 if not unresolved:
                     plan.virtual_mass = _virtual_mass(scene, p)
         if unresolved:
-            models.append(("coupling", _coupling_line(scene, p)))
+            models.append(("coupling", _coupling_line(scene)))
         elif scene.has_fluid:
             models.append(("forcing", _forcing_line(scene, plan.virtual_mass)))
     else:

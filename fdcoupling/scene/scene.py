@@ -279,6 +279,10 @@ class Scene:
         return [Material(m["young"], m["poisson"], m["restitution"], m["friction"],
                          m["rolling_friction"]) for m in table.values()]
 
+    def largest_diameter(self) -> float:
+        """The largest particle diameter of any group (poured ones included)."""
+        return 2.0 * max((g["radius"] for g in self.data["particles"] or ()), default=0.0)
+
     def particles(self, dim: int):
         """The particles of all groups, and a mask of the fixed ones."""
         from fdcoupling.dem import Particles

@@ -89,7 +89,7 @@ class Simulation:
             if scene.has_fluid:
                 self.forcing, self.solver = build_fluid(
                     scene, self.comm, self.domain, self.dim, plan.steps.dt,
-                    plan.steps.velocity_scale or 1.0, self.particles)
+                    plan.steps.velocity_scale or 1.0)
             if scene.has_particles and not self.fixed.all():
                 self.dem = build_dem(scene, self.particles, self.dim, plan.steps.dt_dem)
             if self.solver is not None and self.dem is not None:

@@ -38,6 +38,6 @@ UNRESOLVED_SETTLING = {
                    "lower": [0.005, 0.005, 0.026], "upper": [0.015, 0.015, 0.036],
                    "spacing": 0.0033}],
     "coupling": {"mode": "unresolved"},
-    "numerics": {"t_end": 0.2, "dt": 0.01},
+    "numerics": {"t_end": 0.2, "dt": 0.01, "elements": "P1/P1"},
     "output": {"fields_every": 0.1, "checkpoint_every": 0.1},
 }
