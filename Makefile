@@ -2,6 +2,8 @@
 SHELL := /bin/bash
 VENV ?= .venv
 NP ?= 2
+# pytest workers for the serial tests (pytest-xdist): one per core
+WORKERS ?= auto
 
 # A Python >= 3.12: $(PYTHON) if given, else python3.13, python3.12, python3, else pyenv's newest 3.12+.
 FIND_PYTHON = for c in $(PYTHON) python3.14 python3.13 python3.12 python3; do \
@@ -35,10 +37,10 @@ test: install
 
 # the inner loop: every test not marked slow, serial (a few minutes)
 test-fast: install
-	$(VENV)/bin/python -m pytest -m "not slow" -p no:cacheprovider tests
+	$(VENV)/bin/python -m pytest -n $(WORKERS) --dist worksteal -m "not slow" -p no:cacheprovider tests
 
 test-serial: install
-	$(VENV)/bin/python -m pytest tests
+	$(VENV)/bin/python -m pytest -n $(WORKERS) --dist worksteal tests
 
 test-mpi: install
 	$(VENV)/bin/mpiexec -n $(NP) $(VENV)/bin/python -m pytest -m mpi -p no:cacheprovider tests

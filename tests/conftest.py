@@ -3,10 +3,26 @@
 
 import gc
 import json
+import os
+import tempfile
 from pathlib import Path
 
 import pytest
 from mpi4py import MPI
+
+
+def pytest_configure(config):
+    """Let a test wait for a form another pytest worker compiles (DOLFINx's default: 10 s).
+
+    ``make test`` runs the serial tests on every core (pytest-xdist); two workers that need
+    the same form share one compilation through the JIT cache, and a large form takes longer
+    than DOLFINx's default wait. The option file is found through ``XDG_CONFIG_HOME``, so the
+    subprocesses that tests start see it too.
+    """
+    folder = Path(os.environ.get("FDCOUPLING_TEST_CONFIG") or tempfile.mkdtemp(prefix="fdc-cfg-"))
+    (folder / "dolfinx").mkdir(parents=True, exist_ok=True)
+    (folder / "dolfinx" / "dolfinx_jit_options.json").write_text(json.dumps({"timeout": 900}))
+    os.environ["FDCOUPLING_TEST_CONFIG"] = os.environ["XDG_CONFIG_HOME"] = str(folder)
 
 
 @pytest.fixture(autouse=True)
