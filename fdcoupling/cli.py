@@ -39,6 +39,10 @@ def _parser() -> argparse.ArgumentParser:
                        help="a sub-case, for the cases that have them (ten-cate: E1, E2, E3)")
         if name == "verify":
             s.add_argument("--all", action="store_true", help="run every case")
+        else:
+            s.add_argument("--duration", type=float, default=None, metavar="T",
+                           help="simulated seconds, shorter than the level's (the cases "
+                                "that take it: fluidized-bed)")
     run = sub.add_parser("run", help="run a scene (TOML)")
     run.add_argument("scene", type=Path, help="the scene file (TOML; keys in docs/scenes.md)")
     run.add_argument("--out", type=Path, default=None, help="output folder (default: the "
@@ -169,6 +173,14 @@ def _run_case(comm, registry: dict, name: str, args) -> dict:
         if "case" not in inspect.signature(func).parameters:
             raise _usage(f"{name} has no sub-cases (--case)")
         kwargs["case"] = args.case
+    if getattr(args, "duration", None) is not None:
+        import inspect
+
+        if "duration" not in inspect.signature(func).parameters:
+            raise _usage(f"{name} has no --duration")
+        if not args.duration > 0:
+            raise _usage(f"--duration must be positive, got {args.duration}")
+        kwargs["duration"] = args.duration
     result = func(comm, level=args.level, out=out, **kwargs)
     wall = comm.allreduce(time.perf_counter() - start, op=_max_op())
     record = {

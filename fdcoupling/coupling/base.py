@@ -78,6 +78,9 @@ COARSE_GRAININGS = ("centroid", "kernel", "diffusion")
 COARSE_GRAINING = "diffusion"
 BANDWIDTH_DIAMETERS = 6.0
 DRAG = "di-felice"
+#: the fluid forces on unresolved particles besides drag (names of
+#: :data:`fdcoupling.coupling.unresolved.forces.FORCES`); model A needs the pressure gradient
+PARTICLE_FORCES = ("pressure-gradient",)
 #: the fluid fraction the fluid sees is bounded below by this (it happens only where the
 #: particles' coarse-grained volume exceeds a dense packing: the centroid method with cells
 #: near the particle size); the extremes before bounding are reported

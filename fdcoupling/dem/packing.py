@@ -7,52 +7,71 @@ import numpy as np
 
 from fdcoupling.errors import InputError
 
-__all__ = ["lattice", "random_in_box"]
+__all__ = ["lattice", "random_in_box", "random_positions"]
+
+
+def random_positions(n: int, radius: float, lower, upper, rng: np.random.Generator, *,
+                     gap: float = 0.0, others: np.ndarray | None = None,
+                     other_radii: np.ndarray | None = None, max_tries: int = 200) -> np.ndarray:
+    """Up to ``n`` centres, uniformly random in the box (the spheres inside it), no two
+    closer than 2 radius + gap and none closer than radius + r_j + gap to ``others`` (radii
+    ``other_radii``).
+
+    Random sequential addition in vectorised batches: each batch of candidates is tested
+    against the placed and the other particles by k-d trees, and of two candidates of one
+    batch that overlap the later is dropped. At most ``max_tries`` x n candidates are drawn;
+    fewer than n come back when the box cannot take more (random addition jams near a solid
+    fraction of 0.38 in 3D).
+    """
+    from scipy.spatial import cKDTree
+
+    lo = np.asarray(lower, float) + radius
+    hi = np.asarray(upper, float) - radius
+    dim = len(lo)
+    if n <= 0 or np.any(hi < lo):
+        return np.zeros((0, dim))
+    dmin = 2.0 * radius + gap
+    fixed = None
+    if others is not None and len(others):
+        others = np.asarray(others, float)[:, :dim]
+        other_radii = np.broadcast_to(np.asarray(other_radii, float), (len(others),))
+        fixed = (cKDTree(others), other_radii, radius + float(other_radii.max()) + gap)
+    placed = np.zeros((0, dim))
+    tries, budget = 0, max_tries * n
+    while len(placed) < n and tries < budget:
+        m = int(min(budget - tries, max(1024, 2 * (n - len(placed)))))
+        c = rng.uniform(lo, hi, size=(m, dim))
+        tries += m
+        ok = np.ones(m, dtype=bool)
+        if fixed is not None:
+            tree, radii, reach = fixed
+            near = cKDTree(c).sparse_distance_matrix(tree, reach, output_type="ndarray")
+            touching = near["v"] < radius + radii[near["j"]] + gap
+            ok[near["i"][touching]] = False
+        if len(placed):
+            distance, _ = cKDTree(placed).query(c, k=1, distance_upper_bound=dmin)
+            ok &= distance >= dmin
+        c = c[ok]
+        clash = cKDTree(c).query_pairs(dmin, output_type="ndarray")
+        keep = np.ones(len(c), dtype=bool)
+        keep[clash[:, 1]] = False  # i < j: the later of each overlapping pair goes
+        placed = np.vstack([placed, c[keep][: n - len(placed)]])
+    return placed
 
 
 def random_in_box(n: int, radius: float, lower, upper, *, seed: int = 0, gap: float = 0.0,
                   max_tries: int = 200) -> np.ndarray:
-    """``n`` centres, uniformly random, no two closer than 2 radius + gap, inside the box.
-
-    Random sequential addition with a background grid (cell = 2 r + gap), so the cost is
-    proportional to n. Raises InputError when the box cannot take n particles.
-    """
-    lo = np.asarray(lower, float) + radius
-    hi = np.asarray(upper, float) - radius
-    dim = len(lo)
-    if np.any(hi <= lo):
+    """``n`` centres, uniformly random, no two closer than 2 radius + gap, inside the box
+    (:func:`random_positions`: 1e5 spheres in about a second). Raises InputError when the
+    box cannot take n particles."""
+    if np.any(np.asarray(upper, float) - np.asarray(lower, float) < 2 * radius):
         raise InputError(f"random_in_box: the box {lower}..{upper} is smaller than a particle")
-    rng = np.random.default_rng(seed)
-    dmin = 2 * radius + gap
-    shape = np.maximum(1, np.floor((hi - lo) / dmin).astype(int))
-    cell = (hi - lo) / shape
-    grid: dict[tuple, list[int]] = {}
-    pts = np.empty((n, dim))
-    count, tries = 0, 0
-    budget = max_tries * n
-    while count < n and tries < budget:
-        batch = rng.uniform(lo, hi, size=(min(4096, n - count + 64), dim))
-        for c in batch:
-            tries += 1
-            key = tuple(np.minimum((c - lo) // cell, shape - 1).astype(int))
-            ok = True
-            for off in np.ndindex(*([3] * dim)):
-                nb = tuple(k + o - 1 for k, o in zip(key, off, strict=True))
-                for j in grid.get(nb, ()):
-                    if np.sum((pts[j] - c) ** 2) < dmin * dmin:
-                        ok = False
-                        break
-                if not ok:
-                    break
-            if ok:
-                pts[count] = c
-                grid.setdefault(key, []).append(count)
-                count += 1
-                if count == n:
-                    break
-    if count < n:
-        raise InputError(f"random_in_box: only {count} of {n} particles fit without overlap "
-                         f"after {tries} tries; use a larger box or fewer particles")
+    pts = random_positions(n, radius, lower, upper, np.random.default_rng(seed), gap=gap,
+                           max_tries=max_tries)
+    if len(pts) < n:
+        raise InputError(f"random_in_box: only {len(pts)} of {n} particles fit without "
+                         f"overlap after {max_tries * n} tries; use a larger box or fewer "
+                         "particles")
     return pts
 
 

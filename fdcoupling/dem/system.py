@@ -514,8 +514,7 @@ class DEM:
         self.dt = sub
         self.params[PARAM["dt"]] = sub
         try:
-            for _ in range(n):
-                self.step()
+            self.run(n)  # the compiled loop between list rebuilds
         finally:
             self.dt = saved
             self.params[PARAM["dt"]] = saved

@@ -198,7 +198,8 @@ def build_coupling(scene, solver, dem, forcing, virtual_mass: float):
 
     numerics, coupling = scene.data["numerics"], scene.data["coupling"]
     if coupling["mode"] == "unresolved":
-        return UnresolvedStep(solver, dem, forcing, drag=coupling["drag"])
+        return UnresolvedStep(solver, dem, forcing, drag=coupling["drag"],
+                              forces=coupling["forces"])
     return CoupledStep(solver, dem, forcing, virtual_mass=virtual_mass,
                        implicit_drag=numerics["implicit_drag"],
                        lubrication_range=numerics["lubrication_range"],

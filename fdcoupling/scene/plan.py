@@ -132,6 +132,11 @@ def _check_unresolved(scene, domain, particles, dim: int) -> None:
         _fail(scene, "coupling.bandwidth", f"{b:.3g} m is smaller than the largest particle "
               f"(d = {d_max:.3g} m); give at least one diameter (6 d = {6 * d_max:.3g} m is "
               "the usual choice)")
+    if ("viscous-stress" in coupling["forces"]
+            and scene.data["numerics"]["elements"].split("/")[0] == "P1"):
+        _fail(scene, "coupling.forces", "the viscous-stress force needs a P2 velocity (with "
+              "P1 the stress's divergence is zero in every cell): set numerics.elements = "
+              "\"P2/P1\" or leave it out")
 
 
 def _coupling_line(scene) -> str:
@@ -142,8 +147,9 @@ def _coupling_line(scene) -> str:
     d_max = scene.largest_diameter()
     b = coupling["bandwidth"] or BANDWIDTH_DIAMETERS * d_max
     spread = "" if method == "centroid" else f", b = {b:.3g} m ({b / d_max:.3g} d)"
+    forces = ", ".join(coupling["forces"]) or "none"
     return (f"unresolved: {method} coarse graining{spread}, {coupling['drag']} drag "
-            "(semi-implicit), model A (-V grad p on the particles), d eps/dt "
+            f"(semi-implicit), model A, forces besides drag: {forces}, d eps/dt "
             + ("on" if coupling["fraction_rate"] else "off")
             + f", fluid fraction bounded below by {coupling['min_fluid_fraction']:g}")
 

@@ -36,29 +36,14 @@ DEFAULT_MATERIAL = {"young": 1e7, "poisson": 0.3, "restitution": 0.9, "friction"
 
 def pour_positions(group: dict, batch: int, k: int, x: np.ndarray, r: np.ndarray) -> np.ndarray:
     """Up to ``k`` centres in the group's region that overlap neither each other nor the
-    particles at ``x`` (radii ``r``); random with the seed (group seed, batch)."""
-    from scipy.spatial import cKDTree
+    particles at ``x`` (radii ``r``); random with the seed (group seed, batch), from at
+    most 20 k candidates."""
+    from fdcoupling.dem.packing import random_positions
 
-    rng = np.random.default_rng([group["seed"], batch])
-    radius, gap = group["radius"], group["gap"]
-    lo = np.asarray(group["lower"], float) + radius
-    hi = np.asarray(group["upper"], float) - radius
-    if np.any(hi < lo):
-        return np.zeros((0, len(lo)))
-    tree = cKDTree(x[:, : len(lo)]) if len(x) else None
-    reach = radius + (float(r.max()) if len(r) else radius) + gap
-    chosen: list[np.ndarray] = []
-    for c in rng.uniform(lo, hi, size=(20 * k, len(lo))):
-        if tree is not None:
-            near = tree.query_ball_point(c, reach)
-            if any(np.linalg.norm(x[j, : len(lo)] - c) < radius + r[j] + gap for j in near):
-                continue
-        if any(np.linalg.norm(q - c) < 2 * radius + gap for q in chosen):
-            continue
-        chosen.append(c)
-        if len(chosen) == k:
-            break
-    return np.array(chosen).reshape(-1, len(lo))
+    dim = len(group["lower"])
+    return random_positions(k, group["radius"], group["lower"], group["upper"],
+                            np.random.default_rng([group["seed"], batch]), gap=group["gap"],
+                            others=x[:, :dim], other_radii=r, max_tries=20)
 
 
 class Scene:

@@ -14,6 +14,7 @@ import typing
 
 from fdcoupling.coupling import base as coupling
 from fdcoupling.coupling.unresolved.drag import CLOSURES
+from fdcoupling.coupling.unresolved.forces import FORCES
 from fdcoupling.dem.contact.kernels import Models
 from fdcoupling.dem.materials import Material
 from fdcoupling.dem.system import FREE_FLIGHT, SKIN_FRACTION, Interactions
@@ -211,6 +212,8 @@ SCHEMA = Section({
                          positive=True),
         "drag": Key("str", coupling.DRAG, choices=tuple(CLOSURES),
                     doc="unresolved: drag closure"),
+        "forces": Key("strs", list(coupling.PARTICLE_FORCES), choices=tuple(FORCES),
+                      doc="unresolved: fluid forces on the particles besides drag"),
         "fraction_rate": Key("bool", coupling.FRACTION_RATE,
                              doc="unresolved: d eps/dt in the continuity constraint"),
         "min_fluid_fraction": Key("float", coupling.MIN_FLUID_FRACTION,

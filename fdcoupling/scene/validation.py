@@ -46,10 +46,13 @@ def _check_value(key: Key, value, where: str):
         value = float(value)
         if not math.isfinite(value):
             raise InputError(f"{where}: must be a finite number, got {value!r}")
-    if key.choices and value not in key.choices:
-        near = difflib.get_close_matches(str(value), [str(c) for c in key.choices], 1)
-        hint = f" (did you mean {near[0]!r}?)" if near else ""
-        raise InputError(f"{where}: must be one of {list(key.choices)}, got {value!r}{hint}")
+    for item in (value if kind == "strs" else [value]) if key.choices else ():
+        if item not in key.choices:
+            near = difflib.get_close_matches(str(item), [str(c) for c in key.choices], 1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            each = "each entry " if kind == "strs" else ""
+            raise InputError(f"{where}: {each}must be one of {list(key.choices)}, got "
+                             f"{item!r}{hint}")
     if kind in ("float", "int"):
         unit = f" {key.unit}" if key.unit else ""
         if key.positive and not value > 0:

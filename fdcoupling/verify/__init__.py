@@ -80,6 +80,10 @@ BENCHES: dict[str, Entry] = {
     "dem-settle": Entry("fdcoupling.verify.dem_settle:bench_dem_settle",
                         "5000 spheres settling in a box (Hertz-Mindlin): "
                         "particle-steps per second"),
+    "fluidized-bed": Entry("fdcoupling.verify.fluidized_bed:bench_fluidized_bed",
+                           "Lethe's liquid-solid fluidised bed (72 400 alumina spheres): "
+                           "core-seconds per simulated second, fluid fraction vs "
+                           "Richardson-Zaki"),
     "ten-cate": Entry("fdcoupling.verify.ten_cate:ten_cate",
                       "ten Cate E1: core-seconds, dofs and u_max error at the level's resolution"),
 }

@@ -41,7 +41,7 @@ from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.packing import lattice
 from fdcoupling.dem.walls import Cylinder, Plane, Walls
 from fdcoupling.fluid import NoSlip, Outflow, ProjectionSolver, Velocity
-from fdcoupling.verify.report import CaseResult, Metric
+from fdcoupling.verify.report import CaseResult, Metric, write_csv
 
 __all__ = ["ergun_pressure_drop", "ergun_packed_bed", "wen_yu_minimum_fluidisation"]
 
@@ -186,12 +186,10 @@ def ergun_packed_bed(comm: MPI.Comm, level: str = "quick", out: Path | None = No
                                - plateau, 1e-6, 1.0)
     metrics["u_mf"] = Metric(u_mf_measured, u_mf, **({"tolerance": 0.10} | judged),
                              unit="m/s")
-    if out is not None and comm.rank == 0:
-        out.mkdir(parents=True, exist_ok=True)
-        np.savetxt(out / "ergun_packed_bed.csv", np.column_stack([rows, ergun]),
-                   delimiter=",", header="t,U,dp,mean_height,U_inlet,dp_ergun", comments="")
-        np.savetxt(out / "ergun_packed_bed_history.csv", np.array(history), delimiter=",",
-                   header="t,U,dp,mean_height,U_inlet", comments="")
+    write_csv(comm, out, "ergun_packed_bed.csv", np.column_stack([rows, ergun]),
+              "t,U,dp,mean_height,U_inlet,dp_ergun")
+    write_csv(comm, out, "ergun_packed_bed_history.csv", history,
+              "t,U,dp,mean_height,U_inlet")
     times = step.times
     wall = times.dem + times.fluid + times.forcing
     metrics["core_s_per_simulated_s"] = Metric(wall * comm.size / solver.t, mode="info",

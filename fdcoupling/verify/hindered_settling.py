@@ -32,7 +32,7 @@ from fdcoupling.coupling.unresolved.step import UnresolvedStep
 from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.walls import box_walls
 from fdcoupling.fluid import NoSlip, ProjectionSolver, Slip
-from fdcoupling.verify.report import CaseResult, Metric
+from fdcoupling.verify.report import CaseResult, Metric, write_csv
 from fdcoupling.verify.single_particle_unresolved import (
     DIAMETER,
     DRAG,
@@ -120,9 +120,6 @@ def hindered_settling(comm: MPI.Comm, level: str = "quick", out: Path | None = N
         notes[key] = {"particles": r["particles"], "lattice_fraction": r["lattice_fraction"]}
         rows.append((phi, eps, r["speed"], u_t * eps**n_rz, u_t * eps**n_ga))
         dofs = r["dofs"]
-    if out is not None and comm.rank == 0:
-        out.mkdir(parents=True, exist_ok=True)
-        np.savetxt(out / "hindered_settling.csv", np.array(rows), delimiter=",",
-                   header="lattice_solid_fraction,eps,U,U_richardson_zaki,U_garside_al_dibouni",
-                   comments="")
+    write_csv(comm, out, "hindered_settling.csv", rows,
+              "lattice_solid_fraction,eps,U,U_richardson_zaki,U_garside_al_dibouni")
     return CaseResult(metrics, dofs, notes)

@@ -6,8 +6,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import typing
+from pathlib import Path
 
-__all__ = ["CaseResult", "Metric"]
+__all__ = ["CaseResult", "Metric", "write_csv"]
 
 Mode = typing.Literal["rel", "abs", "max", "range", "info"]
 
@@ -77,3 +78,14 @@ class CaseResult:
     @property
     def passed(self) -> bool:
         return all(m.passed is not False for m in self.metrics.values())
+
+
+def write_csv(comm, out: Path | None, name: str, rows, header: str) -> None:
+    """A case's table as ``out/name`` (rank 0; nothing without ``out``)."""
+    if out is None or comm.rank != 0:
+        return
+    import numpy as np
+
+    Path(out).mkdir(parents=True, exist_ok=True)
+    np.savetxt(Path(out) / name, np.atleast_2d(np.asarray(rows, dtype=float)),
+               delimiter=",", header=header, comments="")

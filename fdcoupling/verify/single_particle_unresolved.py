@@ -27,7 +27,7 @@ from fdcoupling.coupling.unresolved.step import UnresolvedStep
 from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.walls import box_walls
 from fdcoupling.fluid import NoSlip, ProjectionSolver
-from fdcoupling.verify.report import CaseResult, Metric
+from fdcoupling.verify.report import CaseResult, Metric, write_csv
 
 __all__ = ["single_particle_unresolved", "terminal_velocity"]
 
@@ -98,10 +98,7 @@ def single_particle_unresolved(comm: MPI.Comm, level: str = "quick",
             metrics[f"min_fluid_fraction_{key}"] = Metric(r["min_fluid_fraction"], mode="info")
             notes[key] = {"cells": r["cells"], "fluid_fraction_at_particle": r["fluid_fraction"]}
             dofs = max(dofs, r["dofs"])
-            if out is not None and comm.rank == 0:
-                out.mkdir(parents=True, exist_ok=True)
-                np.savetxt(out / f"single_particle_unresolved_{key}.csv",
-                           np.column_stack([DT * np.arange(1, len(r["history"]) + 1),
-                                            r["history"]]),
-                           delimiter=",", header="t,settling_velocity", comments="")
+            write_csv(comm, out, f"single_particle_unresolved_{key}.csv",
+                      np.column_stack([DT * np.arange(1, len(r["history"]) + 1),
+                                       r["history"]]), "t,settling_velocity")
     return CaseResult(metrics, dofs, notes)

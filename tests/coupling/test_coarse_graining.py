@@ -10,7 +10,7 @@ from mpi4py import MPI
 
 from fdcoupling import meshing
 from fdcoupling._dolfinx import dolfinx, ufl
-from fdcoupling.coupling.unresolved.coarse_graining import make
+from fdcoupling.coupling.unresolved.coarse_graining import OwnedCells, make
 from fdcoupling.errors import InputError
 
 B = 0.15
@@ -88,3 +88,18 @@ def test_bad_coarse_graining_is_refused():
         make("kernel", domain.mesh, bandwidth=0.0)
     with pytest.raises(InputError, match="outside the fluid mesh"):
         make("centroid", domain.mesh).deposit(np.array([[2.0, 0.5, 0.0]]), np.array([1.0]))
+
+
+@pytest.mark.mpi
+def test_points_that_moved_are_found_from_their_last_cells_as_from_scratch():
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (1, 1, 1), n=(6, 6, 6))
+    rng = np.random.default_rng(4)
+    x = rng.uniform(0.02, 0.98, (500, 3))
+    cells = OwnedCells(domain.mesh)
+    cells(x)
+    # most stay in their cell, some cross into a neighbour (h = 0.17), a few go far
+    moved = np.clip(x + rng.normal(0.0, 0.03, x.shape), 0.0, 1.0)
+    moved[:20] = rng.uniform(0.0, 1.0, (20, 3))
+    assert np.array_equal(cells(moved), OwnedCells(domain.mesh)(moved))
+    found = cells(moved)
+    assert MPI.COMM_WORLD.allreduce(int(np.count_nonzero(found >= 0)), op=MPI.SUM) == 500

@@ -17,20 +17,53 @@ def _stokes_ratio(name, eps, speed):
 
 @pytest.mark.parametrize("name", sorted(CLOSURES))
 def test_a_lone_sphere_in_creeping_flow_feels_the_stokes_drag(name):
-    # Re = 1e-9: every closure tends to 3 pi mu d w at eps = 1; Di Felice's Dallavalle
+    # Re = 1e-9: every closure tends to 3 pi mu d w at eps = 1; Di Felice's and Rong's Dallavalle
     # coefficient (0.63 + 4.8 / sqrt(Re))^2 tends to 23.04 / Re, not 24 / Re
-    expected = 4.8**2 / 24 if name == "di-felice" else 1.0
+    expected = 4.8**2 / 24 if name in ("di-felice", "rong") else 1.0
     assert _stokes_ratio(name, 1.0, 1e-9) == pytest.approx(expected, rel=1e-3)
 
 
-@pytest.mark.parametrize("name", ["di-felice", "gidaspow"])
+@pytest.mark.parametrize("name", ["di-felice", "gidaspow", "tang", "koch-hill"])
 def test_a_lone_sphere_at_finite_reynolds_is_close_to_schiller_naumann(name):
     re = np.array([1.0, 10.0, 100.0])
     speed = re * MU / (RHO * D)
     ratio = _stokes_ratio(name, 1.0, speed) / _stokes_ratio("schiller-naumann", 1.0, speed)
-    # Wen & Yu at eps = 1 is Schiller-Naumann; Di Felice's is Dallavalle's C_D, 7-13 % above
-    tolerance = 1e-12 if name == "gidaspow" else 0.14
+    # Wen & Yu at eps = 1 is Schiller-Naumann; Di Felice's is Dallavalle's C_D, 7-13 % above;
+    # the array fits were made at phi >= 0.1 and reach the lone sphere only roughly (at
+    # Re 1, 10, 100 Tang: +7, +16, +18 %; Koch-Hill, whose Re-linear term is a fit for
+    # Re / 2 > 20: -9, -16, +21 %)
+    tolerance = {"gidaspow": 1e-12, "di-felice": 0.14, "tang": 0.2, "koch-hill": 0.25}[name]
     assert np.all(np.abs(ratio - 1.0) <= tolerance), ratio
+
+
+def test_rong_is_di_felice_for_a_lone_sphere_and_steeper_in_a_bed():
+    # both are Dallavalle's single sphere at eps = 1 (eps^(2 - chi) = 1 for any chi)
+    re = np.array([0.1, 1.0, 10.0, 100.0, 1000.0])
+    speed = re * MU / (RHO * D)
+    lone = [coefficient(name, D, 1.0, speed, RHO, MU) for name in ("rong", "di-felice")]
+    assert np.allclose(lone[0], lone[1], rtol=1e-14)
+    # Rong's exponent at eps = 0.45: 2.65 * 1.45 - (5.3 - 1.575) * 0.2025 * peak, i.e. 3.09
+    # far from Re ~ 30 and 3.09 - 0.754 at it; Di Felice's is 3.7 - 0.65 at the peak
+    eps, re_peak = 0.45, 10**1.5
+    speed = re_peak * MU / (RHO * eps * D)
+    ratio = (coefficient("rong", D, eps, speed, RHO, MU)
+             / coefficient("di-felice", D, eps, speed, RHO, MU))
+    assert ratio == pytest.approx(eps ** ((3.7 - 0.65) - (3.8425 - 3.725 * 0.2025)), rel=1e-12)
+
+
+@pytest.mark.parametrize("eps", [0.45, 0.6, 0.9])
+def test_tang_in_creeping_flow_is_beetstra(eps):
+    # the two share the Stokes fit (van der Hoef et al. 2005); they part at finite Re
+    assert (coefficient("tang", D, eps, 1e-20, RHO, MU)
+            == pytest.approx(coefficient("beetstra", D, eps, 1e-20, RHO, MU), rel=1e-9))
+
+
+@pytest.mark.parametrize("eps", [0.4, 0.5, 0.6])
+def test_koch_hill_in_a_dense_creeping_bed_is_carman_kozeny_exactly(eps):
+    # F0 = 10 phi / eps^3 at phi >= 0.4 is the Carman-Kozeny whole force; its drag eps F0
+    volume = np.pi * D**3 / 6
+    carman = 180 * (1 - eps) * MU * volume / (eps * D**2)
+    assert coefficient("koch-hill", D, eps, 1e-15, RHO, MU) == pytest.approx(carman, rel=1e-9)
 
 
 @pytest.mark.parametrize("eps", [0.4, 0.5])
@@ -44,7 +77,7 @@ def test_beetstra_in_a_dense_creeping_bed_is_carman_kozeny(eps):
 
 def test_crowding_raises_the_drag_of_every_suspension_closure():
     speed = 10.0 * MU / (RHO * D)
-    for name in ("di-felice", "gidaspow", "beetstra"):
+    for name in ("di-felice", "gidaspow", "beetstra", "rong", "tang", "koch-hill"):
         k = coefficient(name, D, np.array([0.95, 0.8, 0.6, 0.45]), speed, RHO, MU)
         assert np.all(np.diff(k) > 0), name
 

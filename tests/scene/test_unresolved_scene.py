@@ -52,6 +52,9 @@ def test_an_unresolved_scene_restarts_where_it_stopped(shared_tmp):
      "coupling.mode = \"resolved\""),
     ({"coupling": {"mode": "unresolved", "bandwidth": 0.001}}, "smaller than the largest"),
     ({"coupling": {"mode": "unresolved", "drag": "nope"}}, "coupling.drag"),
+    ({"coupling": {"mode": "unresolved", "forces": ["pressure-gradient", "safman-mei"]}},
+     "coupling.forces': each entry must be one of.*did you mean 'saffman-mei'"),
+    ({"coupling": {"mode": "unresolved", "forces": ["viscous-stress"]}}, "needs a P2 velocity"),
 ])
 def test_what_the_unresolved_mode_cannot_do_is_refused(changes, message, shared_tmp):
     doc = {**UNRESOLVED_SETTLING, **changes}

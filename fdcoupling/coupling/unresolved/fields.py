@@ -30,7 +30,18 @@ from fdcoupling.coupling.unresolved.coarse_graining import make
 from fdcoupling.errors import InputError
 from fdcoupling.fluid.projection import VolumeAveraging
 
-__all__ = ["Extremes", "PhaseFields", "equivalent_cell_size"]
+__all__ = ["Extremes", "FluidAtParticles", "PhaseFields", "equivalent_cell_size"]
+
+
+class FluidAtParticles(typing.NamedTuple):
+    """The fluid read at the particles (:meth:`PhaseFields.fluid_at`)."""
+
+    #: the fluid velocity u_i (n x 3)
+    velocity: np.ndarray
+    #: the fluid fraction eps_i (n)
+    fraction: np.ndarray
+    #: the attached quantities by name (n x 3 each)
+    values: dict[str, np.ndarray]
 
 
 class Extremes(typing.NamedTuple):
@@ -120,30 +131,40 @@ class PhaseFields:
             weight.x.scatter_forward()
             self._weight = weight.x.array.copy()
         self._read: typing.Callable[[], np.ndarray] | None = None
+        self._names: tuple[str, ...] = ()
         #: the smallest cell's size (:func:`equivalent_cell_size`)
         self.cell_size = equivalent_cell_size(mesh)
 
     # -- the fluid's fields at the particles --------------------------------------------
-    def attach(self, solver) -> None:
-        """Read the velocity and pressure gradient of ``solver`` at the particles."""
+    def attach(self, solver, quantities: dict | None = None) -> None:
+        """Read the velocity of ``solver`` at the particles, and ``quantities`` (name -> a
+        UFL vector expression of its fields, such as ``ufl.grad(solver.p)``)."""
         if solver.volume_averaging is not self.volume_averaging:
             raise InputError("coupling: the fluid solver was not made with these fields' "
                              "volume_averaging")
-        velocity = self.method.projection(solver.u)
-        gradient = self.method.projection(ufl.grad(solver.p))
-        self._read = lambda: np.column_stack([velocity(), gradient()])
+        gdim = self.mesh.geometry.dim
+        quantities = dict(quantities or {})
+        for name, expression in quantities.items():
+            if expression.ufl_shape != (gdim,):
+                raise InputError(f"coupling: the fluid quantity {name!r} must be a vector")
+        self._names = tuple(quantities)
+        reads = [self.method.projection(e) for e in (solver.u, *quantities.values())]
+        self._read = lambda: np.column_stack([read() for read in reads])
 
-    def fluid_at(self, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The fluid velocity u_i and pressure gradient (grad p)_i (n x 3) at the particles
-        by the adjoint of the deposit (what the fluid loses, the particles gain), and the
-        fluid fraction eps_i (n, bounded as the fluid's): the deposited field's value at
-        each centre (smoothing it once more would thin a bed's edges further)."""
+    def fluid_at(self, centres: np.ndarray) -> FluidAtParticles:
+        """The fluid velocity u_i and the attached quantities at the particles by the
+        adjoint of the deposit (what the fluid loses, the particles gain), and the fluid
+        fraction eps_i (bounded as the fluid's): the deposited field's value at each centre
+        (smoothing it once more would thin a bed's edges further)."""
         if self._read is None:
             raise InputError("coupling: attach the fluid solver first")
         values = self.method.interpolate(centres, self._read())
         solid = self.method.evaluate(centres, self.solid.x.array)
         eps = np.clip(1.0 - solid, self.min_fluid_fraction, 1.0)
-        return values[:, 0:3], values[:, 3:6], eps
+        gdim = self.mesh.geometry.dim
+        extra = {name: values[:, gdim * (k + 1):gdim * (k + 2)]
+                 for k, name in enumerate(self._names)}
+        return FluidAtParticles(values[:, :gdim], eps, extra)
 
     # -- the particles' fields on the mesh ----------------------------------------------
     def deposit(self, centres: np.ndarray, volume: np.ndarray, drag: np.ndarray,

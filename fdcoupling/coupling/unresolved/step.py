@@ -11,7 +11,8 @@
 3. the volume-averaged fluid solve (model A, beta u^{n+1} implicit);
 4. interpolate (the adjoint of 2) the velocity, pressure gradient and fluid fraction back
    to the particles;
-5. the fluid force on each particle, F_i = K_i (u_i - v_i) - V_i (grad p)_i, held for 1.
+5. the fluid force on each particle, F_i = K_i (u_i - v_i) plus the asked-for closures of
+   :mod:`~fdcoupling.coupling.unresolved.forces` (by default -V_i (grad p)_i), held for 1.
 
 Gravity acts on the particles only, with buoyancy (the DEM's ``fluid_density``); the
 fluid's pressure is the dynamic one, so its gradient carries the bed's weight.
@@ -19,10 +20,13 @@ fluid's pressure is the dynamic one, so its gradient carries the bed's weight.
 
 from __future__ import annotations
 
+import typing
+
 import numpy as np
 
-from fdcoupling.coupling.base import DRAG, MAX_DIAMETER_PER_CELL
+from fdcoupling.coupling.base import DRAG, MAX_DIAMETER_PER_CELL, PARTICLE_FORCES
 from fdcoupling.coupling.step import StepTimes
+from fdcoupling.coupling.unresolved import forces as particle_forces
 from fdcoupling.coupling.unresolved.drag import coefficient
 from fdcoupling.coupling.unresolved.fields import PhaseFields
 from fdcoupling.dem.particles import registered
@@ -31,7 +35,7 @@ from fdcoupling.errors import InputError
 __all__ = ["UnresolvedStep", "relaxation_time"]
 
 #: the unresolved step's per-particle vectors and scalars, in the particles' registry
-_VECTORS = ("hydro_force", "fluid_velocity", "pressure_gradient")
+_VECTORS = ("hydro_force", "fluid_velocity")
 _SCALARS = ("drag_coefficient", "fluid_fraction")
 
 
@@ -52,18 +56,19 @@ class UnresolvedStep:
         fields: the :class:`~fdcoupling.coupling.unresolved.fields.PhaseFields` on the
             solver's mesh.
         drag: the drag closure's name (:data:`~fdcoupling.coupling.unresolved.drag.CLOSURES`).
-        pressure_gradient: the force -V_p grad p on the particles (model A; off only to
-            study its effect: without it a bed is not carried by the pressure).
+        forces: the fluid forces besides drag, by name
+            (:data:`~fdcoupling.coupling.unresolved.forces.FORCES`); model A needs
+            ``"pressure-gradient"`` (leave it out only to study its effect: without it a
+            bed is not carried by the pressure).
     """
 
     hydro_force = registered("hydro_force", "dem.particles")
     fluid_velocity = registered("fluid_velocity", "dem.particles")
-    pressure_gradient = registered("pressure_gradient", "dem.particles")
     drag_coefficient = registered("drag_coefficient", "dem.particles")
     fluid_fraction = registered("fluid_fraction", "dem.particles")
 
     def __init__(self, solver, dem, fields: PhaseFields, *, drag: str = DRAG,
-                 pressure_gradient: bool = True) -> None:
+                 forces: typing.Iterable[str] = PARTICLE_FORCES) -> None:
         p = dem.particles
         if p.dim != 3:
             raise InputError("coupling: unresolved coupling needs spheres (3D); its drag "
@@ -73,9 +78,13 @@ class UnresolvedStep:
                              "fluid's): the particles' buoyancy is theirs to carry")
         coefficient(drag, np.ones(1), np.ones(1), np.ones(1), 1.0, 1.0)  # the name exists
         self.solver, self.dem, self.fields, self.drag = solver, dem, fields, drag
-        self.pressure_gradient_force = bool(pressure_gradient)
+        self.forces = particle_forces.make(forces)
         self.h_min = fields.cell_size
-        fields.attach(solver)
+        quantities: dict = {}
+        for _, module in self.forces:
+            quantities.update(module.fields(solver))
+        fields.attach(solver, quantities)
+        self._added_mass = np.zeros(0)
         for name in _VECTORS:
             p.register(name, (3,))
         for name in _SCALARS:
@@ -121,26 +130,40 @@ class UnresolvedStep:
     def _read(self) -> None:
         """4 and 5: the fluid at the particles, and the force held for the next DEM
         advance."""
-        p = self.dem.particles
-        u, grad_p, eps = self.fields.fluid_at(p.x)
-        self.fluid_velocity, self.pressure_gradient, self.fluid_fraction = u, grad_p, eps
-        force = self.drag_coefficient[:, None] * (u - p.v)
-        if self.pressure_gradient_force:
-            force -= self._volumes()[:, None] * grad_p
+        p, solver = self.dem.particles, self.solver
+        fluid = self.fields.fluid_at(p.x)
+        self.fluid_velocity, self.fluid_fraction = fluid.velocity, fluid.fraction
+        slip = fluid.velocity - p.v
+        force = self.drag_coefficient[:, None] * slip
+        state = particle_forces.ForceState(
+            self._volumes(), 2.0 * p.radius, p.v, slip, fluid.fraction, fluid.values,
+            solver.density, solver.viscosity, solver.dt)
+        for _, module in self.forces:
+            force += module.force(state)
+        self._added_mass = particle_forces.added_mass(self.forces, state)
         self.hydro_force = force
 
     def _semi_implicit(self) -> np.ndarray:
         """The external force for the DEM that realises the semi-implicit drag
 
-            (m + dt K) (v^{n+1} - v^n) / dt = F^n + W
+            (m + m_a + dt K) (v^{n+1} - v^n) / dt = F^n + W
 
-        (W the buoyant weight): contacts keep acting on m alone, and a particle whose
-        relaxation time is below dt relaxes to its slip instead of overshooting it."""
+        (W the buoyant weight, m_a the virtual mass if asked for): contacts keep acting on
+        m alone, and a particle whose relaxation time is below dt relaxes to its slip
+        instead of overshooting it."""
         p, dt = self.dem.particles, self.solver.dt
         m = p.mass[:, None]
         weight = self.dem.m_eff[:, None] * self.dem.gravity[None, :]
-        rate = dt * self.drag_coefficient[:, None] / m
-        return (self.hydro_force + weight) / (1.0 + rate) - weight
+        inertia = 1.0 + (dt * self.drag_coefficient[:, None] + self._added_mass_of(p)) / m
+        return (self.hydro_force + weight) / inertia - weight
+
+    def _added_mass_of(self, p) -> np.ndarray:
+        """The virtual mass per particle of the last read (zero for particles added
+        since)."""
+        extra = np.zeros((len(p), 1))
+        n = min(len(p), len(self._added_mass))
+        extra[:n, 0] = self._added_mass[:n]
+        return extra
 
     # -- the step -----------------------------------------------------------------------
     def step(self) -> None:

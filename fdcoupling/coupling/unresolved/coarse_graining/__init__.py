@@ -55,8 +55,10 @@ class OwnedCells:
     """Which owned cell holds each point, on the one rank that takes it (collective): a
     bounding-box tree of the owned cells and each cell's inverse affine map, built once
     (candidates from the tree, then barycentric coordinates of all of them at once), and
-    the last answer kept, since a step deposits and interpolates at the same centres.
-    Affine (straight-sided) simplices."""
+    the last answer kept, since a step deposits and interpolates at the same centres. The
+    cells of the last call are tried first (particles move less than a cell per step);
+    the tree is asked only for the points that left theirs. Affine (straight-sided)
+    simplices."""
 
     #: a point this far outside a cell (in barycentric coordinates) still counts as in it
     TOLERANCE = 1e-10
@@ -71,21 +73,36 @@ class OwnedCells:
         edges = np.transpose(vertices[:, 1:] - vertices[:, :1], (0, 2, 1))
         self._inverse = np.linalg.inv(edges) if len(owned) else np.zeros((0, gdim, gdim))
         self._last: tuple[np.ndarray, np.ndarray] | None = None
+        #: the owned cell of each point of the last call found here (-1: none), the next
+        #: call's first guess
+        self._here = np.zeros(0, dtype=np.int32)
 
-    def _find(self, points: np.ndarray) -> np.ndarray:
+    def _inside(self, cells: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Whether each point lies in the owned cell given for it (barycentric test)."""
+        gdim = self._origin.shape[1]
+        rest = np.einsum("cij,cj->ci", self._inverse[cells],
+                         points[:, :gdim] - self._origin[cells])
+        return np.minimum(rest.min(axis=1), 1.0 - rest.sum(axis=1)) >= -self.TOLERANCE
+
+    def _find(self, points: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
+        """The owned cell holding each point here (-1: none); ``guess``: a cell per point
+        to try first (a particle mostly stays in its cell from one step to the next), the
+        tree for the points it does not hold."""
         cells = np.full(len(points), -1, dtype=np.int32)
         if self.tree is None or not len(points):
             return cells
-        candidates = dolfinx.geometry.compute_collisions_points(self.tree, points)
-        point = np.repeat(np.arange(len(points)), np.diff(candidates.offsets))
+        todo = np.arange(len(points))
+        if guess is not None:
+            tried = np.flatnonzero(guess >= 0)
+            hit = tried[self._inside(guess[tried], points[tried])]
+            cells[hit] = guess[hit]
+            todo = np.flatnonzero(cells < 0)
+        candidates = dolfinx.geometry.compute_collisions_points(self.tree, points[todo])
+        point = np.repeat(np.arange(len(todo)), np.diff(candidates.offsets))
         cell = candidates.array
-        gdim = self._origin.shape[1]
-        rest = np.einsum("cij,cj->ci", self._inverse[cell],
-                         points[point, :gdim] - self._origin[cell])
-        lowest = np.minimum(rest.min(axis=1), 1.0 - rest.sum(axis=1))
-        inside = lowest >= -self.TOLERANCE
+        inside = self._inside(cell, points[todo][point])
         first = np.unique(point[inside], return_index=True)
-        cells[first[0]] = cell[inside][first[1]]
+        cells[todo[first[0]]] = cell[inside][first[1]]
         return cells
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
@@ -95,7 +112,8 @@ class OwnedCells:
         if self._last is not None and np.array_equal(self._last[0], points):
             return self._last[1]
         mesh = self.mesh
-        cells = self._find(points)
+        guess = self._here if len(self._here) == len(points) else None
+        cells = self._here = self._find(points, guess)
         rank = np.where(cells >= 0, mesh.comm.rank, mesh.comm.size).astype(np.int64)
         first = np.empty_like(rank)
         mesh.comm.Allreduce(rank, first, op=MPI.MIN)

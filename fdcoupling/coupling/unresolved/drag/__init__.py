@@ -26,6 +26,10 @@ CLOSURES = {
     "gidaspow": ("gidaspow", "Gidaspow (1994): Ergun (eps < 0.8), Wen & Yu (eps >= 0.8)"),
     "beetstra": ("beetstra", "Beetstra, van der Hoef & Kuipers (2007), lattice-Boltzmann "
                  "fit for monodisperse arrays"),
+    "rong": ("rong", "Rong, Dong & Yu (2013): Di Felice's form refitted to packed beds"),
+    "tang": ("tang", "Tang et al. (2015), immersed-boundary fit for static arrays"),
+    "koch-hill": ("koch_hill", "Koch & Hill (2001), lattice-Boltzmann arrays (Hill, Koch "
+                  "& Ladd)"),
 }
 
 

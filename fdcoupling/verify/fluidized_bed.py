@@ -1,0 +1,165 @@
+# SPDX-License-Identifier: MIT
+"""``fdcoupling bench fluidized-bed``: Lethe's liquid-solid fluidised bed, its cost per
+simulated second and its bed fluid fraction against Richardson & Zaki (1954).
+
+Lethe's scene (after Ferreira et al. 2023, Powder Technol. 426:118652): 72 400 alumina
+spheres (:mod:`fdcoupling.verify.beds`; rolling friction 0.2, restitution 0.2 on the
+walls) in water entering at 0.157033 m/s, slip walls, model A, Rong drag, Saffman lift, no
+d eps/dt; Lethe documents about 392 core-hours for 20 s. Here the column's circular
+cross-section (D = 0.1 m) is a square of the same area (side 88.6 mm), since slip walls
+are planes here; the height is 0.7 m above the inlet; cells of 8.9 mm (2.9 diameters, 10
+across), P1/P1, diffusion coarse graining of b = 3 d, fluid step 5 ms, DEM step 0.2 Rayleigh
+times. The bed is settled by the DEM alone on a distributor plate 28 mm above the inlet
+(from a loose lattice, 0.3 s); the coupled run starts from it and is timed on its own.
+
+Measured: core-seconds per simulated second, the share of each part of the coupled step,
+particle-steps per second of the DEM, and the bed's fluid fraction (from the pressure
+slope and from the particles, :class:`~fdcoupling.verify.beds.BedMonitor`) averaged over
+the last 30 % of the run, against Richardson-Zaki at the superficial velocity that crosses
+the outlet, n = 2.39 (Re_t > 500), U_t of the Rong balance at eps = 1. The quick level is a
+narrower column (10 d) of 2 000 spheres for 0.6 s (not yet steady: its fraction is reported,
+not judged).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import typing
+from pathlib import Path
+
+import numpy as np
+
+from fdcoupling import meshing
+from fdcoupling._dolfinx import MPI
+from fdcoupling.coupling.unresolved.fields import PhaseFields
+from fdcoupling.coupling.unresolved.step import UnresolvedStep
+from fdcoupling.dem import Material
+from fdcoupling.dem.walls import box_walls
+from fdcoupling.fluid import Outflow, ProjectionSolver, Slip, Velocity
+from fdcoupling.verify.beds import (
+    DIAMETER,
+    EXPONENT,
+    FLUID_DENSITY,
+    KINEMATIC_VISCOSITY,
+    MATERIAL,
+    PARTICLE_DENSITY,
+    BedMonitor,
+    lattice_bed,
+    settle,
+    terminal_velocity,
+)
+from fdcoupling.verify.report import CaseResult, Metric, write_csv
+
+__all__ = ["bench_fluidized_bed"]
+
+DRAG = "rong"
+FORCES = ("pressure-gradient", "saffman-mei")
+INLET = 0.157033
+#: Lethe's particles roll against a resistance of 0.2; the walls restitute 0.2
+PARTICLE = MATERIAL._replace(rolling_friction=0.2)
+WALL = Material(young=1e7, poisson=0.3, restitution=0.2, friction=0.1, rolling_friction=0.2)
+BANDWIDTH = 3 * DIAMETER
+#: the distributor plate, three bandwidths above the inlet: the coarse-grained solid does
+#: not reach the inlet, whose velocity is then the superficial one (with the bed's smoothed
+#: fraction eps < 1 there, the inlet would let in eps U)
+PLATE = 3 * BANDWIDTH
+#: the DEM's Verlet skin: a radius (the DEM's default, a tenth of it, rebuilt the list every
+#: 8 steps in this bed, 35 % of the DEM's time)
+SKIN = DIAMETER / 2
+#: Lethe: about 392 core-hours for 20 s of this bed
+LETHE_CORE_S_PER_S = 392 * 3600 / 20
+#: the first part of the run that is not averaged (the bed expands)
+TRANSIENT = 0.7
+
+
+class Level(typing.NamedTuple):
+    particles: int
+    width: float  # m, the square column's side
+    height: float  # m
+    cells: tuple[int, int, int]
+    duration: float  # s of coupled run
+    dt: float  # s, fluid step
+    judged: bool  # the fraction against Richardson-Zaki (steady enough)
+
+
+_LEVELS = {
+    "quick": Level(2000, 0.0309, 0.2, (4, 4, 26), 0.6, 0.005, False),
+    "full": Level(72400, math.sqrt(math.pi) * 0.05, 0.7, (10, 10, 79), 5.0, 0.005, True),
+}
+
+
+def _bed(level: Level, duration: float = 0.3):
+    """The settled bed: a loose lattice over the column (solid fraction 0.39), nudged at
+    random, settled by the DEM alone on the plate."""
+    x = lattice_bed(level.particles, level.width, PLATE)
+    walls = box_walls((0.0, 0.0, PLATE), (level.width, level.width, level.height), material=1)
+    return settle(x, walls, duration, materials=(PARTICLE, WALL), skin=SKIN)
+
+
+def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
+                        duration: float | None = None) -> CaseResult:
+    """Core-seconds per simulated second and the bed fluid fraction of Lethe's bed;
+    ``duration``: simulated seconds of the coupled run, if not the level's (a shorter run
+    measures the cost; its fluid fraction is then not judged)."""
+    spec = _LEVELS[level]
+    if duration is not None:
+        spec = spec._replace(duration=float(duration),
+                             judged=spec.judged and duration >= spec.duration)
+    start = time.perf_counter()
+    dem = _bed(spec)
+    settle_wall = time.perf_counter() - start
+    settled = float(np.quantile(dem.particles.x[:, 2], 0.99)) + DIAMETER / 2 - PLATE
+    box = (spec.width, spec.width, spec.height)
+    domain = meshing.box(comm, (0.0, 0.0, 0.0), box, n=spec.cells)
+    fields = PhaseFields(domain.mesh, DIAMETER, bandwidth=BANDWIDTH, fraction_rate=False)
+    inlet = Velocity("bottom", lambda x, t: np.vstack([np.zeros((2, x.shape[1])),
+                                                       np.full(x.shape[1], INLET)]),
+                     time_dependent=False)
+    bcs = [inlet, Outflow("top")] + [Slip(b) for b in ("left", "right", "front", "back")]
+    solver = ProjectionSolver(domain, bcs, density=FLUID_DENSITY,
+                              viscosity=FLUID_DENSITY * KINEMATIC_VISCOSITY, dt=spec.dt,
+                              elements="P1/P1", volume_averaging=fields.volume_averaging,
+                              petsc_options_prefix="fdc_fb_")
+    step = UnresolvedStep(solver, dem, fields, drag=DRAG, forces=FORCES)
+    monitor = BedMonitor(domain, solver, fields, PLATE)
+    steps = round(spec.duration / spec.dt)
+    samples, history = [], []
+    dem_steps = dem.step_count
+    comm.barrier()
+    start = time.perf_counter()
+    for k in range(steps):
+        step.step()
+        sample = monitor.sample(dem.particles.x, step.fluid_fraction)
+        history.append((solver.t, *sample))
+        if k >= TRANSIENT * steps:
+            samples.append(sample)
+    comm.barrier()
+    wall = time.perf_counter() - start
+    dem_steps = dem.step_count - dem_steps
+    q, eps_particles, eps_pressure, height = np.mean(samples, axis=0)
+    u_t = terminal_velocity(DRAG)
+    reference = (q / u_t) ** (1.0 / EXPONENT)
+    judged = {"tolerance": 0.05} if spec.judged else {"mode": "info"}
+    core_s = wall * comm.size / spec.duration
+    metrics = {
+        "core_s_per_simulated_s": Metric(core_s, mode="info", unit="s/s"),
+        "lethe_ratio": Metric(core_s / LETHE_CORE_S_PER_S, mode="info"),
+        "fluid_fraction": Metric(eps_pressure, reference, **judged),
+        "fluid_fraction_particles": Metric(eps_particles, reference, **judged),
+        "superficial_velocity": Metric(q, INLET, mode="info", unit="m/s"),
+        "bed_height": Metric(height, mode="info", unit="m"),
+        "settled_height": Metric(settled, mode="info", unit="m"),
+        "particle_steps_per_s": Metric(len(dem.particles) * dem_steps / step.times.dem,
+                                       mode="info"),
+        "settle_wall_s": Metric(settle_wall, mode="info", unit="s"),
+    }
+    for part, share in step.times.shares().items():
+        metrics[f"share_{part}"] = Metric(share, mode="info")
+    write_csv(comm, out, "fluidized_bed.csv", history,
+              "t,U,eps_particles,eps_pressure,height")
+    notes = {"particles": len(dem.particles), "duration": spec.duration, "U_t": u_t, "n": EXPONENT, "ranks": comm.size,
+             "cells": domain.mesh.topology.index_map(3).size_global,
+             "dem_dt": dem.dt, "fluid_steps": steps, "dem_steps": dem_steps,
+             "density_ratio": PARTICLE_DENSITY / FLUID_DENSITY}
+    return CaseResult(metrics, solver.num_dofs, notes)
