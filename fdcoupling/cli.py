@@ -76,7 +76,7 @@ def _study(args, comm) -> int:
         keys = ("case", "d_over_h", "elements", "indicator", "forcing", "penalty", "dt",
                 "error", "wall_s") if args.kind == "tradeoff" else (
                 "sweep", "ratio", "galileo", "dt_over_tau", "cfl", "d_over_h", "young",
-                "verdict", "error")
+                "method", "verdict", "error")
         _say(comm, f"{i + 1:3d}: " + ", ".join(
             f"{k} {row[k]:.3g}" if isinstance(row[k], float) else f"{k} {row[k]}"
             for k in keys if row.get(k) is not None))

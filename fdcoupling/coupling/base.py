@@ -74,7 +74,9 @@ MODE = "resolved"
 #: unresolved coupling: the coarse-graining methods (each a module of
 #: :mod:`fdcoupling.coupling.unresolved.coarse_graining`), the default, its bandwidth in
 #: largest particle diameters (Sun & Xiao 2015 recommend 6 d_p), the default drag closure
-COARSE_GRAININGS = ("centroid", "kernel", "diffusion")
+COARSE_GRAININGS = ("centroid", "divided-volume", "kernel", "diffusion")
+#: the ones with a bandwidth (the others are as fine as the cells)
+SMOOTH_COARSE_GRAININGS = ("kernel", "diffusion")
 COARSE_GRAINING = "diffusion"
 BANDWIDTH_DIAMETERS = 6.0
 DRAG = "di-felice"

@@ -192,14 +192,16 @@ def build_dem(scene, particles, dim: int, dt_dem: float):
                free_flight=numerics["free_flight"])
 
 
-def build_coupling(scene, solver, dem, forcing, virtual_mass: float):
-    """The coupled step of fluid and DEM through the forcing (or the phase fields)."""
+def build_coupling(scene, solver, dem, forcing, virtual_mass: float, particles=None):
+    """The coupled step of fluid and DEM through the forcing (or the phase fields); for
+    unresolved fixed particles (``dem`` None), the step with ``particles`` held."""
     from fdcoupling.coupling import CoupledStep, UnresolvedStep
 
     numerics, coupling = scene.data["numerics"], scene.data["coupling"]
     if coupling["mode"] == "unresolved":
         return UnresolvedStep(solver, dem, forcing, drag=coupling["drag"],
-                              forces=coupling["forces"])
+                              forces=coupling["forces"],
+                              particles=particles if dem is None else None)
     return CoupledStep(solver, dem, forcing, virtual_mass=virtual_mass,
                        implicit_drag=numerics["implicit_drag"],
                        lubrication_range=numerics["lubrication_range"],

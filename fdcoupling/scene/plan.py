@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from mpi4py import MPI
 
-from fdcoupling.coupling.base import VIRTUAL_MASS_RULE
+from fdcoupling.coupling.base import SMOOTH_COARSE_GRAININGS, VIRTUAL_MASS_RULE
 from fdcoupling.errors import InputError
 from fdcoupling.scene.build import build_mesh, velocity_profile
 from fdcoupling.scene.timesteps import (
@@ -106,17 +106,14 @@ def _check_resolution(scene, domain, particles) -> None:
 
 
 def _check_unresolved(scene, domain, particles, dim: int) -> None:
-    """Unresolved particles: spheres, free, no wider than the cells allow, and a bandwidth
-    of at least one diameter."""
+    """Unresolved particles: spheres no wider than the cells allow, and a bandwidth of at
+    least one diameter."""
     from fdcoupling.coupling.base import MAX_DIAMETER_PER_CELL, MIN_CELLS_PER_DIAMETER
     from fdcoupling.coupling.unresolved.fields import equivalent_cell_size
 
     if dim != 3:
         _fail(scene, "coupling.mode", "unresolved coupling needs a 3D scene (its drag "
               "closures are for spheres)")
-    if particles["fixed"].any():
-        _fail(scene, "particles.motion", "unresolved coupling moves its particles by the DEM; "
-              "fixed particles are not supported in this mode yet")
     d_max = scene.largest_diameter()
     h = equivalent_cell_size(domain.mesh)
     if d_max > MAX_DIAMETER_PER_CELL * h:
@@ -128,7 +125,7 @@ def _check_unresolved(scene, domain, particles, dim: int) -> None:
               "hybrid mode, when built, for a mix of sizes)")
     coupling = scene.data["coupling"]
     b = coupling["bandwidth"]
-    if coupling["coarse_graining"] != "centroid" and b is not None and b < d_max:
+    if coupling["coarse_graining"] in SMOOTH_COARSE_GRAININGS and b is not None and b < d_max:
         _fail(scene, "coupling.bandwidth", f"{b:.3g} m is smaller than the largest particle "
               f"(d = {d_max:.3g} m); give at least one diameter (6 d = {6 * d_max:.3g} m is "
               "the usual choice)")
@@ -146,7 +143,8 @@ def _coupling_line(scene) -> str:
     method = coupling["coarse_graining"]
     d_max = scene.largest_diameter()
     b = coupling["bandwidth"] or BANDWIDTH_DIAMETERS * d_max
-    spread = "" if method == "centroid" else f", b = {b:.3g} m ({b / d_max:.3g} d)"
+    spread = (f", b = {b:.3g} m ({b / d_max:.3g} d)" if method in SMOOTH_COARSE_GRAININGS
+              else "")
     forces = ", ".join(coupling["forces"]) or "none"
     return (f"unresolved: {method} coarse graining{spread}, {coupling['drag']} drag "
             f"(semi-implicit), model A, forces besides drag: {forces}, d eps/dt "

@@ -210,11 +210,15 @@ class Scene:
             if (group["positions"] is None) == (group["generate"] is None):
                 self._fail(f"{key}.positions", "give exactly one of positions or generate")
             if group["generate"] is not None:
-                needs = {"lattice": ("spacing",), "random": ("count",),
-                         "poured": ("count", "rate")}[group["generate"]]
-                for k in ("lower", "upper") + needs:
+                needs = {"lattice": ("lower", "upper", "spacing"),
+                         "random": ("lower", "upper", "count"),
+                         "poured": ("lower", "upper", "count", "rate"),
+                         "file": ("file",)}[group["generate"]]
+                for k in needs:
                     if group[k] is None:
                         self._fail(f"{key}.{k}", f"required by generate = {group['generate']!r}")
+            if group["file"] is not None and group["generate"] != "file":
+                self._fail(f"{key}.file", "is read only with generate = \"file\"")
             if group["material"] is not None and group["material"] not in names:
                 self._fail(f"{key}.material", f"unknown material {group['material']!r}; the "
                            f"scene defines {names}")
@@ -283,6 +287,10 @@ class Scene:
                 pos = pour_positions(g, 0, 1, np.zeros((0, dim)), np.zeros(0))
                 if len(pos) == 0:
                     self._fail(f"{key}.lower", "the pouring region cannot take one particle")
+            elif g["generate"] == "file":
+                pos, velocity, omega = self._particle_file(key, g, dim)
+                g = {**g, "velocity": g["velocity"] if g["velocity"] is not None else velocity,
+                     "omega": g["omega"] if g["omega"] is not None else omega}
             elif g["generate"] == "lattice":
                 pos = lattice(g["lower"], g["upper"], g["spacing"])
                 if len(pos) == 0:
@@ -308,6 +316,46 @@ class Scene:
             merged.x[:, 2] = merged.v[:, 2] = 0.0
             merged.omega[:, :2] = 0.0
         return merged, np.concatenate(fixed)
+
+    def _particle_file(self, key: str, group: dict, dim: int):
+        """Positions, velocities and spins of the particles written by an earlier run."""
+        import xml.etree.ElementTree as ET
+
+        import meshio
+
+        path = (self.base / group["file"]).resolve()
+        if path.suffix not in (".pvd", ".vtu"):
+            self._fail(f"{key}.file", f"{path.name}: give a .pvd or .vtu particle file")
+        try:
+            if path.suffix == ".pvd":
+                entries = list(ET.parse(path).getroot().iter("DataSet"))
+                if not entries:
+                    self._fail(f"{key}.file", f"{path} lists no particle file")
+                path = path.parent / entries[-1].get("file")
+            if not path.is_file():
+                raise OSError("no such file")
+            # the VTU reader itself: meshio.read exits the process on a file it cannot read
+            cloud = meshio.vtu.read(str(path))
+        except (OSError, ET.ParseError, meshio.ReadError, ValueError, KeyError) as err:
+            self._fail(f"{key}.file", f"cannot read {path}: {err}")
+        x = np.asarray(cloud.points, float)
+        data = cloud.point_data
+        if not len(x) or "radius" not in data:
+            self._fail(f"{key}.file", f"{path} has no particles with a radius (an fdcoupling "
+                       "particle file has them)")
+        radius = np.asarray(data["radius"], float).ravel()
+        if not np.allclose(radius, group["radius"], rtol=1e-9, atol=0.0):
+            self._fail(f"{key}.radius", f"{group['radius']:g} m, but the particles of "
+                       f"{path.name} have radii {radius.min():g} ... {radius.max():g} m (one "
+                       "group per radius)")
+        if dim == 2 and np.any(x[:, 2] != 0.0):
+            self._fail(f"{key}.file", f"{path.name} holds 3D particles; the scene is 2D")
+        if not np.all(np.isfinite(x)):
+            self._fail(f"{key}.file", f"{path.name} has positions that are not finite")
+        zeros = np.zeros_like(x)
+        velocity = np.asarray(data.get("velocity", zeros), float).reshape(-1, 3)
+        omega = np.asarray(data.get("omega", zeros), float).reshape(-1, 3)
+        return x[:, :dim], velocity[:, :dim], omega
 
     def walls(self, dim: int):
         """The DEM walls: the domain's boundary (box, tube, disk) and the extra ones."""

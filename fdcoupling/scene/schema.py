@@ -142,9 +142,13 @@ SCHEMA = Section({
                       doc="free (DEM, coupled) or fixed (held in place, moving at `velocity` "
                           "and `omega`: a drag measurement)"),
         "positions": Key("vectors", None, "m", "explicit centres (list of points)"),
-        "generate": Key("str", None, choices=("lattice", "random", "poured"),
+        "generate": Key("str", None, choices=("lattice", "random", "poured", "file"),
                         doc="or generated centres: a lattice, a random non-overlapping packing, "
-                            "or poured (inserted over time at random in the region)"),
+                            "poured (inserted over time at random in the region), or read "
+                            "from `file`"),
+        "file": Key("str", None, doc="file: the particles of an earlier run (its .pvd: the "
+                    "last time written, or one .vtu; relative to the scene file), e.g. a "
+                    "bed a DEM-only scene settled; positions, velocities and spins"),
         "lower": Key("vector", None, "m", "generate: lower corner of the region"),
         "upper": Key("vector", None, "m", "generate: upper corner of the region"),
         "spacing": Key("float", None, "m", "lattice: centre spacing", positive=True),
@@ -205,8 +209,8 @@ SCHEMA = Section({
                         "unresolved (smaller: volume-averaged fluid, drag closures)"),
         "coarse_graining": Key("str", coupling.COARSE_GRAINING,
                                choices=coupling.COARSE_GRAININGS,
-                               doc="unresolved: particles to fields (centroid PCM, Gaussian "
-                                   "kernel, diffusion)"),
+                               doc="unresolved: particles to fields (centroid PCM, divided "
+                                   "volume DPVM, Gaussian kernel, diffusion)"),
         "bandwidth": Key("float", None, "m", "unresolved, kernel and diffusion: bandwidth b "
                          f"(default {coupling.BANDWIDTH_DIAMETERS:g} largest diameters)",
                          positive=True),

@@ -95,6 +95,10 @@ class Simulation:
             if self.solver is not None and self.dem is not None:
                 self.coupled = build_coupling(scene, self.solver, self.dem, self.forcing,
                                               self.virtual_mass)
+            elif self.forcing is not None and scene.data["coupling"]["mode"] == "unresolved":
+                # a fixed bed: its fields and forces, no DEM
+                self.coupled = build_coupling(scene, self.solver, None, self.forcing,
+                                              self.virtual_mass, particles=self.particles)
             elif self.forcing is not None:  # a prescribed motion: force measured in the step
                 self.forcing.check_resolution(self.particles.radius)
                 self.forcing.attach(self.solver, prescribed=True)

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: MIT
 """Where the coupled method stops being stable: a map over density ratio, Reynolds number,
-time step, resolution, contact with a wall or another particle, and DEM stiffness.
+time step, resolution, contact with a wall or another particle, and DEM stiffness (the
+resolved rows, here), and over the unresolved knobs
+(:mod:`fdcoupling.study.stability_unresolved`).
 
 Every cell is a disk settling (or rising) in the closed channel of ``density-ratio``
 (W = 4 d) run through the scene runner, and is classified:
@@ -27,14 +29,15 @@ from fdcoupling.errors import InputError, SimulationError
 
 __all__ = ["COLUMNS", "classify", "map_cells", "run_map"]
 
-COLUMNS = ("sweep", "ratio", "galileo", "reynolds", "dt_over_tau", "cfl", "d_over_h",
-           "gap_over_d", "young", "verdict", "error", "detail")
+COLUMNS = ("mode", "sweep", "ratio", "galileo", "reynolds", "dt_over_tau", "cfl", "d_over_h",
+           "gap_over_d", "young", "fluid", "method", "fraction_rate", "verdict", "error",
+           "detail")
 
 
 def map_cells(quick: bool) -> list[dict]:
     """The cells of the map (each a dict of its knobs)."""
-    base = {"ratio": 2.0, "galileo": 1.0, "dt_over_tau": None, "cfl": 0.5, "d_over_h": 6.0,
-            "gap_over_d": None, "young": 1e5}
+    base = {"mode": "resolved", "ratio": 2.0, "galileo": 1.0, "dt_over_tau": None,
+            "cfl": 0.5, "d_over_h": 6.0, "gap_over_d": None, "young": 1e5}
     cells = []
 
     def add(sweep, **knobs):
@@ -140,10 +143,16 @@ def _run(comm: MPI.Comm, cell: dict) -> dict:
 
 
 def run_map(comm: MPI.Comm, quick: bool, progress=None) -> list[dict]:
-    """Every cell of the map, run one after the other."""
+    """Every cell of the map, resolved then unresolved
+    (:mod:`fdcoupling.study.stability_unresolved`), run one after the other."""
+    from fdcoupling.study import stability_unresolved
+
+    runs = [(_run, cell) for cell in map_cells(quick)]
+    runs += [(stability_unresolved.run_cell, cell)
+             for cell in stability_unresolved.map_cells(quick)]
     rows = []
-    for i, cell in enumerate(map_cells(quick)):
-        rows.append(_run(comm, cell))
+    for i, (run, cell) in enumerate(runs):
+        rows.append(run(comm, cell))
         if progress is not None:
             progress(i, rows[-1])
     return rows

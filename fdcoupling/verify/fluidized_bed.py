@@ -158,7 +158,8 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
         metrics[f"share_{part}"] = Metric(share, mode="info")
     write_csv(comm, out, "fluidized_bed.csv", history,
               "t,U,eps_particles,eps_pressure,height")
-    notes = {"particles": len(dem.particles), "duration": spec.duration, "U_t": u_t, "n": EXPONENT, "ranks": comm.size,
+    notes = {"particles": len(dem.particles), "duration": spec.duration, "U_t": u_t,
+             "n": EXPONENT, "ranks": comm.size,
              "cells": domain.mesh.topology.index_map(3).size_global,
              "dem_dt": dem.dt, "fluid_steps": steps, "dem_steps": dem_steps,
              "density_ratio": PARTICLE_DENSITY / FLUID_DENSITY}

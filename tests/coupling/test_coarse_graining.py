@@ -14,7 +14,8 @@ from fdcoupling.coupling.unresolved.coarse_graining import OwnedCells, make
 from fdcoupling.errors import InputError
 
 B = 0.15
-METHODS = [("centroid", {}), ("kernel", {"bandwidth": B}), ("diffusion", {"bandwidth": B})]
+METHODS = [("centroid", {}), ("divided-volume", {}), ("kernel", {"bandwidth": B}),
+           ("diffusion", {"bandwidth": B})]
 
 
 def _particles(n=40, seed=1):
@@ -35,17 +36,19 @@ def test_deposit_conserves_and_interpolation_is_its_adjoint(name, options):
     domain = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), h=0.05)
     cg = make(name, domain.mesh, **options)
     x, volume = _particles()
-    rho = cg.deposit(x, volume)
+    radii = np.full(len(x), 0.03)  # the divided-volume method's sub-points reach walls
+    rho = cg.deposit(x, volume, radii)
     assert cg.integral(rho) == pytest.approx(volume.sum(), rel=1e-12)
     # vectors too: a momentum per particle, each component conserved
     momentum = np.column_stack([volume, -2 * volume])
-    assert np.allclose(cg.integral(cg.deposit(x, momentum)), momentum.sum(axis=0), rtol=1e-12)
+    assert np.allclose(cg.integral(cg.deposit(x, momentum, radii)), momentum.sum(axis=0),
+                       rtol=1e-12)
     # sum_i q_i u(X_i)~ = int rho u dx for any field u
     u = cg.field()
     u.interpolate(lambda p: np.sin(3 * p[0]) + p[1] ** 2)
     f = cg.field()
     f.x.array[:] = rho
-    assert float(volume @ cg.interpolate(x, u.x.array)) == pytest.approx(
+    assert float(volume @ cg.interpolate(x, u.x.array, radii)) == pytest.approx(
         _integral(domain.mesh, f * u), rel=1e-12)
 
 
@@ -72,7 +75,7 @@ def test_refining_the_mesh_converges_the_smooth_methods_but_not_the_centroid():
         domain = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), h=h)
         for name, options in METHODS:
             cg = make(name, domain.mesh, **options)
-            rho = cg.deposit(np.array([[0.5, 0.5, 0.0]]), np.array([1.0]))
+            rho = cg.deposit(np.array([[0.5, 0.5, 0.0]]), np.array([1.0]), np.array([0.01]))
             peaks.setdefault(name, []).append(
                 MPI.COMM_WORLD.allreduce(float(rho.max()), op=MPI.MAX))
     ratio = {name: p[1] / p[0] for name, p in peaks.items()}
@@ -103,3 +106,21 @@ def test_points_that_moved_are_found_from_their_last_cells_as_from_scratch():
     assert np.array_equal(cells(moved), OwnedCells(domain.mesh)(moved))
     found = cells(moved)
     assert MPI.COMM_WORLD.allreduce(int(np.count_nonzero(found >= 0)), op=MPI.SUM) == 500
+
+
+def test_divided_volume_spreads_a_particle_larger_than_the_cells():
+    # a sphere of 13 tetrahedra's volume: the centroid method puts it all in one cell
+    # (solid fraction 13), the divided volume spreads it over the cells it covers; sampled
+    # by 81 points, a cell takes a multiple of V / 81 (here up to 9 of them: 1.43), so the
+    # fluid's bound on the fraction still has work when cells are this small
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (1, 1, 1), n=(8, 8, 8))
+    x, r = np.array([[0.52, 0.47, 0.51]]), np.array([0.1])
+    volume = 4 / 3 * np.pi * r**3
+    peaks = {}
+    for name in ("centroid", "divided-volume"):
+        cg = make(name, domain.mesh)
+        peaks[name] = MPI.COMM_WORLD.allreduce(float(cg.deposit(x, volume, r).max()),
+                                               op=MPI.MAX)
+    assert peaks["centroid"] > 10 and peaks["divided-volume"] < 1.5
+    with pytest.raises(InputError, match="needs the particles' radii"):
+        make("divided-volume", domain.mesh).deposit(x, volume)

@@ -20,7 +20,7 @@ from fdcoupling.fluid import NoSlip, ProjectionSolver
 
 L = 0.04
 D = 2e-3
-METHODS = ["centroid", "kernel", "diffusion"]
+METHODS = ["centroid", "divided-volume", "kernel", "diffusion"]
 
 
 def _setup(method, n=6, **options):

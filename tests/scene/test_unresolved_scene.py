@@ -68,3 +68,47 @@ def test_a_2d_scene_cannot_be_unresolved(shared_tmp):
     doc["domain"].pop("refine_path")
     with pytest.raises(InputError, match="needs a 3D scene"):
         Simulation(Scene.from_dict(doc), out=shared_tmp / "bad2d", quiet=True).plan()
+
+
+def test_a_fixed_bed_carries_the_pressure_drop_of_its_closure(shared_tmp):
+    # a lattice of fixed spheres filling a slip-walled column, water entering at U: what
+    # the bed holds back, the sum of the fluid forces on its particles, is the pressure
+    # drop across it (model A: drag plus -V grad p), and each particle's share is the
+    # closure's homogeneous bed (Gidaspow: Ergun's) K(eps) U / eps^2 at its own eps
+    from fdcoupling._dolfinx import MPI, dolfinx, ufl
+    from fdcoupling.coupling.unresolved.drag import coefficient
+
+    s, d, u_in = 2.6e-3, 2e-3, 0.005
+    width, bottom, layers = 8 * s, 0.02, 12
+    doc = {
+        "gravity": [0.0, 0.0, -9.81],
+        "domain": {"builder": "box", "lower": [0.0, 0.0, 0.0],
+                   "upper": [width, width, 0.08], "n": [4, 4, 16]},
+        "fluid": {"density": 1000.0, "viscosity": 1e-3},
+        "boundary": {"bottom": {"type": "velocity", "value": [0.0, 0.0, u_in]},
+                     "top": {"type": "outflow"},
+                     **{b: {"type": "slip"} for b in ("left", "right", "front", "back")}},
+        "particles": [{"radius": d / 2, "density": 2500.0, "motion": "fixed",
+                       "generate": "lattice", "lower": [0.0, 0.0, bottom],
+                       "upper": [width, width, bottom + layers * s], "spacing": s}],
+        "coupling": {"mode": "unresolved", "drag": "gidaspow", "bandwidth": 1.5 * s},
+        "numerics": {"t_end": 0.3, "dt": 0.01, "elements": "P1/P1"},
+        "output": {"fields_every": 0.0, "checkpoint_every": 0.0},
+    }
+    sim = Simulation(Scene.from_dict(doc), out=shared_tmp / "fixed_bed", quiet=True)
+    sim.run()
+    assert np.array_equal(sim.particles.x[:, 2] >= bottom, np.ones(len(sim.particles), bool))
+    held = float(sim.hydro_force()[:, 2].sum())
+    mesh, p = sim.solver.mesh, sim.solver.p
+    ds = ufl.Measure("ds", domain=mesh, subdomain_data=sim.domain.facet_tags)
+    inlet = ds(sim.domain.facet_tag("bottom"))
+    drop = mesh.comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(p * inlet)),
+                               op=MPI.SUM)
+    assert held == pytest.approx(drop, rel=0.02)
+    # each particle as in a homogeneous bed of the fluid fraction it sees
+    eps = sim.coupled.fluid_fraction
+    closure = float(np.sum(coefficient("gidaspow", d, eps, u_in / eps, 1000.0, 1e-3)
+                           * u_in / eps**2))
+    # (measured 2.5 % below; the whole bed at the lattice's eps = 0.76 would give 17 % more:
+    # the smoothed ends see 0.88)
+    assert held == pytest.approx(closure, rel=0.05)

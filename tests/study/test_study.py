@@ -90,6 +90,13 @@ def test_quick_stability_map(capsys, shared_tmp):
         assert verdicts["particle contact"]["verdict"] == "stable"
         # dt = tau: stable and accurate with the semi-implicit drag (blew up without it)
         assert verdicts["time step"]["verdict"] == "accurate"
+        # unresolved: a sphere 2.5 cells wide is refused with the resolved mode advised; one
+        # sinking through an upflow keeps its terminal slip at a coupling interval of 4 tau
+        # (semi-implicit drag) and as a gas-like particle (density ratio 2000)
+        assert verdicts["unresolved: d/h"]["verdict"] == "refused"
+        assert "resolved mode" in verdicts["unresolved: d/h"]["detail"]
+        assert verdicts["unresolved: coupling interval"]["verdict"] == "accurate"
+        assert verdicts["unresolved: gas-like"]["verdict"] == "accurate"
         assert (shared_tmp / "stability.csv").is_file()
 
 

@@ -25,6 +25,7 @@ from fdcoupling.coupling.base import (
     COARSE_GRAINING,
     FRACTION_RATE,
     MIN_FLUID_FRACTION,
+    SMOOTH_COARSE_GRAININGS,
 )
 from fdcoupling.coupling.unresolved.coarse_graining import make
 from fdcoupling.errors import InputError
@@ -70,7 +71,8 @@ class PhaseFields:
     Args:
         mesh: the fluid mesh (3D).
         diameter: the largest particle diameter (the default bandwidth's unit).
-        coarse_graining: ``"diffusion"``, ``"kernel"`` or ``"centroid"``
+        coarse_graining: ``"diffusion"``, ``"kernel"``, ``"divided-volume"`` or
+            ``"centroid"``
             (:mod:`fdcoupling.coupling.unresolved.coarse_graining`).
         bandwidth: b of the smooth methods (m); default ``BANDWIDTH_DIAMETERS`` x
             ``diameter``; refused below one diameter.
@@ -89,7 +91,7 @@ class PhaseFields:
         self.mesh = mesh
         self.min_fluid_fraction = float(min_fluid_fraction)
         parameters: dict = {}
-        if coarse_graining != "centroid":
+        if coarse_graining in SMOOTH_COARSE_GRAININGS:
             b = BANDWIDTH_DIAMETERS * diameter if bandwidth is None else float(bandwidth)
             if not b >= diameter:
                 raise InputError(f"coupling: the bandwidth {b:.3g} m is smaller than the "
@@ -132,6 +134,8 @@ class PhaseFields:
             self._weight = weight.x.array.copy()
         self._read: typing.Callable[[], np.ndarray] | None = None
         self._names: tuple[str, ...] = ()
+        #: the radii of the last deposit's particles (the divided-volume method's)
+        self._radii = np.zeros(0)
         #: the smallest cell's size (:func:`equivalent_cell_size`)
         self.cell_size = equivalent_cell_size(mesh)
 
@@ -158,8 +162,9 @@ class PhaseFields:
         (smoothing it once more would thin a bed's edges further)."""
         if self._read is None:
             raise InputError("coupling: attach the fluid solver first")
-        values = self.method.interpolate(centres, self._read())
-        solid = self.method.evaluate(centres, self.solid.x.array)
+        radii = self._radii if len(self._radii) == len(centres) else None
+        values = self.method.interpolate(centres, self._read(), radii)
+        solid = self.method.evaluate(centres, self.solid.x.array, radii)
         eps = np.clip(1.0 - solid, self.min_fluid_fraction, 1.0)
         gdim = self.mesh.geometry.dim
         extra = {name: values[:, gdim * (k + 1):gdim * (k + 2)]
@@ -173,7 +178,8 @@ class PhaseFields:
         ``drag`` (beta) and drag times ``velocity`` (beta v_s) in one pass; ``dt``: the time
         since the last deposit (for d eps / dt; None: the rate is zero)."""
         q = np.column_stack([volume, drag, drag[:, None] * velocity])
-        values = self.method.deposit(centres, q)
+        self._radii = np.cbrt(0.75 / np.pi * np.asarray(volume, dtype=float))
+        values = self.method.deposit(centres, q, self._radii)
         self.solid.x.array[:] = values[:, 0]
         self.exchange.x.array[:] = values[:, 1]
         gdim = self.mesh.geometry.dim

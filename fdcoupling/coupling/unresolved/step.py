@@ -56,24 +56,30 @@ class UnresolvedStep:
         fields: the :class:`~fdcoupling.coupling.unresolved.fields.PhaseFields` on the
             solver's mesh.
         drag: the drag closure's name (:data:`~fdcoupling.coupling.unresolved.drag.CLOSURES`).
+        particles: instead of a DEM (``dem = None``): particles held where they are, at
+            their velocities (a fixed bed); the step then measures the force on them.
         forces: the fluid forces besides drag, by name
             (:data:`~fdcoupling.coupling.unresolved.forces.FORCES`); model A needs
             ``"pressure-gradient"`` (leave it out only to study its effect: without it a
             bed is not carried by the pressure).
     """
 
-    hydro_force = registered("hydro_force", "dem.particles")
-    fluid_velocity = registered("fluid_velocity", "dem.particles")
-    drag_coefficient = registered("drag_coefficient", "dem.particles")
-    fluid_fraction = registered("fluid_fraction", "dem.particles")
+    hydro_force = registered("hydro_force")
+    fluid_velocity = registered("fluid_velocity")
+    drag_coefficient = registered("drag_coefficient")
+    fluid_fraction = registered("fluid_fraction")
 
     def __init__(self, solver, dem, fields: PhaseFields, *, drag: str = DRAG,
-                 forces: typing.Iterable[str] = PARTICLE_FORCES) -> None:
-        p = dem.particles
+                 forces: typing.Iterable[str] = PARTICLE_FORCES, particles=None) -> None:
+        if (dem is None) == (particles is None):
+            raise InputError("coupling: give a DEM (free particles) or the particles (held "
+                             "at their positions, a fixed bed)")
+        p = self.particles = dem.particles if dem is not None else particles
         if p.dim != 3:
             raise InputError("coupling: unresolved coupling needs spheres (3D); its drag "
                              "closures are for spheres")
-        if dem.fluid_density is None or not np.isclose(dem.fluid_density, solver.density):
+        if dem is not None and (dem.fluid_density is None
+                                or not np.isclose(dem.fluid_density, solver.density)):
             raise InputError(f"coupling: give the DEM fluid_density = {solver.density:g} (the "
                              "fluid's): the particles' buoyancy is theirs to carry")
         coefficient(drag, np.ones(1), np.ones(1), np.ones(1), 1.0, 1.0)  # the name exists
@@ -96,7 +102,7 @@ class UnresolvedStep:
 
     def grow(self) -> None:
         """Particles were added: refuse any that are too large for the cells."""
-        p = self.dem.particles
+        p = self.particles
         if not len(p):
             return
         per_cell = 2.0 * float(p.radius.max()) / self.h_min
@@ -110,17 +116,17 @@ class UnresolvedStep:
     @property
     def relaxation_time(self) -> float:
         """The shortest particle relaxation time (s)."""
-        return relaxation_time(self.dem.particles, self.solver.viscosity)
+        return relaxation_time(self.particles, self.solver.viscosity)
 
     # -- the parts ----------------------------------------------------------------------
     def _volumes(self) -> np.ndarray:
-        p = self.dem.particles
+        p = self.particles
         return p.mass / p.density
 
     def _deposit(self, dt: float | None) -> None:
         """2: each particle's drag coefficient from its fluid fraction and slip, then the
         fields (the solver's matrices that hold the fluid fraction re-assembled)."""
-        p, solver = self.dem.particles, self.solver
+        p, solver = self.particles, self.solver
         slip = np.linalg.norm(self.fluid_velocity - p.v, axis=1)
         self.drag_coefficient = coefficient(self.drag, 2.0 * p.radius, self.fluid_fraction,
                                             slip, solver.density, solver.viscosity)
@@ -130,7 +136,7 @@ class UnresolvedStep:
     def _read(self) -> None:
         """4 and 5: the fluid at the particles, and the force held for the next DEM
         advance."""
-        p, solver = self.dem.particles, self.solver
+        p, solver = self.particles, self.solver
         fluid = self.fields.fluid_at(p.x)
         self.fluid_velocity, self.fluid_fraction = fluid.velocity, fluid.fraction
         slip = fluid.velocity - p.v
@@ -169,8 +175,9 @@ class UnresolvedStep:
     def step(self) -> None:
         """One coupled step of length ``solver.dt``."""
         timing, dt = self.times.timing, self.solver.dt
-        with timing("dem"):
-            self.dem.advance(dt, self._semi_implicit())                   # 1. DEM
+        if self.dem is not None:  # a fixed bed stays where it is
+            with timing("dem"):
+                self.dem.advance(dt, self._semi_implicit())               # 1. DEM
         with timing("forcing"):
             self._deposit(dt)                                             # 2. fields
         with timing("fluid"):

@@ -3,7 +3,8 @@
 mesh, and fields back to the particles.
 
 Each method is a file with one class, made by name (:data:`METHODS`, :func:`make`). All
-share one form: ``deposit(centres, quantities)`` turns extensive particle quantities q_i
+share one form (each takes the particles' ``radii`` too, which only the divided-volume
+method uses): ``deposit(centres, quantities)`` turns extensive particle quantities q_i
 into a density field rho with int rho dx = sum_i q_i (volume, momentum and force are
 conserved), and ``interpolate(field)`` is its adjoint, u_i = int W_i u dx with the same
 particle kernels W_i, so that sum_i q_i u_i = int rho u dx: what the fluid gives the
@@ -12,6 +13,8 @@ replicated on every rank; fields are distributed as the mesh is.
 
 - :mod:`.centroid`: the cell holding the centre (PCM): simple, but not smooth in space
   or time once cells are near the particle size;
+- :mod:`.divided_volume`: the particle's volume split over the cells it overlaps by
+  sub-points (DPVM): no solid fraction above one from one particle, still cellwise;
 - :mod:`.kernel`: a Gaussian of bandwidth b over the cells, renormalised at walls;
 - :mod:`.diffusion`: the point sources diffused for a pseudo-time T = b^2 / 4 in implicit
   steps with no-flux walls (Sun & Xiao 2015, J. Comput. Phys. 297:149).
@@ -30,7 +33,7 @@ from fdcoupling.errors import InputError
 __all__ = ["METHODS", "OwnedCells", "component_loads", "make"]
 
 #: name -> module (the names are the coupling layer's)
-METHODS = {name: name for name in COARSE_GRAININGS}
+METHODS = {name: name.replace("-", "_") for name in COARSE_GRAININGS}
 
 
 def make(method: str, mesh, **parameters):
@@ -105,9 +108,10 @@ class OwnedCells:
         cells[todo[first[0]]] = cell[inside][first[1]]
         return cells
 
-    def __call__(self, points: np.ndarray) -> np.ndarray:
+    def __call__(self, points: np.ndarray, outside_ok: bool = False) -> np.ndarray:
         """For each point (n x 3), the local index of the owned cell holding it on the one
-        rank that takes it (the lowest that has one), -1 on the others."""
+        rank that takes it (the lowest that has one), -1 on the others; a point outside
+        the mesh is an error unless ``outside_ok`` (then -1 on every rank)."""
         points = np.ascontiguousarray(points, dtype=float)
         if self._last is not None and np.array_equal(self._last[0], points):
             return self._last[1]
@@ -117,7 +121,7 @@ class OwnedCells:
         rank = np.where(cells >= 0, mesh.comm.rank, mesh.comm.size).astype(np.int64)
         first = np.empty_like(rank)
         mesh.comm.Allreduce(rank, first, op=MPI.MIN)
-        if np.any(first == mesh.comm.size):
+        if not outside_ok and np.any(first == mesh.comm.size):
             i = int(np.argmax(first == mesh.comm.size))
             raise InputError(f"coupling: particle {i} at {points[i].tolist()} lies outside "
                              "the fluid mesh")

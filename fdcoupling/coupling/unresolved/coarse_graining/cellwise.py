@@ -37,21 +37,23 @@ class Cellwise:
         self.dof_volume = volume[: self.space.dofmap.index_map.size_local].copy()
         self._locate = OwnedCells(mesh)
 
-    def weights(self, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def weights(self, centres: np.ndarray, radii: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(particle, owned cell, weight) of every nonzero W_ic on this rank (cells as local
-        cell indices)."""
+        cell indices) for particles at ``centres`` of ``radii``."""
         raise NotImplementedError
 
     def field(self) -> dolfinx.fem.Function:
         """A DG0 function to hold a deposited component."""
         return dolfinx.fem.Function(self.space)
 
-    def deposit(self, centres: np.ndarray, quantities: np.ndarray) -> np.ndarray:
+    def deposit(self, centres: np.ndarray, quantities: np.ndarray,
+                radii: np.ndarray | None = None) -> np.ndarray:
         """The density of ``quantities`` (n or n x k) as DG0 dof values (owned, then ghosts),
         (ndofs,) or (ndofs, k)."""
         q = np.asarray(quantities, dtype=float)
         flat = q.reshape(len(q), -1)
-        particle, cell, w = self.weights(centres)
+        particle, cell, w = self.weights(centres, radii)
         out = np.zeros((self.num_dofs, flat.shape[1]))
         np.add.at(out, self.dof_of_cell[cell], w[:, None] * flat[particle])
         owned = len(self.dof_volume)
@@ -63,12 +65,13 @@ class Cellwise:
             out[:, k] = func.x.array
         return out.reshape((len(out),) + q.shape[1:])
 
-    def interpolate(self, centres: np.ndarray, values: np.ndarray) -> np.ndarray:
+    def interpolate(self, centres: np.ndarray, values: np.ndarray,
+                    radii: np.ndarray | None = None) -> np.ndarray:
         """The adjoint of :meth:`deposit`: u_i = sum_c W_ic u_c for DG0 dof values
         ``values`` ((ndofs,) or (ndofs, k)), on every rank."""
         u = np.asarray(values, dtype=float)
         flat = u.reshape(len(u), -1)
-        particle, cell, w = self.weights(centres)
+        particle, cell, w = self.weights(centres, radii)
         out = np.zeros((len(centres), flat.shape[1]))
         np.add.at(out, particle, w[:, None] * flat[self.dof_of_cell[cell]])
         self.mesh.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
@@ -96,7 +99,8 @@ class Cellwise:
 
         return project
 
-    def evaluate(self, centres: np.ndarray, values: np.ndarray) -> np.ndarray:
+    def evaluate(self, centres: np.ndarray, values: np.ndarray,
+                 radii: np.ndarray | None = None) -> np.ndarray:
         """The field ``values`` ((ndofs,) or (ndofs, k)) at the centres: the value of the
         cell holding each (on every rank)."""
         u = np.asarray(values, dtype=float)

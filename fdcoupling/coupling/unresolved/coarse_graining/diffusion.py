@@ -103,7 +103,8 @@ class Diffusion:
             self._solve_a.solve(self._rhs, func.x.petsc_vec)
             func.x.scatter_forward()
 
-    def deposit(self, centres: np.ndarray, quantities: np.ndarray) -> np.ndarray:
+    def deposit(self, centres: np.ndarray, quantities: np.ndarray,
+                radii: np.ndarray | None = None) -> np.ndarray:
         """The density of ``quantities`` (n or n x k) as P1 dof values (owned, then ghosts),
         (ndofs,) or (ndofs, k)."""
         q = np.asarray(quantities, dtype=float)
@@ -121,7 +122,8 @@ class Diffusion:
             out.append(rho.x.array.copy())
         return np.stack(out, axis=1).reshape((len(out[0]),) + q.shape[1:])
 
-    def interpolate(self, centres: np.ndarray, values: np.ndarray) -> np.ndarray:
+    def interpolate(self, centres: np.ndarray, values: np.ndarray,
+                    radii: np.ndarray | None = None) -> np.ndarray:
         """The adjoint of :meth:`deposit`: the P1 field ``values`` ((ndofs,) or
         (ndofs, k)) diffused the same way and evaluated at the centres, on every rank."""
         u = np.asarray(values, dtype=float)
@@ -135,7 +137,8 @@ class Diffusion:
         self.mesh.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
         return out.reshape((len(centres),) + u.shape[1:])
 
-    def evaluate(self, centres: np.ndarray, values: np.ndarray) -> np.ndarray:
+    def evaluate(self, centres: np.ndarray, values: np.ndarray,
+                 radii: np.ndarray | None = None) -> np.ndarray:
         """The P1 field ``values`` ((ndofs,) or (ndofs, k)) at the centres (on every
         rank)."""
         u = np.asarray(values, dtype=float)

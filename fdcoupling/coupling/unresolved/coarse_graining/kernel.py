@@ -33,7 +33,7 @@ class GaussianKernel(Cellwise):
         self.midpoints = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, :gdim]
         self.tree = cKDTree(self.midpoints) if len(cells) else None
 
-    def weights(self, centres):
+    def weights(self, centres, radii=None):
         centres = np.asarray(centres, dtype=float)[:, : self.midpoints.shape[1]]
         n = len(centres)
         if self.tree is None or not n:
