@@ -46,8 +46,9 @@ class TriangleMesh(typing.NamedTuple):
             raise InputError(f"{path}: wall mesh file not found")
         try:
             mesh = meshio.read(path)
-        except Exception as exc:  # meshio raises many kinds
-            raise InputError(f"{path}: cannot read it as a surface mesh ({exc})") from None
+        except (Exception, SystemExit) as exc:  # meshio raises many kinds, or exits
+            why = "no reader of meshio took it" if isinstance(exc, SystemExit) else exc
+            raise InputError(f"{path}: cannot read it as a surface mesh ({why})") from None
         tris = [c.data for c in mesh.cells if c.type == "triangle"]
         if not tris:
             raise InputError(f"{path}: no triangles in it (cell types: "

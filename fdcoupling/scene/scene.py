@@ -251,6 +251,12 @@ class Scene:
             for f in walls["mesh"] or []:
                 if not self.path(f).is_file():
                     self._fail("walls.mesh", f"wall mesh file {str(self.path(f))!r} not found")
+                from fdcoupling.dem.trimesh import TriangleMesh
+
+                try:  # read now: check refuses what run would
+                    TriangleMesh.from_file(self.path(f))
+                except InputError as err:
+                    self._fail("walls.mesh", str(err))
         ref = self.data["reference"]
         if ref is not None and not ref["file"].startswith("fdcoupling:"):
             if not self.path(ref["file"]).is_file():
