@@ -26,7 +26,7 @@ from scipy.optimize import brentq
 
 from fdcoupling._dolfinx import MPI, dolfinx, ufl
 from fdcoupling.coupling.unresolved.drag import coefficient
-from fdcoupling.dem import DEM, Material, Particles
+from fdcoupling.dem import DEM, Material, Models, Particles
 
 __all__ = ["BedMonitor", "lattice_bed", "terminal_velocity"]
 
@@ -63,12 +63,12 @@ def lattice_bed(n: int, width: float, plate: float, seed: int = 11) -> np.ndarra
 
 
 def settle(x: np.ndarray, walls, duration: float, materials=(MATERIAL,),
-           skin: float | None = None) -> DEM:
+           skin: float | None = None, models: Models = Models()) -> DEM:  # noqa: B008
     """The spheres at ``x`` settled for ``duration`` by the DEM alone (buoyant weight);
-    ``skin``: the DEM's Verlet skin (its default when None)."""
+    ``skin``: the DEM's Verlet skin (its default when None); ``models``: the laws on."""
     dem = DEM(Particles.create(x, DIAMETER / 2, PARTICLE_DENSITY), list(materials),
               walls=walls, gravity=(0.0, 0.0, -GRAVITY), fluid_density=FLUID_DENSITY,
-              skin=skin)
+              skin=skin, models=models)
     dem.run(int(duration / dem.dt))
     return dem
 

@@ -34,7 +34,7 @@ from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
 from fdcoupling.coupling.unresolved.fields import PhaseFields
 from fdcoupling.coupling.unresolved.step import UnresolvedStep
-from fdcoupling.dem import Material
+from fdcoupling.dem import Material, Models
 from fdcoupling.dem.walls import box_walls
 from fdcoupling.fluid import Outflow, ProjectionSolver, Slip, Velocity
 from fdcoupling.verify.beds import (
@@ -94,7 +94,8 @@ def _bed(level: Level, duration: float = 0.3):
     random, settled by the DEM alone on the plate."""
     x = lattice_bed(level.particles, level.width, PLATE)
     walls = box_walls((0.0, 0.0, PLATE), (level.width, level.width, level.height), material=1)
-    return settle(x, walls, duration, materials=(PARTICLE, WALL), skin=SKIN)
+    return settle(x, walls, duration, materials=(PARTICLE, WALL), skin=SKIN,
+                  models=Models(rolling=True))
 
 
 def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
