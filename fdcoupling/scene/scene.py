@@ -334,10 +334,10 @@ class Scene:
             self._fail(f"{key}.file", f"{path.name}: give a .pvd or .vtu particle file")
         try:
             if path.suffix == ".pvd":
-                entries = list(ET.parse(path).getroot().iter("DataSet"))
-                if not entries:
+                entries = [e.get("file") for e in ET.parse(path).getroot().iter("DataSet")]
+                if not entries or entries[-1] is None:
                     self._fail(f"{key}.file", f"{path} lists no particle file")
-                path = path.parent / entries[-1].get("file")
+                path = path.parent / entries[-1]
             if not path.is_file():
                 raise OSError("no such file")
             # the VTU reader itself: meshio.read exits the process on a file it cannot read

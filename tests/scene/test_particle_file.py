@@ -52,6 +52,10 @@ def test_a_file_that_is_not_this_groups_bed_is_refused(shared_tmp):
         Scene.from_dict(_bed_scene(out / "particles.pvd", radius=2e-3)).particles(3)
     with pytest.raises(InputError, match=r"particles\[0\].file.*cannot read"):
         Scene.from_dict(_bed_scene(out / "nothing.pvd")).particles(3)
+    (out / "nameless.pvd").write_text('<VTKFile><Collection><DataSet timestep="0"/>'
+                                      '</Collection></VTKFile>')
+    with pytest.raises(InputError, match=r"particles\[0\].file.*lists no particle file"):
+        Scene.from_dict(_bed_scene(out / "nameless.pvd")).particles(3)
     (out / "empty.vtu").write_text("not a vtu")
     with pytest.raises(InputError, match=r"particles\[0\].file.*cannot read"):
         Scene.from_dict(_bed_scene(out / "empty.vtu")).particles(3)
