@@ -36,13 +36,18 @@ def _parser() -> argparse.ArgumentParser:
         s.add_argument("--out", type=Path, default=None,
                        help="folder for plots and fields (default: results/NAME)")
         s.add_argument("--case", default=None,
-                       help="a sub-case, for the cases that have them (ten-cate: E1, E2, E3)")
+                       help="a sub-case, for the cases that have them (ten-cate: E1, E2, E3; "
+                            "density-ratio: 1, 2, 10 at the quick level)")
         if name == "verify":
             s.add_argument("--all", action="store_true", help="run every case")
         else:
             s.add_argument("--duration", type=float, default=None, metavar="T",
                            help="simulated seconds, shorter than the level's (the cases "
-                                "that take it: fluidized-bed)")
+                                "that take it: fluidized-bed, goldschmidt)")
+            s.add_argument("--threads", type=int, default=None, metavar="N",
+                           help="DEM threads (dem-settle; default: OMP_NUM_THREADS, else 1)")
+            s.add_argument("--particles", type=int, default=None, metavar="N",
+                           help="number of particles instead of the level's (dem-settle)")
     run = sub.add_parser("run", help="run a scene (TOML)")
     run.add_argument("scene", type=Path, help="the scene file (TOML; keys in docs/scenes.md)")
     run.add_argument("--out", type=Path, default=None, help="output folder (default: the "
@@ -63,7 +68,7 @@ def _parser() -> argparse.ArgumentParser:
     study.add_argument("--json", action="store_true", help="the rows as JSON on the last line")
     study.add_argument("--out", type=Path, default=None, help="default results/study-KIND")
     study.add_argument("--case", action="append", default=None,
-                       help="tradeoff: only this case (repeatable)")
+                       help="only this case (tradeoff) or sweep (stability; repeatable)")
     return p
 
 
@@ -105,7 +110,7 @@ def _study(args, comm) -> int:
     else:
         from fdcoupling.study import stability
 
-        rows = stability.run_map(comm, args.quick, progress=show)
+        rows = stability.run_map(comm, args.quick, progress=show, sweeps=args.case)
         if comm.rank == 0:
             out.mkdir(parents=True, exist_ok=True)
             with (out / "stability.csv").open("w", newline="") as handle:
@@ -178,14 +183,17 @@ def _run_case(comm, registry: dict, name: str, args) -> dict:
         if "case" not in inspect.signature(func).parameters:
             raise _usage(f"{name} has no sub-cases (--case)")
         kwargs["case"] = args.case
-    if getattr(args, "duration", None) is not None:
+    for option in ("duration", "threads", "particles"):
+        value = getattr(args, option, None)
+        if value is None:
+            continue
         import inspect
 
-        if "duration" not in inspect.signature(func).parameters:
-            raise _usage(f"{name} has no --duration")
-        if not args.duration > 0:
-            raise _usage(f"--duration must be positive, got {args.duration}")
-        kwargs["duration"] = args.duration
+        if option not in inspect.signature(func).parameters:
+            raise _usage(f"{name} has no --{option}")
+        if not value > 0:
+            raise _usage(f"--{option} must be positive, got {value}")
+        kwargs[option] = value
     result = func(comm, level=args.level, out=out, **kwargs)
     wall = comm.allreduce(time.perf_counter() - start, op=_max_op())
     record = {

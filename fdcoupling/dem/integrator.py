@@ -1,10 +1,16 @@
 # SPDX-License-Identifier: MIT
 """Velocity Verlet in two halves, so that external (hydrodynamic) forces and torques can be
-applied between them (as LIGGGHTS' ``fix nve/sphere``)."""
+applied between them (as LIGGGHTS' ``fix nve/sphere``).
+
+Each particle is updated on its own, so the threaded loops give the same numbers as the
+serial ones. Each loop is written out twice (serial, threaded): numba's disk cache does
+not tell one function compiled with and without ``parallel`` apart.
+"""
 
 import numba
 
-__all__ = ["final_integrate", "initial_integrate"]
+__all__ = ["final_integrate", "final_integrate_threaded", "initial_integrate",
+           "initial_integrate_threaded"]
 
 
 @numba.njit(cache=True)
@@ -30,6 +36,35 @@ def initial_integrate(x, v, w, F, T, m, inertia, dt, x_build):
 def final_integrate(v, w, F, T, m, inertia, dt):
     """The second half kick: v += dt/2 F/m, w += dt/2 T/I."""
     for i in range(v.shape[0]):
+        a = 0.5 * dt / m[i]
+        b = 0.5 * dt / inertia[i]
+        for c in range(3):
+            v[i, c] += a * F[i, c]
+            w[i, c] += b * T[i, c]
+
+
+@numba.njit(cache=True, parallel=True)
+def initial_integrate_threaded(x, v, w, F, T, m, inertia, dt, x_build):
+    """:func:`initial_integrate` on numba's threads."""
+    dmax = 0.0
+    for i in numba.prange(x.shape[0]):
+        a = 0.5 * dt / m[i]
+        b = 0.5 * dt / inertia[i]
+        d2 = 0.0
+        for c in range(3):
+            v[i, c] += a * F[i, c]
+            w[i, c] += b * T[i, c]
+            x[i, c] += dt * v[i, c]
+            d = x[i, c] - x_build[i, c]
+            d2 += d * d
+        dmax = max(dmax, d2)
+    return dmax
+
+
+@numba.njit(cache=True, parallel=True)
+def final_integrate_threaded(v, w, F, T, m, inertia, dt):
+    """:func:`final_integrate` on numba's threads."""
+    for i in numba.prange(v.shape[0]):
         a = 0.5 * dt / m[i]
         b = 0.5 * dt / inertia[i]
         for c in range(3):

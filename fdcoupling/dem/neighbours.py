@@ -13,7 +13,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["brute_force_pairs", "build_pairs", "pair_keys", "transfer_history"]
+__all__ = ["brute_force_pairs", "build_pairs", "incidence", "pair_keys",
+           "transfer_history"]
 
 
 @numba.njit(cache=True)
@@ -42,36 +43,69 @@ def bin_points(x, cell, lo, n):
 
 
 @numba.njit(cache=True)
-def _pairs(x, r, reach, cell, lo, n, pi, pj):
+def _neighbours_of(i, x, r, xs, rs, reach, idx, start, order, n, slots):
+    """The particles j > i within reach of particle i, in the order of the cells around
+    it, into ``slots[i]`` (as many as fit); returns how many there are. ``xs``, ``rs``:
+    positions and radii in cell order (a cell's candidates are read from consecutive
+    memory)."""
+    c = idx[i]
+    cz = c % n[2]
+    cy = (c // n[2]) % n[1]
+    cx = c // (n[1] * n[2])
+    cap = slots.shape[1]
+    found = 0
+    for ax in range(max(cx - 1, 0), min(cx + 2, n[0])):
+        for ay in range(max(cy - 1, 0), min(cy + 2, n[1])):
+            for az in range(max(cz - 1, 0), min(cz + 2, n[2])):
+                cc = (ax * n[1] + ay) * n[2] + az
+                for s in range(start[cc], start[cc + 1]):
+                    j = order[s]
+                    if j <= i:
+                        continue
+                    dx = x[i, 0] - xs[s, 0]
+                    dy = x[i, 1] - xs[s, 1]
+                    dz = x[i, 2] - xs[s, 2]
+                    lim = r[i] + rs[s] + reach
+                    if dx * dx + dy * dy + dz * dz < lim * lim:
+                        if found < cap:
+                            slots[i, found] = j
+                        found += 1
+    return found
+
+
+@numba.njit(cache=True, parallel=True)
+def _pairs(x, r, reach, cell, lo, n, cap):
+    """Each particle's partners into its own row of slots, then the rows packed in
+    particle order: the same list, in the same order, on any number of threads. Returns
+    (i, j, the most partners of a particle); empty lists when that exceeds ``cap``."""
     idx, start, order = bin_points(x, np.full(3, cell), lo, n)
-    total = 0
-    for i in range(x.shape[0]):
-        c = idx[i]
-        cz = c % n[2]
-        cy = (c // n[2]) % n[1]
-        cx = c // (n[1] * n[2])
-        for ax in range(max(cx - 1, 0), min(cx + 2, n[0])):
-            for ay in range(max(cy - 1, 0), min(cy + 2, n[1])):
-                for az in range(max(cz - 1, 0), min(cz + 2, n[2])):
-                    cc = (ax * n[1] + ay) * n[2] + az
-                    for s in range(start[cc], start[cc + 1]):
-                        j = order[s]
-                        if j <= i:
-                            continue
-                        dx = x[i, 0] - x[j, 0]
-                        dy = x[i, 1] - x[j, 1]
-                        dz = x[i, 2] - x[j, 2]
-                        lim = r[i] + r[j] + reach
-                        if dx * dx + dy * dy + dz * dz < lim * lim:
-                            if total < pi.shape[0]:
-                                pi[total] = i
-                                pj[total] = j
-                            total += 1
-    return total
+    m = x.shape[0]
+    xs = np.empty((m, 3))
+    rs = np.empty(m)
+    for s in numba.prange(m):
+        xs[s, 0], xs[s, 1], xs[s, 2] = x[order[s], 0], x[order[s], 1], x[order[s], 2]
+        rs[s] = r[order[s]]
+    slots = np.empty((m, cap), dtype=np.int64)
+    offset = np.zeros(m + 1, dtype=np.int64)
+    for i in numba.prange(m):
+        offset[i + 1] = _neighbours_of(i, x, r, xs, rs, reach, idx, start, order, n, slots)
+    most = 0
+    for i in range(m):
+        most = max(most, offset[i + 1])
+        offset[i + 1] += offset[i]
+    if most > cap:
+        return np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64), most
+    pi = np.empty(offset[m], dtype=np.int64)
+    pj = np.empty(offset[m], dtype=np.int64)
+    for i in numba.prange(m):
+        for k in range(offset[i + 1] - offset[i]):
+            pi[offset[i] + k] = i
+            pj[offset[i] + k] = slots[i, k]
+    return pi, pj, most
 
 
 def build_pairs(x: np.ndarray, r: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
-    """All pairs i < j closer than r_i + r_j + reach, by binning into cells."""
+    """All pairs i < j closer than r_i + r_j + reach, by binning into cells; i ascends."""
     if len(x) < 2:
         empty = np.empty(0, dtype=np.int64)
         return empty, empty
@@ -79,20 +113,40 @@ def build_pairs(x: np.ndarray, r: np.ndarray, reach: float) -> tuple[np.ndarray,
     span = x.max(axis=0) - lo
     cell = max(2.0 * float(r.max()) + reach, 1e-300)
     n = np.maximum(1, np.minimum(np.floor(span / cell).astype(np.int64), 1024))
-    # one pass into a buffer of the last size that sufficed; a second only if it overflows
-    global _capacity
-    capacity = max(_capacity, 8 * len(x))
-    pi = np.empty(capacity, dtype=np.int64)
-    pj = np.empty(capacity, dtype=np.int64)
-    total = _pairs(x, r, reach, cell, lo, n, pi, pj)
-    if total > capacity:
-        _capacity = int(1.5 * total)
-        return build_pairs(x, r, reach)
-    # i ascends by construction (the outer loop runs over particles in order)
-    return pi[:total].copy(), pj[:total].copy()
+    global _partners
+    pi, pj, most = _pairs(x, r, reach, cell, lo, n, _partners)
+    if most > _partners:  # rows too short: once more with rows that fit
+        _partners = int(1.5 * most)
+        pi, pj, most = _pairs(x, r, reach, cell, lo, n, _partners)
+    return pi, pj
 
 
-_capacity = 0
+#: the row length of the partner slots (grown when a particle has more partners)
+_partners = 16
+
+
+@numba.njit(cache=True)
+def _by_particle(ends, n):
+    """Counting sort of pair ends: start (n + 1) and the pairs of each particle, ascending."""
+    start = np.zeros(n + 1, dtype=np.int64)
+    for k in range(ends.shape[0]):
+        start[ends[k] + 1] += 1
+    for p in range(n):
+        start[p + 1] += start[p]
+    fill = start[:-1].copy()
+    pairs = np.empty(ends.shape[0], dtype=np.int64)
+    for k in range(ends.shape[0]):
+        pairs[fill[ends[k]]] = k
+        fill[ends[k]] += 1
+    return start, pairs
+
+
+def incidence(pi: np.ndarray, pj: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
+    """Each particle's pairs, so that a particle can gather its forces without a write
+    conflict: (first_start, first, second_start, second), the pairs k in which particle p
+    is ``pi[k]`` being ``first[first_start[p]:first_start[p + 1]]`` in ascending k, and
+    likewise ``second`` for ``pj``."""
+    return (*_by_particle(pi, n), *_by_particle(pj, n))
 
 
 def brute_force_pairs(x: np.ndarray, r: np.ndarray, reach: float) -> set[tuple[int, int]]:

@@ -13,11 +13,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from fdcoupling.dem.contact.kernels import PARAM, Bodies, Loads, Models, make_kernels
-from fdcoupling.dem.integrator import final_integrate, initial_integrate
+from fdcoupling.dem.contact.kernels import PARAM, Bodies, Loads, Models, PairList, make_kernels
 from fdcoupling.dem.materials import Material, PairTable
-from fdcoupling.dem.neighbours import build_pairs, pair_keys, transfer_history
+from fdcoupling.dem.neighbours import build_pairs, incidence, pair_keys, transfer_history
 from fdcoupling.dem.particles import Particles, registered
+from fdcoupling.dem.threads import check_threads, using_threads
 from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
 from fdcoupling.dem.walls import Walls
 from fdcoupling.errors import InputError
@@ -114,6 +114,9 @@ class DEM:
             particle can reach a wall or another particle within the fluid step (few
             particles only; with no contact the held force is constant and one
             velocity-Verlet step is exact).
+        threads: threads of the compiled loops (the trajectory is the same, bit for bit,
+            for any count above one; one thread runs the serial kernels); default
+            :func:`fdcoupling.dem.threads.default_threads`.
     """
 
     #: free flight is only looked for up to this many particles (brute-force gaps)
@@ -142,7 +145,9 @@ class DEM:
         restitution: np.ndarray | None = None,
         friction: np.ndarray | None = None,
         free_flight: bool = FREE_FLIGHT,
+        threads: int | None = None,
     ) -> None:
+        self.threads = check_threads(threads)
         self.particles = p = particles
         self.materials = list(materials)
         self.table = PairTable.from_materials(self.materials, restitution, friction)
@@ -232,8 +237,7 @@ class DEM:
         params[PARAM["dt"]] = self.dt
         params[PARAM["planar"]] = float(self.particles.dim == 2)
         self.params = params
-        (self._pair_kernel, self._wall_kernel, self._force_kernel, self._mesh_kernel,
-         self._run_kernel) = make_kernels(models)
+        self._kernels = make_kernels(models, self.threads > 1)
 
     def enable_lubrication(self, viscosity: float, cutoff: float, min_gap: float) -> None:
         """Switch the squeeze-film correction on (the coupling does, knowing the fluid and
@@ -391,6 +395,17 @@ class DEM:
         vmax = float(np.sqrt(np.max(np.sum(p.v**2, axis=1), initial=0.0)))
         self.stats.estimate = self.skin / (2 * vmax * self.dt) if vmax > 0 else math.inf
 
+    @property
+    def pairs(self) -> tuple[np.ndarray, np.ndarray]:
+        """The Verlet list: pairs (i[k], j[k]), i < j."""
+        return self._pairs.i, self._pairs.j
+
+    @pairs.setter
+    def pairs(self, pairs: tuple[np.ndarray, np.ndarray]) -> None:
+        pi, pj = pairs
+        self._pairs = PairList(pi, pj, *incidence(pi, pj, len(self.particles)),
+                               np.empty((len(pi), 9)))
+
     def _bodies(self) -> Bodies:
         p = self.particles
         return Bodies(p.x, p.v, p.omega, p.radius, p.mass, p.inertia, p.material, self.charge)
@@ -401,14 +416,14 @@ class DEM:
 
     def _compute_forces(self) -> None:
         p, t, w = self.particles, self.table, self.walls
-        pi, pj = self.pairs
         bodies = self._bodies()
-        self.contacts = self._force_kernel(
-            bodies, pi, pj, self.pair_history, w.plane_array, w.cylinder_array,
-            self.wall_history, t, self.params, self._loads(), p.dim == 2)
+        with using_threads(self.threads):
+            self.contacts = self._kernels.force(
+                bodies, self._pairs, self.pair_history, w.plane_array, w.cylinder_array,
+                self.wall_history, t, self.params, self._loads(), p.dim == 2)
         if len(self.walls.triangles):
             mp, mt = self.mesh_pairs
-            self.contacts += self._mesh_kernel(
+            self.contacts += self._kernels.mesh(
                 bodies, mp, mt, w.vertices, w.triangles, w.triangle_info, self.mesh_history, t,
                 self.params, self.force, self.torque, self.wall_force, w.num_primitives)
             if p.dim == 2:
@@ -417,9 +432,13 @@ class DEM:
 
     def step(self) -> None:
         """One velocity-Verlet step of length ``dt``."""
+        with using_threads(self.threads):
+            self._step()
+
+    def _step(self) -> None:
         p = self.particles
-        dmax2 = initial_integrate(p.x, p.v, p.omega, self.force, self.torque, p.mass,
-                                  p.inertia, self.dt, self._x_build)
+        dmax2 = self._kernels.initial_integrate(p.x, p.v, p.omega, self.force, self.torque,
+                                                p.mass, p.inertia, self.dt, self._x_build)
         if self._moving_walls:
             self.walls.move(self.dt)
         # moving meshes use up the skin too
@@ -427,7 +446,8 @@ class DEM:
         if dmax2 > (0.5 * self.skin) ** 2 or (drift and math.sqrt(dmax2) + drift > 0.5 * self.skin):
             self._rebuild()
         self._compute_forces()
-        final_integrate(p.v, p.omega, self.force, self.torque, p.mass, p.inertia, self.dt)
+        self._kernels.final_integrate(p.v, p.omega, self.force, self.torque, p.mass,
+                                      p.inertia, self.dt)
         self.time += self.dt
         self.step_count += 1
         self.stats.steps += 1
@@ -435,16 +455,19 @@ class DEM:
     def run(self, nsteps: int) -> None:
         """``nsteps`` steps (compiled in one loop between list rebuilds when the walls are
         fixed planes and cylinders; step by step otherwise)."""
+        with using_threads(self.threads):
+            self._run(nsteps)
+
+    def _run(self, nsteps: int) -> None:
         if self._moving_walls or len(self.walls.triangles):
             for _ in range(nsteps):
-                self.step()
+                self._step()
             return
         p, t, w = self.particles, self.table, self.walls
         left = nsteps
         while left > 0:
-            pi, pj = self.pairs
-            done, contacts, rebuild = self._run_kernel(
-                left, self.dt, (0.5 * self.skin) ** 2, self._bodies(), pi, pj,
+            done, contacts, rebuild = self._kernels.run(
+                left, self.dt, (0.5 * self.skin) ** 2, self._bodies(), self._pairs,
                 self.pair_history, w.plane_array, w.cylinder_array, self.wall_history, t,
                 self.params, self._loads(), p.dim == 2, self._x_build)
             self.time += done * self.dt
@@ -456,8 +479,8 @@ class DEM:
             if rebuild:  # the step that was stopped: positions moved, forces not yet
                 self._rebuild()
                 self._compute_forces()
-                final_integrate(p.v, p.omega, self.force, self.torque, p.mass, p.inertia,
-                                self.dt)
+                self._kernels.final_integrate(p.v, p.omega, self.force, self.torque, p.mass,
+                                              p.inertia, self.dt)
                 self.time += self.dt
                 self.step_count += 1
                 self.stats.steps += 1

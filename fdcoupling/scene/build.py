@@ -191,7 +191,7 @@ def build_dem(scene, particles, dim: int, dt_dem: float):
                models=Models(**data["models"]), interactions=Interactions(**data["interactions"]),
                dt=dt_dem, allow_large_dt=numerics["force_dt"], skin=numerics["dem_skin"],
                fluid_density=data["fluid"]["density"] if scene.has_fluid else None,
-               free_flight=numerics["free_flight"])
+               free_flight=numerics["free_flight"], threads=numerics["dem_threads"])
 
 
 def build_coupling(scene, solver, dem, forcing, virtual_mass: float, particles=None):

@@ -229,14 +229,23 @@ def _dem_lines(scene, n: int, dim: int) -> list[tuple[str, str]]:
     m, numerics = scene.data["models"], scene.data["numerics"]
     on = [k for k in ("rolling", "van_der_waals", "electrostatic", "capillary", "repulsion")
           if m[k]]
+    from fdcoupling.dem.threads import check_threads
+
     flight = numerics["free_flight"] and n <= DEM.FREE_FLIGHT_MAX_PARTICLES
+    try:
+        threads = check_threads(numerics["dem_threads"])
+    except InputError as err:
+        _fail(scene, "numerics.dem_threads", str(err).removeprefix("dem: "))
     return [("DEM", f"{n} {'disks' if dim == 2 else 'spheres'}, {m['normal']} normal"
              + (" + Mindlin tangential" if m["tangential"] else "")
              + (f" + {', '.join(on)}" if on else "; no cohesion, rolling or repulsion (not "
                 "asked for)")),
             ("contacts", "free flight (no sub-steps, no search) while out of reach of walls "
              f"and particles ({n} particle(s))" if flight
-             else "neighbour list with skin, every sub-step")]
+             else "neighbour list with skin, every sub-step"),
+            ("DEM threads", f"{threads} (bitwise the same trajectory on any number above one; "
+             + ("numerics.dem_threads)" if numerics["dem_threads"] is not None
+                else "default: OMP_NUM_THREADS, else 1)"))]
 
 
 def _forcing_line(scene, virtual_mass: float | None) -> str:

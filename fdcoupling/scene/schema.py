@@ -282,6 +282,10 @@ SCHEMA = Section({
                         positive=True),
         "free_flight": Key("bool", FREE_FLIGHT, doc="one DEM step per fluid step while no contact "
                                              "is within reach (few particles)"),
+        "dem_threads": Key("int", None, doc="threads of the DEM's loops (default: "
+                           "OMP_NUM_THREADS, else 1); the "
+                           "trajectory is the same, bit for bit, on any number above one",
+                           low=1),
     }, "time steps and method choices", optional=False),
     "output": Section({
         "folder": Key("str", None, doc="output folder (default results/<name>; --out wins)"),

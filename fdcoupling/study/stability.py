@@ -142,14 +142,26 @@ def _run(comm: MPI.Comm, cell: dict) -> dict:
     return result
 
 
-def run_map(comm: MPI.Comm, quick: bool, progress=None) -> list[dict]:
-    """Every cell of the map, resolved then unresolved
-    (:mod:`fdcoupling.study.stability_unresolved`), run one after the other."""
+def run_map(comm: MPI.Comm, quick: bool, progress=None,
+            sweeps: list[str] | None = None) -> list[dict]:
+    """Every cell of the map (of the named ``sweeps`` only, if given), resolved then
+    unresolved (:mod:`fdcoupling.study.stability_unresolved`), run one after the other.
+
+    Raises:
+        InputError: a sweep name the map does not have.
+    """
     from fdcoupling.study import stability_unresolved
 
     runs = [(_run, cell) for cell in map_cells(quick)]
     runs += [(stability_unresolved.run_cell, cell)
              for cell in stability_unresolved.map_cells(quick)]
+    if sweeps is not None:
+        known = list(dict.fromkeys(cell["sweep"] for _, cell in runs))
+        unknown = [name for name in sweeps if name not in known]
+        if unknown:
+            raise InputError(f"study stability: no sweep {unknown[0]!r}; the "
+                             f"{'quick ' if quick else ''}map has: {', '.join(known)}")
+        runs = [(run, cell) for run, cell in runs if cell["sweep"] in sweeps]
     rows = []
     for i, (run, cell) in enumerate(runs):
         rows.append(run(comm, cell))

@@ -21,26 +21,39 @@ from fdcoupling.dem.system import DEM
 from fdcoupling.dem.walls import box_walls
 from fdcoupling.verify.report import CaseResult, Metric
 
-__all__ = ["bench_dem_settle", "settle_scene"]
+__all__ = ["bench_dem_settle", "box", "settle_scene"]
 
 LOWER, UPPER = (-0.05, -0.05, 0.0), (0.05, 0.05, 0.2)
 RADIUS, DENSITY = 2.5e-3, 2500.0
 MATERIAL = Material(young=5e6, poisson=0.45, restitution=0.5, friction=0.5)
 
 
-def settle_scene(n: int = 5000, seed: int = 1) -> DEM:
-    """The benchmark scene with ``n`` particles."""
-    x = random_in_box(n, RADIUS, LOWER, UPPER, seed=seed)
+def settle_scene(n: int = 5000, seed: int = 1, threads: int | None = None) -> DEM:
+    """The benchmark scene with ``n`` particles; more than 5000 fill a box that much
+    wider (:func:`box`), so that the bed settles as the 5000 do."""
+    lower, upper = box(n)
+    x = random_in_box(n, RADIUS, lower, upper, seed=seed)
     particles = Particles.create(x, RADIUS, DENSITY)
-    return DEM(particles, [MATERIAL], walls=box_walls(LOWER, UPPER), dt=1e-5, skin=1e-3)
+    return DEM(particles, [MATERIAL], walls=box_walls(lower, upper), dt=1e-5, skin=1e-3,
+               threads=threads)
+
+
+def box(n: int = 5000) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The box of ``n`` particles: the 5000-particle box widened in x and y by
+    sqrt(n / 5000) (the same height and packing fraction)."""
+    scale = max(1.0, n / 5000) ** 0.5
+    return ((LOWER[0] * scale, LOWER[1] * scale, LOWER[2]),
+            (UPPER[0] * scale, UPPER[1] * scale, UPPER[2]))
 
 
 def bench_dem_settle(comm=None, level: str = "full", out: Path | None = None, *,
-                     n: int | None = None, steps: int | None = None):
-    """Particle-steps per second on one core, contacts and mean height at the end."""
-    n = n or (5000 if level == "full" else 1000)
+                     particles: int | None = None, steps: int | None = None,
+                     threads: int | None = None):
+    """Particle-steps per second on the DEM's threads, contacts and mean height at the
+    end."""
+    n = particles or (5000 if level == "full" else 1000)
     steps = steps or (20000 if level == "full" else 2000)
-    dem = settle_scene(n)
+    dem = settle_scene(n, threads=threads)
     dem.run(10)  # compile the kernels outside the timing
     start = time.perf_counter()
     dem.run(steps - 10)
@@ -51,6 +64,7 @@ def bench_dem_settle(comm=None, level: str = "full", out: Path | None = None, *,
         np.savetxt(Path(out) / "dem_settle_final.csv", dem.particles.x, delimiter=",",
                    header="x,y,z", comments="")
     metrics = {
+        "threads": Metric(dem.threads, mode="info"),
         "particle_steps_per_s": Metric(rate, mode="info"),
         "wall_s": Metric(wall, mode="info", unit="s"),
         "contacts": Metric(dem.contacts, mode="info"),
@@ -58,4 +72,4 @@ def bench_dem_settle(comm=None, level: str = "full", out: Path | None = None, *,
         "list_builds": Metric(dem.stats.builds, mode="info"),
         "list_lifetime_steps": Metric(dem.stats.mean_lifetime, mode="info"),
     }
-    return CaseResult(metrics, 0, {"particles": n, "steps": steps})
+    return CaseResult(metrics, 0, {"particles": n, "steps": steps, "threads": dem.threads})

@@ -25,6 +25,7 @@ import numpy as np
 
 from fdcoupling._dolfinx import MPI
 from fdcoupling.data import load_table
+from fdcoupling.errors import InputError
 from fdcoupling.verify.report import CaseResult, Metric
 
 __all__ = ["density_ratio", "faxen_velocity", "settling_disk_2d", "settling_disk_run",
@@ -159,9 +160,17 @@ GALILEO = 1.0
 _QUICK_TOLERANCE = {2.0: 0.021, 10.0: 0.005}
 
 
-def density_ratio(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> CaseResult:
-    """Terminal velocity at Ga = 1 against Faxén's confined Stokes drag; neutral at rest."""
+def density_ratio(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
+                  case: str | None = None) -> CaseResult:
+    """Terminal velocity at Ga = 1 against Faxén's confined Stokes drag; neutral at rest.
+    ``case``: one of the level's density ratios only (``"2"``)."""
     ratios, d_over_h = _RATIOS[level]
+    if case is not None:
+        names = {f"{r:g}": r for r in ratios}
+        if case not in names:
+            raise InputError(f"density-ratio: no case {case!r} at level {level}; the "
+                             f"density ratios are {', '.join(names)}")
+        ratios = (names[case],)
     height = 20.0
     metrics, notes, dofs = {}, {"ratio": [], "u_terminal": [], "u_faxen": [], "stable": []}, 0
     for r in ratios:

@@ -107,7 +107,7 @@ def test_energy_is_conserved_without_damping_and_friction():
 
 KERNELS = """
 import json
-from fdcoupling.dem import DEM, Interactions, Material, Models, Particles
+from fdcoupling.dem import DEM, Interactions, Material, Models, Particles, box_walls
 from fdcoupling.dem.contact.kernels import make_kernels
 
 interactions = Interactions(hamaker=1e-20, vdw_cutoff=1e-4, surface_tension=0.07,
@@ -116,11 +116,12 @@ out = {}
 for name, models in (("plain", Models()), ("cohesive", Models(van_der_waals=True,
                                                              capillary=True))):
     p = Particles.create([[0, 0, 0], [2.1e-3, 0, 0]], 1e-3, 1000.0)
-    DEM(p, [Material(1e7)], gravity=(0, 0, 0), models=models, interactions=interactions,
-        dt=1e-8, free_flight=False).run(2)
-    pair, run = make_kernels(models)[0], make_kernels(models)[4]
+    DEM(p, [Material(1e7)], walls=box_walls((-0.01,) * 3, (0.01,) * 3), gravity=(0, 0, 0),
+        models=models, interactions=interactions, dt=1e-8, free_flight=False).run(2)
+    wall, run = make_kernels(models).wall, make_kernels(models).run
+    walls = wall.py_func.__globals__["block_walls"]  # the wall loop (serial code)
     hits = sum(run.stats.cache_hits.values())
-    out[name] = {"hits": hits, "ir": 0 if hits else len("".join(pair.inspect_llvm().values()))}
+    out[name] = {"hits": hits, "ir": 0 if hits else len("".join(walls.inspect_llvm().values()))}
 print(json.dumps(out))
 """
 
@@ -132,7 +133,9 @@ def test_unused_laws_leave_no_code_and_the_kernels_are_cached_on_disk(tmp_path):
     import sys
 
     def run():
-        env = os.environ | {"FDCOUPLING_CACHE": str(tmp_path)}
+        # one thread: the serial kernels, whose callees numba lists (the threaded ones
+        # compile the wall loop inside the parallel region)
+        env = os.environ | {"FDCOUPLING_CACHE": str(tmp_path), "OMP_NUM_THREADS": "1"}
         done = subprocess.run([sys.executable, "-c", KERNELS], capture_output=True, text=True,
                               env=env, timeout=600, check=True)
         return json.loads(done.stdout.strip().splitlines()[-1])

@@ -14,30 +14,33 @@ SCENES = Path(__file__).parents[2] / "demos" / "scenes"
 
 
 @pytest.mark.slow
-def test_quick_tradeoff_study(capsys, shared_tmp):
-    code, record, _ = run_cli(["study", "tradeoff", "--quick", "--json", "--out",
-                               str(shared_tmp)], capsys)
+@pytest.mark.parametrize("case", ["stokes-drag-2d", "stokes-drag-3d", "settling-disk-2d"])
+def test_quick_tradeoff_study(capsys, shared_tmp, case):
+    code, record, _ = run_cli(["study", "tradeoff", "--quick", "--json", "--case", case,
+                               "--out", str(shared_tmp)], capsys)
     assert code == 0
     if MPI.COMM_WORLD.rank == 0:
         rows = record["rows"]
-        assert len(rows) == len(tradeoff.matrix(quick=True))
-        assert {r["case"] for r in rows} == {"stokes-drag-2d", "stokes-drag-3d",
-                                             "settling-disk-2d"}
+        assert len(rows) == sum(r["case"] == case for r in tradeoff.matrix(quick=True)) > 0
+        assert {r["case"] for r in rows} == {case}
         assert all(np.isfinite(r["error"]) and r["wall_s"] > 0 and r["dofs"] > 0 for r in rows)
-        # without the local refinement the same d/h costs more dofs
-        eight = {r["refined"]: r for r in rows if r["case"] == "stokes-drag-2d"
-                 and r["d_over_h"] == 8 and r["elements"] == "P2/P1"
-                 and r["indicator"] == "sharp" and r["penalty"] == 1e4}
-        assert eight[False]["dofs"] > 1.5 * eight[True]["dofs"]
-        # the DEM knob: sub-steps at 0.2 of the Rayleigh time, one in free flight
-        disk = {r["dem_dt"]: r for r in rows if r["case"] == "settling-disk-2d"}
-        assert disk[0.0]["dem_substeps"] == 1.0 and disk[tradeoff.DEM_DT]["dem_substeps"] > 10
-        # the finer 2D run is the more accurate (first order or better)
-        two = {r["d_over_h"]: r["error"] for r in tradeoff.baseline(rows, "stokes-drag-2d")}
-        assert two[8] < two[6]
-        assert record["fits"]["stokes-drag-2d"]["error_order"] > 0
         for name in ("tradeoff.csv", "tradeoff_error_vs_wall.png", "tradeoff_resolution.png"):
             assert (shared_tmp / name).is_file()
+        if case == "stokes-drag-2d":
+            # without the local refinement the same d/h costs more dofs
+            eight = {r["refined"]: r for r in rows if r["d_over_h"] == 8
+                     and r["elements"] == "P2/P1" and r["indicator"] == "sharp"
+                     and r["penalty"] == 1e4}
+            assert eight[False]["dofs"] > 1.5 * eight[True]["dofs"]
+            # the finer 2D run is the more accurate (first order or better)
+            two = {r["d_over_h"]: r["error"] for r in tradeoff.baseline(rows, case)}
+            assert two[8] < two[6]
+            assert record["fits"][case]["error_order"] > 0
+        if case == "settling-disk-2d":
+            # the DEM knob: sub-steps at 0.2 of the Rayleigh time, one in free flight
+            disk = {r["dem_dt"]: r for r in rows}
+            assert disk[0.0]["dem_substeps"] == 1.0
+            assert disk[tradeoff.DEM_DT]["dem_substeps"] > 10
 
 
 def test_pareto_front_keeps_only_undominated_runs():
@@ -69,34 +72,50 @@ def test_classifier_of_the_map():
     assert stability.classify(landed, None, 0.1)[0] == "unstable"
 
 
+#: the quick map's sweeps and the verdict each must keep (one test each, so that the
+#: workers share them out)
+QUICK_VERDICTS = {
+    # a disk 2 cells wide is refused, with the resolution that would take it
+    "resolution": ("refused", "cells per diameter"),
+    # the light disk, stabilised by the default virtual mass, rises at Faxén's speed
+    "density ratio": ("accurate", ""),
+    # released 0.02 d from a wall (blew up before the wall cells lost their forcing and the
+    # particle update took the drag semi-implicitly)
+    "wall contact": ("stable", ""),
+    # two disks 0.02 d apart at Ga = 50 (oscillated and blew up while the momentum of the
+    # fluid inside a particle jumped as the pair rule switched cells on and off)
+    "particle contact": ("stable", ""),
+    # dt = tau: stable and accurate with the semi-implicit drag (blew up without it)
+    "time step": ("accurate", ""),
+    # unresolved: a sphere 2.5 cells wide is refused with the resolved mode advised; one
+    # sinking through an upflow keeps its terminal slip at a coupling interval of 4 tau
+    # (semi-implicit drag) and as a gas-like particle (density ratio 2000)
+    "unresolved: d/h": ("refused", "resolved mode"),
+    "unresolved: coupling interval": ("accurate", ""),
+    "unresolved: gas-like": ("accurate", ""),
+}
+
+
+def test_the_quick_map_is_the_tested_one_and_unknown_sweeps_are_refused(capsys):
+    from fdcoupling.study import stability_unresolved
+
+    cells = stability.map_cells(True) + stability_unresolved.map_cells(True)
+    assert sorted(c["sweep"] for c in cells) == sorted(QUICK_VERDICTS)
+    code, _, err = run_cli(["study", "stability", "--quick", "--case", "colour"], capsys)
+    assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "time step" in err)
+
+
 @pytest.mark.slow
-def test_quick_stability_map(capsys, shared_tmp):
-    code, record, _ = run_cli(["study", "stability", "--quick", "--json", "--out",
-                               str(shared_tmp)], capsys)
+@pytest.mark.parametrize("sweep", list(QUICK_VERDICTS))
+def test_quick_stability_map(capsys, shared_tmp, sweep):
+    code, record, _ = run_cli(["study", "stability", "--quick", "--json", "--case", sweep,
+                               "--out", str(shared_tmp)], capsys)
     assert code == 0
     if MPI.COMM_WORLD.rank == 0:
-        verdicts = {r["sweep"]: r for r in record["rows"]}
-        assert verdicts["resolution"]["verdict"] == "refused"
-        assert "cells per diameter" in verdicts["resolution"]["detail"]
-        for row in record["rows"]:
-            assert row["verdict"] in ("accurate", "inaccurate", "stable", "unstable", "refused")
-        # the light disk, stabilised by the default virtual mass, rises at Faxén's speed
-        assert verdicts["density ratio"]["verdict"] == "accurate"
-        # released 0.02 d from a wall (blew up before the wall cells lost their forcing and
-        # the particle update took the drag semi-implicitly)
-        assert verdicts["wall contact"]["verdict"] == "stable"
-        # two disks 0.02 d apart at Ga = 50 (oscillated and blew up while the momentum of the
-        # fluid inside a particle jumped as the pair rule switched cells on and off)
-        assert verdicts["particle contact"]["verdict"] == "stable"
-        # dt = tau: stable and accurate with the semi-implicit drag (blew up without it)
-        assert verdicts["time step"]["verdict"] == "accurate"
-        # unresolved: a sphere 2.5 cells wide is refused with the resolved mode advised; one
-        # sinking through an upflow keeps its terminal slip at a coupling interval of 4 tau
-        # (semi-implicit drag) and as a gas-like particle (density ratio 2000)
-        assert verdicts["unresolved: d/h"]["verdict"] == "refused"
-        assert "resolved mode" in verdicts["unresolved: d/h"]["detail"]
-        assert verdicts["unresolved: coupling interval"]["verdict"] == "accurate"
-        assert verdicts["unresolved: gas-like"]["verdict"] == "accurate"
+        (row,) = record["rows"]
+        verdict, detail = QUICK_VERDICTS[sweep]
+        assert row["sweep"] == sweep and row["verdict"] == verdict, row
+        assert detail in row["detail"]
         assert (shared_tmp / "stability.csv").is_file()
 
 

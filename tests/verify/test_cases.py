@@ -85,10 +85,14 @@ def test_settling_disk_2d(capsys, shared_tmp):
 
 
 @pytest.mark.slow
-def test_density_ratio(capsys):
-    code, record, _ = run_cli(["verify", "density-ratio", "--json"], capsys)
+@pytest.mark.parametrize(("ratio", "metric"), [("1", "speed_r1"), ("2", "u_r2"),
+                                               ("10", "u_r10")])
+def test_density_ratio(capsys, ratio, metric):
+    code, record, _ = run_cli(["verify", "density-ratio", "--json", "--case", ratio], capsys)
     assert code == 0
-    _check(record, "density-ratio", ["speed_r1", "u_r2", "u_r10"])
+    _check(record, "density-ratio", [metric])
+    code, _, err = run_cli(["verify", "density-ratio", "--case", "3"], capsys)
+    assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "density ratios are 1, 2, 10" in err)
 
 
 @pytest.mark.slow

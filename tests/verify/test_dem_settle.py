@@ -9,7 +9,7 @@ def test_bench_dem_settle_quick_falls_freely_before_the_first_contacts():
 
     n, steps = 300, 300
     start = float(settle_scene(n).particles.x[:, 2].mean())
-    result = bench_dem_settle(level="quick", n=n, steps=steps)
+    result = bench_dem_settle(level="quick", particles=n, steps=steps)
     m = result.metrics
     assert m["particle_steps_per_s"].value > 0
     # at rest, apart, after 300 steps of 1e-5 s: every sphere has fallen g t^2 / 2

@@ -12,6 +12,7 @@ about finiteness: a NaN still shows up and stops a run.
 import math
 
 import numba
+import numpy as np
 
 from fdcoupling.dem.contact.cohesion import capillary, electrostatic, van_der_waals
 from fdcoupling.dem.contact.hertz import hertz
@@ -21,7 +22,12 @@ from fdcoupling.dem.contact.lubrication import lubrication
 from fdcoupling.dem.contact.repulsion import glowinski
 from fdcoupling.dem.contact.rolling import constant_torque, no_rolling
 from fdcoupling.dem.contact.tangential import mindlin, no_tangential
-from fdcoupling.dem.integrator import final_integrate, initial_integrate
+from fdcoupling.dem.integrator import (
+    final_integrate,
+    final_integrate_threaded,
+    initial_integrate,
+    initial_integrate_threaded,
+)
 from fdcoupling.dem.trimesh import closest_points, select_contacts
 
 # --- configuration ---
@@ -34,6 +40,7 @@ cap = False
 rep = False
 limit = False
 lub = False
+parallel = False
 # --- end of configuration ---
 
 #: fast-math flags for the contact loops: contraction into FMAs and reciprocals, but no
@@ -51,6 +58,8 @@ i_mu, i_lcut, i_lmin2, i_planar = (P["viscosity"], P["lubrication_range"],
 
 tangential_law = mindlin if tangential else no_tangential
 rolling_law = constant_torque if rolling else no_rolling
+if parallel:
+    initial_integrate, final_integrate = initial_integrate_threaded, final_integrate_threaded
 
 
 @numba.njit(inline="always")
@@ -113,8 +122,9 @@ def far_field(sep, dist, r_star, d_i, d_j, q_i, q_j, params):
 
 
 @numba.njit(cache=True, fastmath=_FAST, error_model="numpy")
-def pair_kernel(bodies, pi, pj, hist, table, params, F, T):
-    """Add the forces and torques of every listed pair; returns the number in contact."""
+def scatter_pairs(bodies, pi, pj, hist, table, params, F, T):
+    """The serial pair loop: each pair adds its force and torques to both particles at
+    once (the fastest on one thread; the sums run in pair order)."""
     x, v, w, r, m, mat, q = (bodies.x, bodies.v, bodies.w, bodies.r, bodies.m, bodies.mat,
                              bodies.q)
     y_tab, g_tab, b_tab, mu_tab, mur_tab = (table.y_star, table.g_star, table.beta,
@@ -209,7 +219,136 @@ def pair_kernel(bodies, pi, pj, hist, table, params, F, T):
     return ncontact
 
 
-@numba.njit(cache=True, fastmath=_FAST, error_model="numpy")
+@numba.njit(cache=True, fastmath=_FAST, error_model="numpy", parallel=parallel)
+def pair_kernel(bodies, pairs, hist, table, params, F, T):
+    """Add the forces and torques of every listed pair; returns the number in contact.
+
+    Serial kernels scatter (:func:`scatter_pairs`). Threaded ones take two passes, each
+    free of write conflicts: every pair's load into its own row of ``pairs.load`` (the
+    force on i, the torques on i and on j), then every particle sums the rows of its
+    pairs in ascending pair order; the sums are the same for any thread count (bitwise),
+    and differ from the serial kernel's in the last bits (another order).
+    """
+    if not parallel:
+        return scatter_pairs(bodies, pairs.i, pairs.j, hist, table, params, F, T)
+    # the arrays are taken out of their tuples here, once: inside the loop each would
+    # cost a reference count update per pair
+    x, v, w, r, m, mat, q = (bodies.x, bodies.v, bodies.w, bodies.r, bodies.m, bodies.mat,
+                             bodies.q)
+    y_tab, g_tab, b_tab, mu_tab, mur_tab = (table.y_star, table.g_star, table.beta,
+                                            table.friction, table.rolling)
+    pi, pj, load = pairs.i, pairs.j, pairs.load
+    ncontact = 0
+    for k in numba.prange(len(pi)):
+        i, j = pi[k], pj[k]
+        dx = x[i, 0] - x[j, 0]
+        dy = x[i, 1] - x[j, 1]
+        dz = x[i, 2] - x[j, 2]
+        d2 = dx * dx + dy * dy + dz * dz
+        rsum = r[i] + r[j]
+        fx = fy = fz = 0.0
+        ti0 = ti1 = ti2 = tj0 = tj1 = tj2 = 0.0
+        if (vdw or cap or elec or rep or lub) or d2 < rsum * rsum:
+            dist = math.sqrt(d2)
+            touching = dist < rsum
+            inv = 1.0 / dist
+            nx, ny, nz = dx * inv, dy * inv, dz * inv
+            r_star = r[i] * r[j] / rsum
+            if touching:
+                ncontact += 1
+                a, b = mat[i], mat[j]
+                m_star = m[i] * m[j] / (m[i] + m[j])
+                fx, fy, fz, ftx, fty, ftz, trx, try_, trz = contact(
+                    nx, ny, nz, rsum - dist,
+                    v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
+                    r[i] * w[i, 0] + r[j] * w[j, 0], r[i] * w[i, 1] + r[j] * w[j, 1],
+                    r[i] * w[i, 2] + r[j] * w[j, 2],
+                    w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
+                    y_tab[a, b], g_tab[a, b], b_tab[a, b], mu_tab[a, b], mur_tab[a, b],
+                    r_star, m_star, params, hist, k)
+                if tangential:
+                    # torque of F_t at the contact points: -r (n x F_t) on both
+                    cx = ny * ftz - nz * fty
+                    cy = nz * ftx - nx * ftz
+                    cz = nx * fty - ny * ftx
+                    ti0 -= r[i] * cx
+                    ti1 -= r[i] * cy
+                    ti2 -= r[i] * cz
+                    tj0 -= r[j] * cx
+                    tj1 -= r[j] * cy
+                    tj2 -= r[j] * cz
+                if rolling:
+                    ti0 += trx
+                    ti1 += try_
+                    ti2 += trz
+                    tj0 -= trx
+                    tj1 -= try_
+                    tj2 -= trz
+            elif tangential:
+                hist[k, 0] = hist[k, 1] = hist[k, 2] = 0.0
+            if vdw or cap or elec:
+                f = far_field(dist - rsum, dist, r_star, 2 * r[i], 2 * r[j], q[i], q[j],
+                              params)
+                fx += f * nx
+                fy += f * ny
+                fz += f * nz
+            if rep:
+                s = glowinski(rsum, dist, params[i_rho], params[i_epp])
+                fx += s * dx
+                fy += s * dy
+                fz += s * dz
+            if lub:
+                vn = ((v[i, 0] - v[j, 0]) * nx + (v[i, 1] - v[j, 1]) * ny
+                      + (v[i, 2] - v[j, 2]) * nz)
+                f = lubrication(r_star, m[i] * m[j] / (m[i] + m[j]), dist - rsum, vn,
+                                params[i_mu], params[i_lcut], params[i_lmin2],
+                                params[i_planar] > 0.0, params[i_dt])
+                fx += f * nx
+                fy += f * ny
+                fz += f * nz
+        elif tangential:  # apart, and nothing acts at a distance
+            hist[k, 0] = hist[k, 1] = hist[k, 2] = 0.0
+        load[k, 0] = fx
+        load[k, 1] = fy
+        load[k, 2] = fz
+        load[k, 3] = ti0
+        load[k, 4] = ti1
+        load[k, 5] = ti2
+        load[k, 6] = tj0
+        load[k, 7] = tj1
+        load[k, 8] = tj2
+    first_start, first, second_start, second = (pairs.first_start, pairs.first,
+                                                pairs.second_start, pairs.second)
+    for i in numba.prange(F.shape[0]):
+        fx, fy, fz = F[i, 0], F[i, 1], F[i, 2]
+        tx, ty, tz = T[i, 0], T[i, 1], T[i, 2]
+        for e in range(first_start[i], first_start[i + 1]):
+            k = first[e]
+            fx += load[k, 0]
+            fy += load[k, 1]
+            fz += load[k, 2]
+            tx += load[k, 3]
+            ty += load[k, 4]
+            tz += load[k, 5]
+        for e in range(second_start[i], second_start[i + 1]):
+            k = second[e]
+            fx -= load[k, 0]
+            fy -= load[k, 1]
+            fz -= load[k, 2]
+            tx += load[k, 6]
+            ty += load[k, 7]
+            tz += load[k, 8]
+        F[i, 0], F[i, 1], F[i, 2] = fx, fy, fz
+        T[i, 0], T[i, 1], T[i, 2] = tx, ty, tz
+    return ncontact
+
+
+#: particles per block of the wall loop: each block sums its own wall forces, the blocks'
+#: sums are added in block order, so the totals do not depend on the thread count
+WALL_BLOCK = 512
+
+
+@numba.njit(cache=True, fastmath=_FAST, error_model="numpy", parallel=parallel)
 def wall_kernel(bodies, planes, cylinders, hist, table, params, F, T, wall_force):
     """Forces of planes and inner cylinder surfaces on every particle.
 
@@ -222,8 +361,29 @@ def wall_kernel(bodies, planes, cylinders, hist, table, params, F, T, wall_force
                                             table.friction, table.rolling)
     nplanes = planes.shape[0]
     nwalls = nplanes + cylinders.shape[0]
+    n = x.shape[0]
+    nblocks = (n + WALL_BLOCK - 1) // WALL_BLOCK
+    block_force = np.zeros((nblocks, nwalls, 3))
     ncontact = 0
-    for i in range(x.shape[0]):
+    for blk in numba.prange(nblocks):
+        ncontact += block_walls(blk * WALL_BLOCK, min(n, (blk + 1) * WALL_BLOCK), x, v, w, r,
+                                m, mat, y_tab, g_tab, b_tab, mu_tab, mur_tab, planes,
+                                cylinders, hist, params, F, T, block_force[blk])
+    for blk in range(nblocks):
+        for k in range(nwalls):
+            for c in range(3):
+                wall_force[k, c] += block_force[blk, k, c]
+    return ncontact
+
+
+@numba.njit(fastmath=_FAST, error_model="numpy")
+def block_walls(first, last, x, v, w, r, m, mat, y_tab, g_tab, b_tab, mu_tab, mur_tab,
+                planes, cylinders, hist, params, F, T, wall_force):
+    """The wall contacts of particles first … last - 1; returns how many."""
+    nplanes = planes.shape[0]
+    nwalls = nplanes + cylinders.shape[0]
+    ncontact = 0
+    for i in range(first, last):
         for k in range(nwalls):
             if k < nplanes:
                 nx, ny, nz = planes[k, 3], planes[k, 4], planes[k, 5]
@@ -304,23 +464,23 @@ def wall_kernel(bodies, planes, cylinders, hist, table, params, F, T, wall_force
     return ncontact
 
 
-@numba.njit(cache=True, error_model="numpy")
-def force_kernel(bodies, pi, pj, hist, planes, cylinders, wall_hist, table, params, loads,
+@numba.njit(cache=True, error_model="numpy", parallel=parallel)
+def force_kernel(bodies, pairs, hist, planes, cylinders, wall_hist, table, params, loads,
                  planar):
     """All forces and torques: body and external forces, pairs, walls."""
     F, T, wall_force = loads.F, loads.T, loads.wall_force
     m_eff, g, F_ext, T_ext = loads.m_eff, loads.g, loads.F_ext, loads.T_ext
-    for i in range(F.shape[0]):
+    for i in numba.prange(F.shape[0]):
         for c in range(3):
             F[i, c] = m_eff[i] * g[c] + F_ext[i, c]
             T[i, c] = T_ext[i, c]
-    n = pair_kernel(bodies, pi, pj, hist, table, params, F, T)
+    n = pair_kernel(bodies, pairs, hist, table, params, F, T)
     wall_force[:] = 0.0
     if planes.shape[0] + cylinders.shape[0] > 0:
         n += wall_kernel(bodies, planes, cylinders, wall_hist, table, params, F, T,
                          wall_force)
     if planar:  # 2D disks: in-plane forces, torque about z
-        for i in range(F.shape[0]):
+        for i in numba.prange(F.shape[0]):
             F[i, 2] = 0.0
             T[i, 0] = 0.0
             T[i, 1] = 0.0
@@ -410,7 +570,7 @@ def mesh_kernel(bodies, cand_p, cand_t, verts, tris, tri_info, hist, table, para
 
 
 @numba.njit(cache=True, error_model="numpy")
-def run_kernel(nsteps, dt, skin_half2, bodies, pi, pj, hist, planes, cylinders, wall_hist,
+def run_kernel(nsteps, dt, skin_half2, bodies, pairs, hist, planes, cylinders, wall_hist,
                table, params, loads, planar, x_build):
     """Up to ``nsteps`` velocity-Verlet steps with fixed walls; stops early, before the
     forces, when a particle has moved more than skin/2 since the list was built.
@@ -424,7 +584,7 @@ def run_kernel(nsteps, dt, skin_half2, bodies, pi, pj, hist, planes, cylinders, 
         dmax = initial_integrate(x, v, w, F, T, m, inertia, dt, x_build)
         if dmax > skin_half2:
             return s, n, True
-        n = force_kernel(bodies, pi, pj, hist, planes, cylinders, wall_hist, table, params,
+        n = force_kernel(bodies, pairs, hist, planes, cylinders, wall_hist, table, params,
                          loads, planar)
         final_integrate(v, w, F, T, m, inertia, dt)
     return nsteps, n, False

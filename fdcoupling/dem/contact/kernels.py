@@ -1,12 +1,12 @@
 # SPDX-License-Identifier: MIT
 """Compose the contact laws a scene switches on into compiled kernels.
 
-``make_kernels(models)`` returns the pair, wall (planes, cylinders), force (all of those
-with body forces), triangle-mesh and multi-step kernels of :mod:`.composed` for that
-combination of laws: the switches are compile-time constants, so the branches of laws
-that are off are removed by the compiler (an unused law costs nothing), and the compiled
-code is cached on disk. The kernels take their arrays as named structures
-(:class:`Bodies`, :class:`Loads`, the materials' ``PairTable``).
+``make_kernels(models, threaded)`` returns the pair, wall (planes, cylinders), force (all
+of those with body forces), triangle-mesh, multi-step and integration kernels of
+:mod:`.composed` for that combination of laws: the switches are compile-time constants, so
+the branches of laws that are off are removed by the compiler (an unused law costs
+nothing), and the compiled code is cached on disk. The kernels take their arrays as named structures
+(:class:`Bodies`, :class:`Loads`, :class:`PairList`, the materials' ``PairTable``).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import typing
 from functools import cache
 from pathlib import Path
 
-__all__ = ["PARAM", "Bodies", "Loads", "Models", "make_kernels"]
+__all__ = ["PARAM", "Bodies", "Kernels", "Loads", "Models", "PairList", "make_kernels"]
 
 #: Index of each scalar parameter in the ``params`` array the kernels take.
 PARAM = {name: i for i, name in enumerate((
@@ -58,6 +58,22 @@ class Loads(typing.NamedTuple):
     g: typing.Any
     F_ext: typing.Any
     T_ext: typing.Any
+
+
+class PairList(typing.NamedTuple):
+    """A neighbour list as the pair kernel takes it: pairs (i[k], j[k]); the pairs in which
+    particle p is i, ``first[first_start[p]:first_start[p + 1]]``, and those in which it
+    is j (``second``), each ascending; and a buffer for each pair's load (n_pairs x 9:
+    the force on i, the torques on i and on j); from
+    :func:`fdcoupling.dem.neighbours.incidence`."""
+
+    i: typing.Any
+    j: typing.Any
+    first_start: typing.Any
+    first: typing.Any
+    second_start: typing.Any
+    second: typing.Any
+    load: typing.Any
 
 
 class Models(typing.NamedTuple):
@@ -97,15 +113,30 @@ def _cache_folder() -> Path:
     raise OSError("dem: no writable folder for the compiled kernels (set FDCOUPLING_CACHE)")
 
 
+class Kernels(typing.NamedTuple):
+    """The compiled kernels of one combination of laws (:mod:`.composed`)."""
+
+    pair: typing.Callable
+    wall: typing.Callable
+    force: typing.Callable
+    mesh: typing.Callable
+    run: typing.Callable
+    initial_integrate: typing.Callable
+    final_integrate: typing.Callable
+
+
 @cache
-def make_kernels(models: Models):
-    """The compiled (pair, wall, force, mesh, run) kernels for this combination of laws:
-    a copy of :mod:`.composed` with its configuration set, cached on disk by a hash of its
-    text and of the laws it calls."""
+def make_kernels(models: Models, threaded: bool = False) -> Kernels:
+    """The compiled kernels for this combination of laws, serial or with numba's parallel
+    loops (``threaded``; they take twice as long to compile): a copy of :mod:`.composed`
+    with its configuration set, cached on disk by a hash of its text and of the laws it
+    calls. The threaded kernels give the same numbers on any thread count (no sum depends
+    on how the particles are shared among threads); the serial ones differ from them in
+    the last bits."""
     config = {"use_hertz": models.normal == "hertz", "tangential": models.tangential,
               "rolling": models.rolling, "vdw": models.van_der_waals,
               "elec": models.electrostatic, "cap": models.capillary, "rep": models.repulsion,
-              "limit": models.limit_force, "lub": models.lubrication}
+              "limit": models.limit_force, "lub": models.lubrication, "parallel": threaded}
     here = Path(__file__).parent
     template = (here / "composed.py").read_text()
     block = "\n".join(f"{k} = {v!r}" for k, v in config.items())
@@ -126,5 +157,6 @@ def make_kernels(models: Models):
         spec = importlib.util.spec_from_file_location(name, path)
         module = sys.modules[name] = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
-    return (module.pair_kernel, module.wall_kernel, module.force_kernel, module.mesh_kernel,
-            module.run_kernel)
+    return Kernels(module.pair_kernel, module.wall_kernel, module.force_kernel,
+                   module.mesh_kernel, module.run_kernel, module.initial_integrate,
+                   module.final_integrate)

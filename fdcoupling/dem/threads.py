@@ -1,0 +1,64 @@
+# SPDX-License-Identifier: MIT
+"""How many threads the DEM's compiled loops use.
+
+On more than one thread the contact, wall, integration and list-build loops are numba
+parallel loops written so that their result does not depend on the thread count
+(docs/method.md, "DEM"): a run on 2 or 8 threads gives the same trajectory bit for bit;
+one thread runs the serial kernels, whose pair sums differ in the last bits. The default
+is ``OMP_NUM_THREADS`` when it is set (as in LAMMPS and LIGGGHTS), else one thread: on the
+2-core machines measured (docs/performance.md) a second thread does not yet pay for itself
+in a whole DEM step, and the threaded kernels take twice as long to compile.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+
+import numba
+
+from fdcoupling.errors import InputError
+
+__all__ = ["check_threads", "default_threads", "max_threads", "using_threads"]
+
+def max_threads() -> int:
+    """The most threads numba can start in this process (``NUMBA_NUM_THREADS``)."""
+    return int(numba.config.NUMBA_NUM_THREADS)
+
+
+def _int_env(name: str) -> int | None:
+    try:
+        value = int(os.environ.get(name, ""))
+    except ValueError:
+        return None
+    return value if value > 0 else None
+
+
+def default_threads() -> int:
+    """``OMP_NUM_THREADS`` if set (at most :func:`max_threads`), else 1."""
+    return min(_int_env("OMP_NUM_THREADS") or 1, max_threads())
+
+
+def check_threads(threads: int | None) -> int:
+    """The thread count to use: ``threads``, or :func:`default_threads` for None.
+
+    Raises:
+        InputError: not an integer in 1 … :func:`max_threads`.
+    """
+    if threads is None:
+        return default_threads()
+    if isinstance(threads, bool) or int(threads) != threads or not 1 <= threads <= max_threads():
+        raise InputError(f"dem: threads must be an integer in 1 … {max_threads()} (the cores "
+                         f"numba may use; NUMBA_NUM_THREADS raises it), got {threads!r}")
+    return int(threads)
+
+
+@contextlib.contextmanager
+def using_threads(threads: int):
+    """Run numba's parallel loops on ``threads`` threads inside the block."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
