@@ -114,15 +114,60 @@ def build_pairs(x: np.ndarray, r: np.ndarray, reach: float) -> tuple[np.ndarray,
     cell = max(2.0 * float(r.max()) + reach, 1e-300)
     n = np.maximum(1, np.minimum(np.floor(span / cell).astype(np.int64), 1024))
     global _partners
-    pi, pj, most = _pairs(x, r, reach, cell, lo, n, _partners)
-    if most > _partners:  # rows too short: once more with rows that fit
-        _partners = int(1.5 * most)
+    if _partners <= MAX_PARTNERS:
         pi, pj, most = _pairs(x, r, reach, cell, lo, n, _partners)
-    return pi, pj
+        if most <= _partners:
+            return pi, pj
+        _partners = int(1.5 * most)  # rows too short: once more with rows that fit
+        if _partners <= MAX_PARTNERS:
+            return _pairs(x, r, reach, cell, lo, n, _partners)[:2]
+    # a particle with many partners (a large one among small ones) would make every row
+    # that long: one serial pass into a flat buffer instead
+    capacity = 8 * len(x)
+    while True:
+        pi = np.empty(capacity, dtype=np.int64)
+        pj = np.empty(capacity, dtype=np.int64)
+        total = _pairs_flat(x, r, reach, cell, lo, n, pi, pj)
+        if total <= capacity:
+            return pi[:total].copy(), pj[:total].copy()
+        capacity = total
 
 
 #: the row length of the partner slots (grown when a particle has more partners)
 _partners = 16
+#: longer rows than this are not allocated (:func:`_pairs_flat` instead)
+MAX_PARTNERS = 64
+
+
+@numba.njit(cache=True)
+def _pairs_flat(x, r, reach, cell, lo, n, pi, pj):
+    """The pairs in the order of :func:`_pairs`, serial, into flat buffers (as many as fit);
+    returns how many there are."""
+    idx, start, order = bin_points(x, np.full(3, cell), lo, n)
+    total = 0
+    for i in range(x.shape[0]):
+        c = idx[i]
+        cz = c % n[2]
+        cy = (c // n[2]) % n[1]
+        cx = c // (n[1] * n[2])
+        for ax in range(max(cx - 1, 0), min(cx + 2, n[0])):
+            for ay in range(max(cy - 1, 0), min(cy + 2, n[1])):
+                for az in range(max(cz - 1, 0), min(cz + 2, n[2])):
+                    cc = (ax * n[1] + ay) * n[2] + az
+                    for s in range(start[cc], start[cc + 1]):
+                        j = order[s]
+                        if j <= i:
+                            continue
+                        dx = x[i, 0] - x[j, 0]
+                        dy = x[i, 1] - x[j, 1]
+                        dz = x[i, 2] - x[j, 2]
+                        lim = r[i] + r[j] + reach
+                        if dx * dx + dy * dy + dz * dz < lim * lim:
+                            if total < pi.shape[0]:
+                                pi[total] = i
+                                pj[total] = j
+                            total += 1
+    return total
 
 
 @numba.njit(cache=True)

@@ -50,6 +50,27 @@ def test_verlet_list_matches_brute_force_after_many_rebuilds():
     assert dem.stats.mean_lifetime > 1 and np.isfinite(dem.stats.estimate)
 
 
+def test_a_large_particle_among_small_ones_gets_every_pair_in_the_same_order(monkeypatch):
+    from fdcoupling.dem import neighbours
+
+    rng = np.random.default_rng(5)
+    x = np.vstack([[0.015, 0.015, 0.015], rng.uniform(0.0, 0.03, (400, 3))])
+    r = np.concatenate([[1e-2], np.full(400, 1e-3)])
+    # rows of partners as long as the large particle's ~80
+    monkeypatch.setattr(neighbours, "MAX_PARTNERS", 1000)
+    monkeypatch.setattr(neighbours, "_partners", 16)
+    rows = neighbours.build_pairs(x, r, 1e-4)
+    assert 64 < neighbours._partners <= 1000
+    # rows no longer than 64: one flat serial pass instead
+    monkeypatch.setattr(neighbours, "MAX_PARTNERS", 64)
+    monkeypatch.setattr(neighbours, "_partners", 16)
+    flat = neighbours.build_pairs(x, r, 1e-4)
+    assert neighbours._partners > neighbours.MAX_PARTNERS
+    assert set(zip(*(a.tolist() for a in flat), strict=True)) == brute_force_pairs(x, r, 1e-4)
+    np.testing.assert_array_equal(flat[0], rows[0])
+    np.testing.assert_array_equal(flat[1], rows[1])
+
+
 def test_history_survives_rebuilds_and_reordering():
     """A resting sphere pushed sideways keeps its tangential spring across list rebuilds."""
     p = Particles.create([[0, 0, R * 0.999], [0, 2.1 * R, R * 0.999]], R, RHO,
