@@ -403,8 +403,12 @@ class DEM:
     @pairs.setter
     def pairs(self, pairs: tuple[np.ndarray, np.ndarray]) -> None:
         pi, pj = pairs
-        self._pairs = PairList(pi, pj, *incidence(pi, pj, len(self.particles)),
-                               np.empty((len(pi), 9)))
+        if self._kernels.threaded:  # each particle's pairs, and a row per pair for its load
+            self._pairs = PairList(pi, pj, *incidence(pi, pj, len(self.particles)),
+                                   np.empty((len(pi), 9)))
+        else:  # the serial kernels scatter from (i, j) alone
+            none = np.empty(0, np.int64)
+            self._pairs = PairList(pi, pj, none, none, none, none, np.empty((0, 9)))
 
     def _bodies(self) -> Bodies:
         p = self.particles

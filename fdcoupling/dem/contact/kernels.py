@@ -65,7 +65,8 @@ class PairList(typing.NamedTuple):
     particle p is i, ``first[first_start[p]:first_start[p + 1]]``, and those in which it
     is j (``second``), each ascending; and a buffer for each pair's load (n_pairs x 9:
     the force on i, the torques on i and on j); from
-    :func:`fdcoupling.dem.neighbours.incidence`."""
+    :func:`fdcoupling.dem.neighbours.incidence`. The serial kernels read ``i`` and ``j``
+    only (the other arrays are empty there)."""
 
     i: typing.Any
     j: typing.Any
@@ -123,6 +124,7 @@ class Kernels(typing.NamedTuple):
     run: typing.Callable
     initial_integrate: typing.Callable
     final_integrate: typing.Callable
+    threaded: bool
 
 
 @cache
@@ -159,4 +161,4 @@ def make_kernels(models: Models, threaded: bool = False) -> Kernels:
         spec.loader.exec_module(module)
     return Kernels(module.pair_kernel, module.wall_kernel, module.force_kernel,
                    module.mesh_kernel, module.run_kernel, module.initial_integrate,
-                   module.final_integrate)
+                   module.final_integrate, threaded)
