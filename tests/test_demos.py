@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: MIT
-"""Every demo runs at a reduced size, under mpiexec -n 2 where it uses a fluid mesh (the
-DEM alone is serial), and writes its output."""
+"""Every demo runs at a reduced size and writes its output; those of the fluid on two ranks
+(mpiexec -n 2), but for the four longest: a second rank doubles their share of CI's cores,
+while their scenes (and the Stokes-drag runs of the convergence demo) run on two ranks in the
+MPI tests anyway."""
 
 import os
 import subprocess
@@ -20,11 +22,11 @@ REDUCED = {  # demo: (arguments, outputs, ranks)
     "dem_packing.py": (["--n", "100", "--t-end", "0.02"],
                        ["particles.pvd", "particles_000002.vtu", "dem_packing.png"], 1),
     "sedimenting_sphere.py": (["--t-end", "0.1"],
-                              ["velocity.bp", "particles.pvd", "ten_cate_E1_velocity.png"], 2),
+                              ["velocity.bp", "particles.pvd", "ten_cate_E1_velocity.png"], 1),
     "stokes_drag_convergence.py": (["--sizes", "4"],
-                                   ["errors.csv", "stokes_drag_convergence.png"], 2),
+                                   ["errors.csv", "stokes_drag_convergence.png"], 1),
     "dkt_2d.py": (["--t-end", "0.03", "--d-over-h", "5"],
-                  ["velocity.bp", "particles.pvd", "tracks.csv", "dkt_2d_trajectories.png"], 2),
+                  ["velocity.bp", "particles.pvd", "tracks.csv", "dkt_2d_trajectories.png"], 1),
     "scene_api.py": (["--t-end", "0.05"], ["velocity.bp", "particles.pvd", "tracks.csv",
                                             "summary.json", "particles_velocity.png"], 2),
     "fluidized_bed.py": (["--n", "400", "--t-end", "0.05"],
@@ -33,7 +35,7 @@ REDUCED = {  # demo: (arguments, outputs, ranks)
                           "fluidized_bed.png"], 2),
     "packed_bed_ergun.py": (["--n", "600", "--steps", "20"],
                             ["velocity.bp", "fluid_fraction.bp", "particles.pvd",
-                             "pressure_drop.csv", "pressure_drop.png"], 2),
+                             "pressure_drop.csv", "pressure_drop.png"], 1),
     "sedimenting_disk_2d.py": (["--d-over-h", "5", "--t-end", "0.1"],
                                ["velocity.bp", "particles.pvd", "track.csv",
                                 "sedimenting_disk_2d.png"], 2),

@@ -44,7 +44,9 @@ def map_cells(quick: bool) -> list[dict]:
         cells.append({"sweep": sweep, **base, **knobs})
 
     if quick:
-        add("density ratio", ratio=0.5)
+        # at the resolution floor: the same verdict as at d/h = 6 (error 0.09 % and 0.15 %
+        # on 2026-12-16) in half the time
+        add("density ratio", ratio=0.5, d_over_h=4.0)
         add("time step", dt_over_tau=1.0)
         add("resolution", d_over_h=2.0)
         add("wall contact", gap_over_d=0.02, ratio=1.5)

@@ -57,7 +57,8 @@ def matrix(quick: bool) -> list[dict]:
         add("stokes-drag-2d", d_over_h=8, elements="P1/P1")
         add("stokes-drag-2d", d_over_h=8, indicator="smoothed", width=1.0)
         add("stokes-drag-2d", d_over_h=8, penalty=1e3)
-        add("stokes-drag-3d", d_over_h=4, dt=0.1)
+        # P1/P1: the verify case runs the P2/P1 sphere at d/h = 4 already
+        add("stokes-drag-3d", d_over_h=4, dt=0.1, elements="P1/P1")
         for dem_dt in (DEM_DT, 0.0):
             add("settling-disk-2d", d_over_h=5, dt=None, dem_dt=dem_dt)
         return runs
