@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -267,6 +268,17 @@ def main(argv: list[str] | None = None) -> int:
         if comm.rank == 0:
             print(f"fdcoupling: error: {exc}", file=sys.stderr, flush=True)
         return exc.exit_code
+    except Exception as exc:  # noqa: BLE001
+        # what a library raised past our checks: named, without a traceback (on request)
+        if os.environ.get("FDCOUPLING_TRACEBACK"):
+            raise
+        what = {OSError: "the file system", MemoryError: "out of memory"}.get(
+            next((k for k in (OSError, MemoryError) if isinstance(exc, k)), None),
+            f"internal error, {type(exc).__name__}")
+        if comm.rank == 0:
+            print(f"fdcoupling: error: {args.command}: {what}: {exc} (FDCOUPLING_TRACEBACK=1 "
+                  "shows where)", file=sys.stderr, flush=True)
+        return 2 if isinstance(exc, OSError) else 1
 
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@ Local refinement near a region (where a particle will be) is a :class:`Refinemen
 from __future__ import annotations
 
 import contextlib
+import math
 import typing
 import weakref
 from collections.abc import Iterator, Sequence
@@ -26,6 +27,7 @@ __all__ = [
     "Refinement",
     "TaggedMesh",
     "box",
+    "estimate_cells",
     "dfg_channel_2d",
     "dfg_channel_3d",
     "disk",
@@ -108,6 +110,49 @@ class TaggedMesh(typing.NamedTuple):
 _CELL_SIZES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
+#: simplices per h^dim of an unstructured gmsh mesh of size h (measured: 2.33-2.36 for
+#: triangles, 4.6-4.9 for tetrahedra, on boxes, disks and tubes)
+CELLS_PER_VOLUME = {2: 2.35, 3: 4.9}
+
+
+def _refined_cells(dim: int, ball_dim: int, r: Refinement, h: float, extent: float) -> float:
+    """Cells a refinement adds to a mesh of size ``h``: a ball (``ball_dim = dim``) or a tube
+    along a path of length ``extent`` (``ball_dim = dim - 1``), the size growing linearly
+    from ``r.size`` at its radius to ``h`` over ``r.transition``."""
+    if r.size >= h:
+        return 0.0
+    radius = np.linspace(0.0, np.float64(r.radius) + r.transition, 400)
+    size = np.where(radius <= r.radius, r.size,
+                    r.size + (h - r.size) * (radius - r.radius) / max(r.transition, 1e-300))
+    sphere = {1: 2.0 + 0.0 * radius, 2: 2 * np.pi * radius, 3: 4 * np.pi * radius**2}[ball_dim]
+    density = sphere * (1.0 / np.minimum(size, h) ** dim - 1.0 / h**dim)
+    measure = float(np.sum(0.5 * (density[1:] + density[:-1]) * np.diff(radius)))
+    return CELLS_PER_VOLUME[dim] * measure * extent ** (dim - ball_dim)
+
+
+def estimate_cells(dim: int, volume: float, h: float | None = None, *,
+                   n: Sequence[int] | None = None, balls: Sequence[Refinement] = (),
+                   tubes: Sequence[tuple[Refinement, float]] = ()) -> float:
+    """The number of cells :func:`box` and its siblings will make, before meshing.
+
+    Args:
+        dim: 2 or 3.
+        volume: the domain's area (2D) or volume.
+        h: the background size of an unstructured mesh, or
+        n: cells per direction of a structured box (2 triangles or 6 tetrahedra each).
+        balls: refinement balls (their overlap counted twice: an upper estimate).
+        tubes: (cross-section, length) of refined tubes along paths.
+    """
+    with np.errstate(all="ignore"):  # absurd sizes give inf, not an exception
+        if n is not None:
+            return float(np.prod(np.asarray(n, float))) * (2.0 if dim == 2 else 6.0)
+        h = np.float64(h)
+        cells = CELLS_PER_VOLUME[dim] * np.float64(volume) / h**dim
+        cells += sum(_refined_cells(dim, dim, r, h, 1.0) for r in balls)
+        cells += sum(_refined_cells(dim, dim - 1, r, h, length) for r, length in tubes)
+    return float(cells) if np.isfinite(cells) else math.inf
+
+
 def cell_sizes(mesh: dolfinx.mesh.Mesh) -> np.ndarray:
     """The size (``mesh.h``, the largest edge) of every local cell, owned then ghosts,
     computed once per mesh."""
@@ -167,6 +212,13 @@ def _agree(comm: MPI.Comm, failure: list[str], rank: int = 0) -> None:
 
 
 def _to_mesh(comm: MPI.Comm, model, gdim: int, source: str, rank: int = 0) -> TaggedMesh:
+    cells = 0
+    if comm.rank == rank:
+        _, tags, _ = model.mesh.getElements(gdim)
+        cells = sum(len(t) for t in tags)
+    if not comm.bcast(cells, root=rank):
+        raise InputError(f"{source}: gmsh made no {gdim}D cells (is the domain thinner than "
+                         "the mesh size h?)")
     data = dolfinx.io.gmsh.model_to_mesh(model, comm, rank, gdim=gdim)
     names = {k: (int(v.dim), int(v.tag)) for k, v in data.physical_groups.items()}
     return TaggedMesh(data.mesh, data.cell_tags, data.facet_tags, names, source)
@@ -485,6 +537,10 @@ def load_msh(
             try:
                 gmsh.merge(str(path))
                 dim = model.getDimension()
+                if dim < 2 or not model.getPhysicalGroups(dim):
+                    error = (f"{path}: gmsh read no {'2D or 3D cells' if dim < 2 else 'cells'} "
+                             "in a physical group (a fluid mesh needs its cells in a physical "
+                             "surface or volume, and its boundaries named)")
             except Exception as exc:  # gmsh raises bare Exceptions
                 error = f"{path}: gmsh cannot read it ({exc})"
         error, dim = comm.bcast((error, dim), root=0)

@@ -25,6 +25,7 @@ __all__ = [
     "INDICATORS",
     "LUBRICATION_MIN_GAP",
     "LUBRICATION_RANGE",
+    "DENSITY_RATIOS",
     "MAX_DIAMETER_PER_CELL",
     "MIN_CELLS_PER_DIAMETER",
     "MIN_FLUID_FRACTION",
@@ -97,6 +98,10 @@ MAX_DIAMETER_PER_CELL = 2.0
 
 #: the default virtual mass, in words (for plans and the scene documentation)
 VIRTUAL_MASS_RULE = "max(1, 1 / density ratio^2) of the lightest particle"
+#: particle-to-fluid density ratios a coupled scene may have: the stability map ran 0.1 to
+#: 1000 resolved and 2000 unresolved (docs/accuracy.md); beyond these bounds (bubbles in
+#: water are 1e-3, steel in air 7e3) the explicit coupling is untested
+DENSITY_RATIOS = (1e-3, 1e5)
 
 
 def auto_virtual_mass(particle_density, fluid_density: float) -> float:

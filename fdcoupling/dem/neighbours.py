@@ -13,7 +13,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["brute_force_pairs", "build_pairs", "incidence", "pair_keys",
+__all__ = ["bin_grid", "brute_force_pairs", "build_pairs", "incidence", "pair_keys",
            "transfer_history"]
 
 
@@ -104,15 +104,27 @@ def _pairs(x, r, reach, cell, lo, n, cap):
     return pi, pj, most
 
 
+def bin_grid(x: np.ndarray, r: np.ndarray, reach: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """The bins of a pair search: lower corner, bin size (at least one contact reach) and
+    bins per direction, at most about 32 per particle (tiny particles far apart would
+    otherwise ask for 1024^3 bins, 8 GB of bin starts; larger bins only cost more distance
+    tests)."""
+    lo = x.min(axis=0) - 1e-12
+    span = x.max(axis=0) - lo
+    cell = max(2.0 * float(r.max()) + reach, 1e-300)
+    bins = 32 * len(x) + 1000
+    with np.errstate(all="ignore"):
+        while np.prod(np.maximum(1.0, np.floor(span / cell))) > bins:
+            cell *= 1.5
+    return lo, cell, np.maximum(1, np.minimum(np.floor(span / cell).astype(np.int64), 1024))
+
+
 def build_pairs(x: np.ndarray, r: np.ndarray, reach: float) -> tuple[np.ndarray, np.ndarray]:
     """All pairs i < j closer than r_i + r_j + reach, by binning into cells; i ascends."""
     if len(x) < 2:
         empty = np.empty(0, dtype=np.int64)
         return empty, empty
-    lo = x.min(axis=0) - 1e-12
-    span = x.max(axis=0) - lo
-    cell = max(2.0 * float(r.max()) + reach, 1e-300)
-    n = np.maximum(1, np.minimum(np.floor(span / cell).astype(np.int64), 1024))
+    lo, cell, n = bin_grid(x, r, reach)
     global _partners
     if _partners <= MAX_PARTNERS:
         pi, pj, most = _pairs(x, r, reach, cell, lo, n, _partners)

@@ -15,29 +15,12 @@ import time
 
 import numpy as np
 
-__all__ = ["RunOutput", "read_reference"]
+__all__ = ["RunOutput"]
 
 TRACK_COLUMNS = ("t", "id", "x", "y", "z", "vx", "vy", "vz", "wx", "wy", "wz", "Fx", "Fy", "Fz")
 _QUANTITY = {"x": 2, "y": 3, "z": 4, "vx": 5, "vy": 6, "vz": 7}
 #: particles shown in the plots (all are in the CSV)
 PLOTTED = 10
-
-
-def read_reference(scene, ref: dict) -> tuple[np.ndarray, np.ndarray]:
-    """The reference curve of a scene: (time, quantity x scale)."""
-    from fdcoupling.data import load_table, parse_table
-    from fdcoupling.errors import InputError
-
-    name = ref["file"]
-    if name.startswith("fdcoupling:"):
-        data = load_table(name.split(":", 1)[1])
-    else:
-        data = parse_table(scene.path(name).read_text())
-    for key in ("x", "y"):
-        if ref[key] not in data:
-            raise InputError(f"{scene.source}: key 'reference.{key}': column {ref[key]!r} is "
-                             f"not in {name} (columns: {list(data)})")
-    return data[ref["x"]], ref["scale"] * data[ref["y"]]
 
 
 class RunOutput:
@@ -209,7 +192,7 @@ class RunOutput:
                 summary["results"]["particle0_max_speed"] = float(speed.max())
                 ref = scene.data["reference"]
                 if ref is not None:
-                    tr, yr = read_reference(scene, ref)
+                    tr, yr = scene.reference_curve()
                     q = (speed if ref["quantity"] == "speed"
                          else first[:, _QUANTITY[ref["quantity"]]])
                     sign = 1.0 if np.max(yr) >= -np.min(yr) else -1.0
@@ -236,7 +219,7 @@ class RunOutput:
         dim = sim.dim
         comps = "xyz"[:dim]
         ref = scene.data["reference"]
-        curve = read_reference(scene, ref) if ref is not None else None
+        curve = scene.reference_curve() if ref is not None else None
         for kind, offset, unit in (("velocity", 5, "m/s"), ("position", 2, "m")):
             fig, axes = plt.subplots(1, dim, figsize=(3.6 * dim, 3.2), squeeze=False)
             for k, ax in enumerate(axes[0]):

@@ -14,13 +14,16 @@ import numpy as np
 from mpi4py import MPI
 
 from fdcoupling.coupling.base import (
+    DENSITY_RATIOS,
     PARTICLE_FORCES,
+    PENALTY,
     SMOOTH_COARSE_GRAININGS,
     VIRTUAL_MASS_RULE,
 )
 from fdcoupling.coupling.unresolved.forces import FLUID_CARRIED
 from fdcoupling.errors import InputError
 from fdcoupling.scene.build import build_mesh, velocity_profile
+from fdcoupling.scene.sizes import check_sizes, check_steps
 from fdcoupling.scene.timesteps import (
     TimeSteps,
     choose_time_steps,
@@ -29,6 +32,9 @@ from fdcoupling.scene.timesteps import (
 )
 
 __all__ = ["Plan", "make_plan"]
+
+#: a penalty below this leaves more than 1 % of the slip each step: warned
+WEAK_PENALTY = 100.0
 
 
 @dataclasses.dataclass
@@ -183,6 +189,32 @@ def _check_overlaps(scene, particles) -> None:
               "place their centres at least r_i + r_j apart")
 
 
+def _check_density_ratio(scene, particles) -> None:
+    low, high = DENSITY_RATIOS
+    ratio = particles.density / scene.data["fluid"]["density"]
+    bad = (ratio < low) | (ratio > high)
+    if bad.any():
+        i = int(np.argmax(bad))
+        _fail(scene, scene.particle_key(i).split(".positions")[0] + ".density",
+              f"particle {i}'s density ratio rho_p / rho_f = {ratio[i]:.3g} is outside "
+              f"{low:g} ... {high:g}, where the coupling is tested (docs/accuracy.md)")
+
+
+def _check_wall_overlaps(scene, particles, dim: int) -> None:
+    """No particle may start inside a DEM wall (by more than 1 % of its radius): the first
+    contact force would throw it out."""
+    p, walls = particles, scene.walls(dim)
+    if not walls.num_primitives or not len(p):
+        return
+    depth = -(walls.distances(p.x) - p.radius[:, None])  # > 0: overlapping
+    i, k = np.unravel_index(int(np.argmax(depth / p.radius[:, None])), depth.shape)
+    if depth[i, k] > 0.01 * p.radius[i]:
+        _fail(scene, scene.particle_key(int(i)),
+              f"particle {i} at {p.x[i, :dim].tolist()} (radius {p.radius[i]:g}) overlaps the "
+              f"wall {walls.names[k]!r} by {depth[i, k]:.3g} m; move it at least a radius "
+              "inside the walls")
+
+
 def _boundary_speed(scene, comm, domain, dim: int) -> float:
     speed = 0.0
     coords = domain.mesh.geometry.x.T
@@ -269,6 +301,7 @@ def make_plan(scene, comm, out: Path) -> Plan:
 
     data, numerics = scene.data, scene.data["numerics"]
     check_output(scene, comm, out)
+    check_sizes(scene, comm)
     models, domain = [], None
     h_min, cells, dofs = None, 0, 0
     if scene.has_fluid:
@@ -309,12 +342,14 @@ def make_plan(scene, comm, out: Path) -> Plan:
                       if g["generate"] == "poured"]
         unresolved = scene.has_fluid and data["coupling"]["mode"] == "unresolved"
         if scene.has_fluid:
+            _check_density_ratio(scene, p)
             _check_inside(scene, domain, p, dim)
             if unresolved:
                 _check_unresolved(scene, domain, p, dim)
             else:
                 _check_resolution(scene, domain, p)
         _check_overlaps(scene, p)
+        _check_wall_overlaps(scene, p, dim)
         if plan.fixed.all():
             models.append(("DEM", "not built: every particle is fixed (prescribed motion)"))
             speed = np.linalg.norm(p.v, axis=1) + np.linalg.norm(p.omega, axis=1) * p.radius
@@ -347,6 +382,13 @@ def make_plan(scene, comm, out: Path) -> Plan:
         settling_speed=settling or 0.0, tau=tau, rayleigh=rayleigh, nu=nu,
         settling_label=settling_label)
     steps = plan.steps
+    check_steps(scene, steps)
+    if (scene.has_fluid and scene.has_particles and data["coupling"]["mode"] != "unresolved"
+            and numerics["forcing"] == "penalty" and numerics["penalty"] < WEAK_PENALTY):
+        models.append(("warning", f"numerics.penalty = {numerics['penalty']:g}: the implicit "
+                       f"penalty leaves about 1/(1 + penalty) = {1 / (1 + numerics['penalty']):.1%}"
+                       " of the slip inside a particle each step (default "
+                       f"{PENALTY:g}; Verification: tradeoff)"))
     if (numerics["dt"] is not None and steps.dt_viscous is not None
             and numerics["dt"] > steps.dt_viscous):
         models.append(("warning", f"numerics.dt = {numerics['dt']:.4g} s gives nu dt / h_min^2 "

@@ -53,12 +53,14 @@ class Scene:
         data: the scene with every default filled in (nested dicts and lists).
         source: the file it came from (for messages) and ``base``, the folder relative
             paths in it are taken from.
+        group_sizes: the particles of each group, as :meth:`particles` last placed them.
     """
 
     def __init__(self, data: dict, source: str = "<scene>", base: Path | None = None) -> None:
         self.source = source
         self.base = Path(base) if base is not None else Path.cwd()
         self.raw = data
+        self.group_sizes: list[int] = []
         self.data = validate(data, source)
         if self.data["scene"]["name"] is None:
             self.data["scene"]["name"] = Path(source).stem if source != "<scene>" else "scene"
@@ -130,9 +132,9 @@ class Scene:
 
     @property
     def physics_hash(self) -> str:
-        """Hash of everything but the output, the end time and the scene's name and
-        description (what a restart may change)."""
-        data = {k: v for k, v in self.data.items() if k not in ("output", "scene")}
+        """Hash of everything but the output, the end time, the size limits and the
+        scene's name and description (what a restart may change)."""
+        data = {k: v for k, v in self.data.items() if k not in ("output", "scene", "limits")}
         data["numerics"] = {k: v for k, v in data["numerics"].items() if k != "t_end"}
         text = json.dumps(data, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -185,6 +187,10 @@ class Scene:
         if d["refine_path"] is not None:
             for k in ("start", "end"):
                 self._vector(f"domain.refine_path.{k}", d["refine_path"][k], dim)
+            if d["refine_path"]["radius"] < d["refine_path"]["h"]:
+                self._fail("domain.refine_path.radius", f"{d['refine_path']['radius']:g} m is "
+                           f"thinner than the path's own cells (h = {d['refine_path']['h']:g} "
+                           "m): give a radius of a few h at least")
         if self.has_fluid:
             self._vector("fluid.initial_velocity", self.data["fluid"]["initial_velocity"], dim)
             for name, bc in self.data["boundary"].items():
@@ -257,12 +263,34 @@ class Scene:
                     TriangleMesh.from_file(self.path(f))
                 except InputError as err:
                     self._fail("walls.mesh", str(err))
-        ref = self.data["reference"]
-        if ref is not None and not ref["file"].startswith("fdcoupling:"):
-            if not self.path(ref["file"]).is_file():
-                self._fail("reference.file", f"{str(self.path(ref['file']))!r} not found")
+        if self.data["reference"] is not None:
+            self.reference_curve()  # read now: check refuses what run would
 
     # -- parts (no mesh needed) ---------------------------------------------------------
+    def reference_curve(self) -> tuple[np.ndarray, np.ndarray]:
+        """The ``[reference]`` curve: (time, quantity x scale)."""
+        from fdcoupling.data import load_table, parse_table
+
+        ref = self.data["reference"]
+        name = ref["file"]
+        packaged = name.startswith("fdcoupling:")
+        if not packaged and not self.path(name).is_file():
+            self._fail("reference.file", f"{str(self.path(name))!r} not found")
+        try:
+            data = (load_table(name.split(":", 1)[1]) if packaged
+                    else parse_table(self.path(name).read_text()))
+        except (OSError, UnicodeDecodeError, ValueError, IndexError) as err:
+            self._fail("reference.file", f"cannot read {name!r} as a CSV table with a header "
+                       f"line and numbers below it: {err}")
+        for key in ("x", "y"):
+            if ref[key] not in data:
+                self._fail(f"reference.{key}", f"column {ref[key]!r} is not in {name} "
+                           f"(columns: {list(data)})")
+        x, y = data[ref["x"]], ref["scale"] * data[ref["y"]]
+        if len(x) < 2 or not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            self._fail("reference.file", f"{name} needs two or more rows of finite numbers")
+        return x, y
+
     def material_names(self) -> list[str]:
         return list(self.data["materials"]) or ["default"]
 
@@ -312,6 +340,7 @@ class Scene:
             groups.append(Particles.create(pos, g["radius"], g["density"], velocities=g["velocity"],
                                            omega=g["omega"], material=mat, dim=dim))
             fixed.append(np.full(len(pos), g["motion"] == "fixed"))
+        self.group_sizes = [len(p) for p in groups]
         merged = Particles.create(
             np.concatenate([p.x for p in groups]), np.concatenate([p.radius for p in groups]),
             np.concatenate([p.density for p in groups]),
@@ -322,6 +351,15 @@ class Scene:
             merged.x[:, 2] = merged.v[:, 2] = 0.0
             merged.omega[:, :2] = 0.0
         return merged, np.concatenate(fixed)
+
+    def particle_key(self, index: int) -> str:
+        """The scene key of particle ``index`` of :meth:`particles`:
+        ``particles[1].positions[3]``, or the group ``particles[1]`` of a generated one."""
+        starts = np.cumsum([0, *self.group_sizes])
+        group = int(np.searchsorted(starts, index, side="right")) - 1
+        if self.data["particles"][group]["positions"] is not None:
+            return f"particles[{group}].positions[{index - int(starts[group])}]"
+        return f"particles[{group}]"
 
     def _particle_file(self, key: str, group: dict, dim: int):
         """Positions, velocities and spins of the particles written by an earlier run."""

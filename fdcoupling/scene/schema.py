@@ -20,6 +20,7 @@ from fdcoupling.dem.materials import Material
 from fdcoupling.dem.system import FREE_FLIGHT, SKIN_FRACTION, Interactions
 from fdcoupling.dem.timestep import DEM_STEP_FRACTION
 from fdcoupling.fluid import options as fluid
+from fdcoupling.scene.sizes import LIMITS
 
 __all__ = ["REQUIRED", "SCHEMA", "Key", "Section"]
 
@@ -94,7 +95,8 @@ SCHEMA = Section({
                        choices=("box", "disk", "tube", "dfg_channel_2d", "dfg_channel_3d", "file")),
         "lower": Key("vector", None, "m", "box: lower corner (2 or 3 coordinates)"),
         "upper": Key("vector", None, "m", "box: upper corner"),
-        "n": Key("ints", None, doc="box: cells per direction (structured mesh; else give h)"),
+        "n": Key("ints", None, doc="box: cells per direction (structured mesh; else give h)",
+                 low=1),
         "h": Key("float", None, "m", "background cell size", positive=True),
         "h_cylinder": Key("float", None, "m", "dfg channels: cell size on the cylinder",
                           positive=True),
@@ -254,7 +256,9 @@ SCHEMA = Section({
         "indicator": Key("str", coupling.INDICATOR, choices=coupling.INDICATORS,
                          doc="solid fraction at quadrature points"),
         "penalty": Key("float", coupling.PENALTY,
-                       doc="penalty parameter (x rho/dt)", positive=True),
+                       doc="penalty parameter (x rho/dt; below 1 the forcing is weaker than "
+                       "the fluid's inertia and the particle hardly drives the fluid)",
+                       low=1.0),
         "smoothing_width": Key("float", coupling.SMOOTHING_WIDTH,
                                doc="smoothed indicator: width in cells",
                                positive=True),
@@ -298,6 +302,19 @@ SCHEMA = Section({
                                 "checkpoint interval (default t_end / 10; 0: off)", low=0.0),
         "plots": Key("bool", True, doc="PNG plots of particle velocity and position"),
     }, "what is written, how often, where"),
+    "limits": Section({
+        "cells": Key("float", LIMITS["cells"], doc="most cells of the fluid mesh (estimated "
+                     "before meshing from the domain, h and the refinement)", positive=True),
+        "particles": Key("float", LIMITS["particles"], doc="most particles (counted before "
+                         "placing them)", positive=True),
+        "fluid_steps": Key("float", LIMITS["fluid_steps"], doc="most fluid steps to t_end",
+                           positive=True),
+        "dem_steps": Key("float", LIMITS["dem_steps"], doc="most DEM steps to t_end",
+                         positive=True),
+        "memory": Key("float", LIMITS["memory"], doc="largest share of each machine's memory "
+                      "the run's estimated need may take", positive=True, high=10.0),
+    }, "size limits a scene must fit (refused before anything is allocated; raise them for "
+       "a larger machine)"),
     "reference": Section({
         "file": Key("str", doc="CSV with a header (relative to the scene file, or "
                                "`fdcoupling:NAME` for the package's data)"),

@@ -176,7 +176,12 @@ class Simulation:
                         last_ck = self.checkpoint(output.checkpoint_folder, t)
                     if self.comm.allreduce(stop["signal"], op=MPI.MAX):
                         break
-            except SimulationError as err:
+            except (SimulationError, OSError, MemoryError) as err:
+                if isinstance(err, OSError):  # a full disk, a folder removed under the run
+                    err = f"writing the output failed: {err}"
+                elif isinstance(err, MemoryError):
+                    err = ("out of memory (the size estimate of `check` did not foresee it: "
+                           "run on more ranks or coarsen the scene)")
                 where = (f"; the last checkpoint is {last_ck['folder']} (t = "
                          f"{last_ck['t']:.6g} s): continue with {self._continue_command()}"
                          if last_ck

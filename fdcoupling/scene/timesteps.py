@@ -17,7 +17,7 @@ import numpy as np
 from fdcoupling.dem.timestep import DEM_STEP_FRACTION
 from fdcoupling.errors import InputError
 
-__all__ = ["TAU_FRACTION", "TimeSteps", "choose_time_steps", "terminal_velocity"]
+__all__ = ["TAU_FRACTION", "TimeSteps", "choose_time_steps", "step_count", "terminal_velocity"]
 
 #: the default coupling step, as a fraction of the particle relaxation time
 TAU_FRACTION = 0.5
@@ -89,6 +89,12 @@ class TimeSteps(typing.NamedTuple):
         return out
 
 
+def step_count(ratio: float) -> int:
+    """Steps of size dt to cover ratio = t / dt (the last may end after t); absurd ratios
+    are capped at 1e18 steps (the size limits refuse them)."""
+    return math.ceil(ratio - 1e-9) if ratio < 1e18 else 10**18
+
+
 def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
                       boundary_speed: float, settling_speed: float, tau: float | None,
                       rayleigh: float | None, nu: float | None = None,
@@ -111,6 +117,10 @@ def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
     if rayleigh is not None:
         dt_dem = (numerics["dem_dt"] if numerics["dem_dt"] is not None
                   else DEM_STEP_FRACTION * rayleigh)
+        if not (dt_dem > 0 and math.isfinite(dt_dem)):
+            raise InputError(f"{source}: key 'numerics.dem_dt': the particles' Rayleigh time "
+                             f"{rayleigh:.4g} s gives no DEM step; check their radius, "
+                             "density and the materials' young and poisson")
         if dt_dem > rayleigh and not numerics["force_dt"]:
             raise InputError(f"{source}: key 'numerics.dem_dt': {dt_dem:.4g} s exceeds the "
                              f"Rayleigh time {rayleigh:.4g} s of the smallest particle; use "
@@ -118,7 +128,7 @@ def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
                              "T_R) or set numerics.force_dt")
     if h_min is None:  # DEM only: the DEM step is the step
         return TimeSteps(dt_dem, None, None, "", None, None, None, dt_dem, rayleigh, 1,
-                         math.ceil(t_end / dt_dem - 1e-9), f"{DEM_STEP_FRACTION:g} Rayleigh time"
+                         step_count(t_end / dt_dem), f"{DEM_STEP_FRACTION:g} Rayleigh time"
                          if numerics["dem_dt"] is None else "numerics.dem_dt")
     if numerics["velocity_scale"] is not None:
         speed, what = numerics["velocity_scale"], "numerics.velocity_scale"
@@ -156,8 +166,11 @@ def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
         raise InputError(f"{source}: key 'numerics.dt': nothing moves the fluid at the start, "
                          "so the CFL target gives no step; set numerics.dt or "
                          "numerics.velocity_scale")
-    steps = math.ceil(t_end / dt - 1e-9)  # the last step may end up to dt after t_end
-    substeps = max(1, math.ceil(dt / dt_dem - 1e-9)) if dt_dem else 1
+    if not (dt > 0 and math.isfinite(dt)):  # absurd velocities or sizes
+        raise InputError(f"{source}: key 'numerics.dt': the {why} gives dt = {dt:.4g} s; "
+                         "check the velocities and sizes of the scene, or set numerics.dt")
+    steps = step_count(t_end / dt)  # the last step may end up to dt after t_end
+    substeps = max(1, step_count(dt / dt_dem)) if dt_dem else 1
     return TimeSteps(dt, dt_cfl, speed, what, h_min, tau, dt_viscous, dt_dem, rayleigh, substeps,
                      steps, why)
 

@@ -46,6 +46,13 @@ def _check_value(key: Key, value, where: str):
         value = float(value)
         if not math.isfinite(value):
             raise InputError(f"{where}: must be a finite number, got {value!r}")
+    if kind in ("vector", "vectors"):
+        points = value if kind == "vectors" else [value]
+        for i, point in enumerate(points):
+            if not all(math.isfinite(v) for v in point):
+                at = f" (point {i})" if kind == "vectors" else ""
+                raise InputError(f"{where}{at}: every entry must be a finite number, got "
+                                 f"{point!r}")
     for item in (value if kind == "strs" else [value]) if key.choices else ():
         if item not in key.choices:
             near = difflib.get_close_matches(str(item), [str(c) for c in key.choices], 1)
@@ -53,16 +60,18 @@ def _check_value(key: Key, value, where: str):
             each = "each entry " if kind == "strs" else ""
             raise InputError(f"{where}: {each}must be one of {list(key.choices)}, got "
                              f"{item!r}{hint}")
-    if kind in ("float", "int"):
+    if kind in ("float", "int", "ints"):
         unit = f" {key.unit}" if key.unit else ""
-        if key.positive and not value > 0:
-            raise InputError(f"{where}: must be > 0{unit}, got {value!r}")
-        if key.low is not None and value < key.low:
-            raise InputError(f"{where}: must be >= {key.low}{unit}, got {value!r}")
-        if key.above is not None and not value > key.above:
-            raise InputError(f"{where}: must be > {key.above}{unit}, got {value!r}")
-        if key.high is not None and value > key.high:
-            raise InputError(f"{where}: must be <= {key.high}{unit}, got {value!r}")
+        each = "each entry " if kind == "ints" else ""
+        for item in value if kind == "ints" else [value]:
+            if key.positive and not item > 0:
+                raise InputError(f"{where}: {each}must be > 0{unit}, got {value!r}")
+            if key.low is not None and item < key.low:
+                raise InputError(f"{where}: {each}must be >= {key.low:g}{unit}, got {value!r}")
+            if key.above is not None and not item > key.above:
+                raise InputError(f"{where}: {each}must be > {key.above:g}{unit}, got {value!r}")
+            if key.high is not None and item > key.high:
+                raise InputError(f"{where}: {each}must be <= {key.high:g}{unit}, got {value!r}")
     return value
 
 

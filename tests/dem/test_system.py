@@ -18,7 +18,7 @@ from fdcoupling.dem import (
     box_walls,
 )
 from fdcoupling.dem.contact.cohesion import EPSILON_0
-from fdcoupling.dem.neighbours import brute_force_pairs, build_pairs
+from fdcoupling.dem.neighbours import bin_grid, brute_force_pairs, build_pairs
 from fdcoupling.dem.packing import random_in_box
 from fdcoupling.errors import InputError
 
@@ -48,6 +48,23 @@ def test_verlet_list_matches_brute_force_after_many_rebuilds():
     assert set(zip(pi.tolist(), pj.tolist(), strict=True)) == brute_force_pairs(p.x, p.radius,
                                                                                dem.reach)
     assert dem.stats.mean_lifetime > 1 and np.isfinite(dem.stats.estimate)
+
+
+def test_tiny_particles_far_apart_are_binned_in_a_bounded_grid():
+    """2000 spheres of 2.5 nm in a 6 cm box asked for 1024^3 bins (8 GB) before the bins
+    were capped at about 32 per particle (found by the scene fuzzer)."""
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0.0, 0.06, (2000, 3))
+    x[:2, :] = [[0.01, 0.01, 0.01], [0.01, 0.01, 0.01 + 4e-9]]  # one touching pair
+    r = np.full(2000, 2.5e-9)
+    _, cell, n = bin_grid(x, r, 1e-9)
+    assert np.prod(n) <= 32 * len(x) + 1000 and cell >= 2 * 2.5e-9 + 1e-9
+    pi, pj = build_pairs(x, r, 1e-9)
+    assert set(zip(pi.tolist(), pj.tolist(), strict=True)) == brute_force_pairs(x, r, 1e-9)
+    assert (0, 1) in set(zip(pi.tolist(), pj.tolist(), strict=True))
+    # a dense packing keeps bins of one reach
+    dense = random_in_box(300, 1e-3, (0, 0, 0), (0.02, 0.02, 0.02), seed=2)
+    assert bin_grid(dense, np.full(300, 1e-3), 0.0)[1] == 2e-3
 
 
 def test_a_large_particle_among_small_ones_gets_every_pair_in_the_same_order(monkeypatch):

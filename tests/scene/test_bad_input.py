@@ -23,8 +23,8 @@ def expected(path: Path) -> str:
 @pytest.mark.parametrize("command", ["check", "run"])
 def test_broken_scene_is_refused_with_a_message(path, command, tmp_path, capsys):
     out = tmp_path / "out"
-    code = main([command, str(path), "--out", str(out)]
-                if path.stem != "output_not_writable" else [command, str(path)])
+    own_folder = "\nfolder = " in path.read_text()  # the scene's output folder is what is wrong
+    code = main([command, str(path)] if own_folder else [command, str(path), "--out", str(out)])
     err = capsys.readouterr().err
     if MPI.COMM_WORLD.rank == 0:
         assert code == 2, err
@@ -34,6 +34,25 @@ def test_broken_scene_is_refused_with_a_message(path, command, tmp_path, capsys)
         assert expected(path) in err, err
     assert not (out / "summary.json").exists()
     assert not out.exists() or not any(out.iterdir())
+
+
+#: one scene of each class, refused on every rank under mpiexec -n 2 (none may hang)
+ON_EVERY_RANK = ["syntax_unclosed_bracket", "misspelled_key", "positions_flat", "gravity_nan",
+                 "particle_in_the_floor", "unknown_boundary_name", "huge_mesh_3d",
+                 "huge_memory", "too_many_dem_steps", "mesh_file_garbled",
+                 "reference_column_missing", "output_folder_is_a_file",
+                 "under_resolved_particle", "unresolved_particle_too_large"]
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("name", ON_EVERY_RANK)
+def test_a_broken_scene_is_refused_on_every_rank(name, shared_tmp, capsys):
+    path = Path(__file__).parent / "bad" / f"{name}.toml"
+    own_folder = "\nfolder = " in path.read_text()
+    code = main(["check", str(path)] if own_folder else
+                ["check", str(path), "--out", str(shared_tmp / "out")])
+    assert code == 2  # on every rank: each raised the same refusal, none waits for another
+    assert MPI.COMM_WORLD.rank != 0 or expected(path) in capsys.readouterr().err
 
 
 def test_mesh_file_without_the_named_boundary(tmp_path, capsys):
@@ -61,3 +80,38 @@ def test_mesh_file_without_the_named_boundary(tmp_path, capsys):
     if MPI.COMM_WORLD.rank == 0:
         assert code == 2 and "Traceback" not in err
         assert "scene.toml" in err and "inlet" in err and "walls" in err, err
+
+
+def test_a_raised_limit_lets_the_scene_through(tmp_path, capsys):
+    """The size limits are the scene's to raise: 5e9 fluid steps pass `check` with
+    limits.fluid_steps = 1e10 (and the limits are not part of the physics hash)."""
+    from fdcoupling.scene import Scene
+
+    text = (Path(__file__).parent / "bad" / "too_many_fluid_steps.toml").read_text()
+    path = tmp_path / "long.toml"
+    path.write_text(text + "[limits]\nfluid_steps = 1e10\n")
+    assert main(["check", str(path), "--out", str(tmp_path / "out")]) == 0
+    capsys.readouterr()
+    assert Scene.from_toml(path).physics_hash == Scene.from_dict(
+        {k: v for k, v in Scene.from_toml(path).raw.items() if k != "limits"}).physics_hash
+
+
+@pytest.mark.parametrize(("error", "code", "words"), [
+    (OSError(28, "No space left on device"), 2, "the file system"),
+    (MemoryError(), 1, "out of memory"),
+    (RuntimeError("gmsh: Unknown entity"), 1, "internal error, RuntimeError"),
+])
+def test_a_library_error_past_the_checks_is_an_exit_code(error, code, words, monkeypatch,
+                                                           capsys):
+    from fdcoupling.scene import Scene
+
+    def fail(*args, **kwargs):
+        raise error
+
+    monkeypatch.setattr(Scene, "from_toml", fail)
+    monkeypatch.delenv("FDCOUPLING_TRACEBACK", raising=False)
+    assert main(["check", str(BAD[0])]) == code
+    err = capsys.readouterr().err
+    if MPI.COMM_WORLD.rank == 0:
+        assert err.startswith("fdcoupling: error: check: ") and words in err, err
+        assert "Traceback" not in err

@@ -15,6 +15,7 @@ import pytest
 from mpi4py import MPI
 
 from fdcoupling.scene import Scene, Simulation
+from fdcoupling.scene.sizes import estimate_cells
 
 from .scenes import BOUNCING_DISK, scene
 
@@ -60,9 +61,13 @@ def test_every_demo_has_a_scene_and_every_scene_plans(shared_tmp):
     scenes = {p.stem for p in SCENES.glob("*.toml")}
     assert demos <= scenes, f"demos without a scene: {demos - scenes}"
     for path in sorted(SCENES.glob("*.toml")):
-        plan = Simulation(Scene.from_toml(path), out=shared_tmp / path.stem).plan()
+        scene = Scene.from_toml(path)
+        plan = Simulation(scene, out=shared_tmp / path.stem).plan()
         assert plan.steps.dt > 0 and plan.steps.steps > 0
         assert not (shared_tmp / path.stem).exists()  # planning writes nothing
+        if scene.has_fluid:  # the size estimated before meshing is the mesh's (0.94-1.27)
+            cells, dim = estimate_cells(scene)
+            assert dim == plan.dim and 0.8 < cells / plan.cells < 1.5, (path.name, cells)
 
 
 def test_only_the_needed_parts_are_built(shared_tmp):

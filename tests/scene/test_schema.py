@@ -39,7 +39,7 @@ def test_physics_hash_ignores_output_and_end_time():
 def test_a_poisson_ratio_of_minus_one_is_refused():
     doc = scene()
     doc["materials"]["disk"]["poisson"] = -1.0
-    with pytest.raises(InputError, match=r"materials.disk.poisson'?: must be > -1.0"):
+    with pytest.raises(InputError, match=r"materials.disk.poisson'?: must be > -1"):
         Scene.from_dict(doc, "my.toml")
 
 
