@@ -272,9 +272,12 @@ def main(argv: list[str] | None = None) -> int:
         # what a library raised past our checks: named, without a traceback (on request)
         if os.environ.get("FDCOUPLING_TRACEBACK"):
             raise
-        what = {OSError: "the file system", MemoryError: "out of memory"}.get(
-            next((k for k in (OSError, MemoryError) if isinstance(exc, k)), None),
-            f"internal error, {type(exc).__name__}")
+        if isinstance(exc, OSError):
+            what = "the file system"
+        elif isinstance(exc, MemoryError):
+            what = "out of memory"
+        else:
+            what = f"internal error, {type(exc).__name__}"
         if comm.rank == 0:
             print(f"fdcoupling: error: {args.command}: {what}: {exc} (FDCOUPLING_TRACEBACK=1 "
                   "shows where)", file=sys.stderr, flush=True)

@@ -110,6 +110,9 @@ class TaggedMesh(typing.NamedTuple):
 _CELL_SIZES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
+#: the DFG channels' default cell size on the cylinder: h / this (2D, 3D)
+DFG_CYLINDER_REFINEMENT = {2: 4, 3: 3}
+
 #: simplices per h^dim of an unstructured gmsh mesh of size h (measured: 2.33-2.36 for
 #: triangles, 4.6-4.9 for tetrahedra, on boxes, disks and tubes)
 CELLS_PER_VOLUME = {2: 2.35, 3: 4.9}
@@ -372,7 +375,7 @@ def dfg_channel_2d(
     y = height), ``cylinder``. The mesh size is ``h_cylinder`` on the cylinder (default
     ``h / 4``), growing to ``h`` four radii away.
     """
-    h_cyl = h / 4 if h_cylinder is None else h_cylinder
+    h_cyl = h / DFG_CYLINDER_REFINEMENT[2] if h_cylinder is None else h_cylinder
     failure: list[str] = []  # what went wrong on the rank that meshes
     with _gmsh_model(comm, "dfg2d") as model:
         if model is not None:
@@ -415,7 +418,7 @@ def dfg_channel_3d(
     Boundary names: ``inlet`` (x = 0), ``outlet`` (x = length), ``walls`` (the four channel
     walls), ``cylinder``.
     """
-    h_cyl = h / 3 if h_cylinder is None else h_cylinder
+    h_cyl = h / DFG_CYLINDER_REFINEMENT[3] if h_cylinder is None else h_cylinder
     failure: list[str] = []  # what went wrong on the rank that meshes
     with _gmsh_model(comm, "dfg3d") as model:
         if model is not None:

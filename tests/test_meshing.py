@@ -110,3 +110,13 @@ def test_a_failure_on_the_meshing_rank_is_raised_on_every_rank():
         meshing.box(MPI.COMM_WORLD, (0.0, 0.0, 0.0), (1.0, 1.0, 1.0), n=(2, 2))
     # and the next mesh is built as usual
     assert meshing.box(MPI.COMM_WORLD, (0.0, 0.0), (1.0, 1.0), n=(2, 2)).mesh is not None
+
+
+def test_the_size_estimate_of_the_3d_dfg_channel_is_its_mesh():
+    """Estimated before meshing from the builder's own geometry and sizes: 7011 against
+    the 7086 tetrahedra gmsh makes at h = 0.08 (2026-12-16)."""
+    from fdcoupling.scene.sizes import _dfg_cells
+
+    mesh = meshing.dfg_channel_3d(MPI.COMM_WORLD, h=0.1).mesh
+    cells, dim = _dfg_cells("dfg_channel_3d", 0.1, None)
+    assert dim == 3 and 0.8 < cells / mesh.topology.index_map(3).size_global < 1.25

@@ -35,8 +35,6 @@ BASE_BYTES = 300e6
 BYTES_PER_CELL = {2: 12e3, 3: 16e3}
 BYTES_PER_PARTICLE = 5e3
 
-_DFG = {"dfg_channel_2d": (2.2 * 0.41 - math.pi * 0.05**2, 0.05, 0.41),
-        "dfg_channel_3d": ((2.5 * 0.41 - math.pi * 0.05**2) * 0.41, 0.05, 0.41)}
 
 
 def _fail(scene, key: str, message: str):
@@ -63,7 +61,6 @@ def _refinements(domain: dict):
 def estimate_cells(scene) -> tuple[float, int] | None:
     """(cells, dimension) of the scene's mesh before meshing; None for a mesh file (its
     size is the file's)."""
-    from fdcoupling.meshing import Refinement
     from fdcoupling.meshing import estimate_cells as cells_of
 
     d = scene.data["domain"]
@@ -82,13 +79,27 @@ def estimate_cells(scene) -> tuple[float, int] | None:
         if builder == "tube":
             volume = np.pi * radius**2 * d["length"]
             return cells_of(3, volume, d["h"], balls=balls, tubes=tubes), 3
-    volume, radius, height = _DFG[builder]
-    h = d["h"] if d["h"] is not None else 0.02
-    fine = d["h_cylinder"] if d["h_cylinder"] is not None else h / 4
-    ring = Refinement((0.2, 0.2), radius, fine, 4 * radius)  # the cylinder's fine zone
-    if builder == "dfg_channel_2d":
-        return cells_of(2, volume, h, balls=[ring]), 2
-    return cells_of(3, volume, h, tubes=[(ring, height)]), 3
+    return _dfg_cells(builder, d["h"], d["h_cylinder"])
+
+
+def _dfg_cells(builder: str, h: float | None, h_cylinder: float | None) -> tuple[float, int]:
+    """The DFG channel's cells: its builder's geometry and sizes, a fine ring of four
+    radii around the cylinder."""
+    import inspect
+
+    from fdcoupling import meshing
+
+    dim = 2 if builder == "dfg_channel_2d" else 3
+    given = inspect.signature(getattr(meshing, builder)).parameters
+    length, height, radius, center = (given[k].default
+                                      for k in ("length", "height", "radius", "center"))
+    h = h if h is not None else given["h"].default
+    fine = h_cylinder if h_cylinder is not None else h / meshing.DFG_CYLINDER_REFINEMENT[dim]
+    ring = meshing.Refinement(center, radius, fine, 4 * radius)
+    area = length * height - math.pi * radius**2
+    if dim == 2:
+        return meshing.estimate_cells(2, area, h, balls=[ring]), 2
+    return meshing.estimate_cells(3, area * height, h, tubes=[(ring, height)]), 3
 
 
 def machine_memory() -> float:
