@@ -40,10 +40,10 @@ test-fast: install
 	$(VENV)/bin/python -m pytest -n $(WORKERS) --dist worksteal -m "not slow" -p no:cacheprovider tests
 
 test-serial: install
-	$(VENV)/bin/python -m pytest -n $(WORKERS) --dist worksteal tests
+	$(VENV)/bin/python -m pytest -n $(WORKERS) --dist worksteal --durations=25 tests
 
 test-mpi: install
-	$(VENV)/bin/mpiexec -n $(NP) $(VENV)/bin/python -m pytest -m mpi -p no:cacheprovider tests
+	$(VENV)/bin/mpiexec -n $(NP) $(VENV)/bin/python -m pytest -m mpi -p no:cacheprovider --durations=10 tests
 
 docs: install
 	$(VENV)/bin/python -m pip install -q -e ".[docs]"

@@ -87,6 +87,9 @@ BENCHES: dict[str, Entry] = {
     "goldschmidt": Entry("fdcoupling.verify.goldschmidt:bench_goldschmidt",
                          "OpenFOAM's DPMFoam tutorial bed (24 750 glass beads in air): "
                          "core-seconds per simulated second, pressure drop vs weight"),
+    "scaling": Entry("fdcoupling.verify.scaling:bench_scaling",
+                     "ten Cate's 3D sphere at d/h = 8 on 1, 2, ... ranks: wall time per step, "
+                     "speed-up, efficiency, solver iterations, memory per rank"),
     "ten-cate": Entry("fdcoupling.verify.ten_cate:ten_cate",
                       "ten Cate E1: core-seconds, dofs and u_max error at the level's resolution"),
 }

@@ -149,14 +149,16 @@ def plot_trajectory(out: Path, x, y) -> None:
     plt.close(fig)
 
 
-#: level -> density ratios, d/h
-_RATIOS = {"quick": ((1.0, 2.0, 10.0), 6.0),
-           "full": ((0.5, 1.0, 1.1, 1.5, 2.0, 10.0, 100.0, 1000.0), 8.0)}
+#: level -> (density ratio, d/h) of each run; the quick level's slow viscous runs (r = 1
+#: and 2, t_end = W^2 / nu) at the resolution floor, r = 10 at d/h = 6 (at 4: +2.1 %)
+_RATIOS = {"quick": ((1.0, 4.0), (2.0, 4.0), (10.0, 6.0)),
+           "full": tuple((r, 8.0) for r in (0.5, 1.0, 1.1, 1.5, 2.0, 10.0, 100.0, 1000.0))}
 GALILEO = 1.0
 
 
-#: density-ratio quick level: about 1.4 times the error each ratio gives (r = 2: -1.47 %,
-#: r = 10: -0.17 %, floored at 0.5 %)
+#: density-ratio quick level: about 1.4 times the error each ratio gave at d/h = 6
+#: (r = 2: -1.47 %; at d/h = 4 it is -0.74 %, 2026-12-16; r = 10: -0.17 %, floored at
+#: 0.5 %)
 _QUICK_TOLERANCE = {2.0: 0.021, 10.0: 0.005}
 
 
@@ -164,16 +166,16 @@ def density_ratio(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
                   case: str | None = None) -> CaseResult:
     """Terminal velocity at Ga = 1 against Faxén's confined Stokes drag; neutral at rest.
     ``case``: one of the level's density ratios only (``"2"``)."""
-    ratios, d_over_h = _RATIOS[level]
+    runs = _RATIOS[level]
     if case is not None:
-        names = {f"{r:g}": r for r in ratios}
+        names = {f"{r:g}": (r, n) for r, n in runs}
         if case not in names:
             raise InputError(f"density-ratio: no case {case!r} at level {level}; the "
                              f"density ratios are {', '.join(names)}")
-        ratios = (names[case],)
+        runs = (names[case],)
     height = 20.0
     metrics, notes, dofs = {}, {"ratio": [], "u_terminal": [], "u_faxen": [], "stable": []}, 0
-    for r in ratios:
+    for r, d_over_h in runs:
         delta = abs(r - 1.0) if r != 1.0 else 1.0  # the neutral disk: the fluid of r = 2
         nu = np.sqrt(delta * G * D**3) / GALILEO
         per_unit = abs(faxen_velocity(2.0, nu))  # terminal speed per unit (r - 1)
