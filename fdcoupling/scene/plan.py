@@ -202,17 +202,30 @@ def _check_density_ratio(scene, particles) -> None:
 
 def _check_wall_overlaps(scene, particles, dim: int) -> None:
     """No particle may start inside a DEM wall (by more than 1 % of its radius): the first
-    contact force would throw it out."""
+    contact force would throw it out. Triangle meshes have no inside: a centre nearer to
+    one than its radius."""
     p, walls = particles, scene.walls(dim)
-    if not walls.num_primitives or not len(p):
+    if not len(p) or not len(walls):
         return
-    depth = -(walls.distances(p.x) - p.radius[:, None])  # > 0: overlapping
-    i, k = np.unravel_index(int(np.argmax(depth / p.radius[:, None])), depth.shape)
-    if depth[i, k] > 0.01 * p.radius[i]:
-        _fail(scene, scene.particle_key(int(i)),
+    worst = (0.01, None, None, 0.0)  # depth / radius, particle, wall, depth
+    if walls.num_primitives:
+        depth = p.radius[:, None] - walls.distances(p.x)
+        i, k = np.unravel_index(int(np.argmax(depth / p.radius[:, None])), depth.shape)
+        if depth[i, k] / p.radius[i] > worst[0]:
+            worst = (depth[i, k] / p.radius[i], int(i), walls.names[k], depth[i, k])
+    if len(walls.triangles):
+        cp, ct, dist = walls.mesh_distances(p.x, p.radius, 0.0)
+        if len(cp):
+            j = int(np.argmax((p.radius[cp] - dist) / p.radius[cp]))
+            ratio = (p.radius[cp[j]] - dist[j]) / p.radius[cp[j]]
+            if ratio > worst[0]:
+                mesh = walls.num_primitives + int(walls.triangle_info[ct[j], 0])
+                worst = (ratio, int(cp[j]), walls.names[mesh], p.radius[cp[j]] - dist[j])
+    _, i, name, depth = worst
+    if i is not None:
+        _fail(scene, scene.particle_key(i),
               f"particle {i} at {p.x[i, :dim].tolist()} (radius {p.radius[i]:g}) overlaps the "
-              f"wall {walls.names[k]!r} by {depth[i, k]:.3g} m; move it at least a radius "
-              "inside the walls")
+              f"wall {name!r} by {depth:.3g} m; move it at least a radius inside the walls")
 
 
 def _boundary_speed(scene, comm, domain, dim: int) -> float:
