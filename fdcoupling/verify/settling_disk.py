@@ -156,10 +156,10 @@ _RATIOS = {"quick": ((1.0, 4.0), (2.0, 4.0), (10.0, 6.0)),
 GALILEO = 1.0
 
 
-#: density-ratio quick level: about 1.4 times the error each ratio gave at d/h = 6
-#: (r = 2: -1.47 %; at d/h = 4 it is -0.74 %, 2026-12-16; r = 10: -0.17 %, floored at
-#: 0.5 %)
-_QUICK_TOLERANCE = {2.0: 0.021, 10.0: 0.005}
+#: density-ratio quick level: about 1.4 times the error each ratio gives at its quick
+#: resolution (r = 2 at d/h = 4: -0.74 %, 2026-12-16; r = 10 at d/h = 6: -0.17 %, floored
+#: at 0.5 %)
+_QUICK_TOLERANCE = {2.0: 0.011, 10.0: 0.005}
 
 
 def density_ratio(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
