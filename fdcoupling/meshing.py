@@ -32,6 +32,8 @@ __all__ = [
     "dfg_channel_3d",
     "disk",
     "load_msh",
+    "mean_edges",
+    "refine_locally",
     "tube",
 ]
 
@@ -505,6 +507,175 @@ def tube(
                 model.mesh.setOrder(order)
         _agree(comm, failure)
         return _to_mesh(comm, model, 3, "tube")
+
+
+#: refining stops after this many bisection levels (a factor 2^8 = 256 in cell size)
+MAX_REFINEMENT_LEVELS = 8
+
+
+def mean_edges(mesh: dolfinx.mesh.Mesh, cells: np.ndarray) -> np.ndarray:
+    """The mean edge length of each of ``cells``: the size :func:`refine_locally` aims at
+    (a cell's largest edge, ``mesh.h``, drops by less than half when a tetrahedron is
+    bisected, its mean edge by about half)."""
+    tdim = mesh.topology.dim
+    x = mesh.geometry.x[dolfinx.mesh.entities_to_geometry(mesh, tdim, cells)]
+    i, j = np.triu_indices(x.shape[1], 1)
+    return np.linalg.norm(x[:, i] - x[:, j], axis=2).mean(axis=1)
+
+
+def _wanted_size(points: np.ndarray, extent: np.ndarray, balls: Sequence[Refinement],
+                 background: float) -> np.ndarray:
+    """The finest size the balls ask for anywhere within ``extent`` of each point (inf where
+    none reaches): ``size`` inside the radius, growing linearly to ``background`` over
+    ``transition`` (the rule of gmsh's Ball field)."""
+    from scipy.spatial import cKDTree
+
+    gdim = len(balls[0].center)
+    centres = np.array([b.center for b in balls], float)
+    radius, size, transition = (np.array([getattr(b, k) for b in balls], float)
+                                for k in ("radius", "size", "transition"))
+    wanted = np.full(len(points), np.inf)
+    if not len(points):
+        return wanted
+    reach = float((radius + transition).max() + extent.max())
+    near = cKDTree(centres).query_ball_point(points[:, :gdim], reach)
+    counts = np.fromiter((len(n) for n in near), np.int64, len(near))
+    if not counts.sum():
+        return wanted
+    row = np.repeat(np.arange(len(points)), counts)
+    ball = np.fromiter((j for n in near for j in n), np.int64, int(counts.sum()))
+    gap = np.linalg.norm(points[row, :gdim] - centres[ball], axis=1) - extent[row] - radius[ball]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        grow = np.where(gap <= 0.0, 0.0, gap / transition[ball])
+    local = np.where(grow <= 1.0, size[ball] + (background - size[ball]) * grow, np.inf)
+    np.minimum.at(wanted, row, local)
+    return wanted
+
+
+class _Boundary:
+    """The tagged boundary facets of a mesh, gathered on every rank, to tag the exterior
+    facets of a mesh refined from it: a refined facet lies inside the facet it came from
+    (refinement bisects edges; the boundary stays the base mesh's polygon)."""
+
+    def __init__(self, domain: TaggedMesh) -> None:
+        from scipy.spatial import cKDTree
+
+        mesh, tags = domain.mesh, domain.facet_tags
+        fdim = mesh.topology.dim - 1
+        if tags is not None and len(tags.indices):
+            corners = mesh.geometry.x[dolfinx.mesh.entities_to_geometry(
+                mesh, fdim, tags.indices)]
+            values = tags.values
+        else:
+            corners, values = np.zeros((0, fdim + 1, 3)), np.zeros(0, np.int32)
+        self.corners = np.concatenate(mesh.comm.allgather(corners))
+        self.values = np.concatenate(mesh.comm.allgather(np.asarray(values, np.int32)))
+        extent = np.ptp(mesh.geometry.x, axis=0).max() if len(mesh.geometry.x) else 1.0
+        self.tol = 1e-9 * mesh.comm.allreduce(float(extent), op=MPI.MAX)
+        self.tree = cKDTree(self.corners.mean(axis=1)) if len(self.values) else None
+
+    def _contains(self, facets: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """Whether each point lies on its candidate facet (segment or triangle)."""
+        c = self.corners[facets]
+        a, e1 = c[:, 0], c[:, 1] - c[:, 0]
+        w = points - a
+        if c.shape[1] == 2:
+            t = np.einsum("ij,ij->i", w, e1) / np.einsum("ij,ij->i", e1, e1)
+            off = np.linalg.norm(w - t[:, None] * e1, axis=1)
+            return (t >= -1e-9) & (t <= 1 + 1e-9) & (off <= self.tol)
+        e2 = c[:, 2] - a
+        normal = np.cross(e1, e2)
+        area2 = np.einsum("ij,ij->i", normal, normal)
+        off = np.abs(np.einsum("ij,ij->i", w, normal)) / np.sqrt(area2)
+        b1 = np.einsum("ij,ij->i", np.cross(w, e2), normal) / area2
+        b2 = np.einsum("ij,ij->i", np.cross(e1, w), normal) / area2
+        return (b1 >= -1e-9) & (b2 >= -1e-9) & (b1 + b2 <= 1 + 1e-9) & (off <= self.tol)
+
+    def tags(self, mesh: dolfinx.mesh.Mesh) -> dolfinx.mesh.MeshTags:
+        """Facet tags of ``mesh``: each exterior facet takes the tag of the facet it lies on."""
+        tdim = mesh.topology.dim
+        fdim = tdim - 1
+        mesh.topology.create_connectivity(fdim, tdim)
+        facets = dolfinx.mesh.exterior_facet_indices(mesh.topology)
+        value = np.full(len(facets), -1, np.int32)
+        if self.tree is not None and len(facets):
+            centre = mesh.geometry.x[dolfinx.mesh.entities_to_geometry(
+                mesh, fdim, facets)].mean(axis=1)
+            todo = np.arange(len(facets))
+            k = 4 if fdim == 1 else 16
+            while len(todo):
+                k = min(k, len(self.values))
+                _, cand = self.tree.query(centre[todo], k=k)
+                cand = cand.reshape(len(todo), k)
+                on = self._contains(cand.ravel(), np.repeat(centre[todo], k, axis=0))
+                on = on.reshape(len(todo), k)
+                hit = on.any(axis=1)
+                value[todo[hit]] = self.values[cand[hit, np.argmax(on[hit], axis=1)]]
+                if k == len(self.values):
+                    break
+                todo, k = todo[~hit], 4 * k
+        keep = value >= 0
+        return dolfinx.mesh.meshtags(mesh, fdim, facets[keep].astype(np.int32), value[keep])
+
+
+#: refine_locally splits a cell while its mean edge exceeds this times the asked size: the
+#: cells end within a factor sqrt(2) of it on either side
+REFINE_TOLERANCE = math.sqrt(2.0)
+
+
+def refine_locally(domain: TaggedMesh, refinements: Sequence[Refinement], *,
+                   tolerance: float = REFINE_TOLERANCE,
+                   max_levels: int = MAX_REFINEMENT_LEVELS) -> TaggedMesh:
+    """The mesh refined by edge bisection (Plaza) where :class:`Refinement` balls ask for
+    finer cells, graded back to the mesh's coarsest cells over each ball's transition.
+
+    A cell is split while its mean edge (:func:`mean_edges`) exceeds ``tolerance`` times
+    the size the balls ask for near it, so in a ball the mean edges end between about
+    size / tolerance and tolerance x size (a little below for tetrahedra, whose children
+    differ): a base mesh of mean edges 2^k x size ends at size after k bisections. With a
+    tolerance of 1 every cell would end under the size, but a base's cells differ in size
+    (gmsh's tetrahedra by a factor 2.4) and the bisected ones would average 0.6 of it, five
+    times the cells in 3D. Gmsh aims at ``h`` as well, but its tetrahedra come out with mean
+    edges of about 1.3 h (triangles: h). Boundary tags are carried over (a refined facet
+    lies on the facet it came from: curved boundaries keep the base mesh's facets); cell
+    tags only when the mesh has a single cell group. Under MPI every level is
+    repartitioned.
+
+    Args:
+        domain: the mesh to refine (kept unchanged: refine the coarse base every time).
+        refinements: the balls; an empty sequence returns ``domain``.
+        tolerance: how much coarser than asked a cell may stay (>= 1).
+        max_levels: the most bisection levels.
+    """
+    if not refinements:
+        return domain
+    mesh = domain.mesh
+    comm, tdim = mesh.comm, mesh.topology.dim
+    boundary = _Boundary(domain)
+    own = np.arange(mesh.topology.index_map(tdim).size_local, dtype=np.int32)
+    background = comm.allreduce(float(mean_edges(mesh, own).max(initial=0.0)), op=MPI.MAX)
+    partitioner = (dolfinx.mesh.create_cell_partitioner(dolfinx.mesh.GhostMode.none, 2)
+                   if comm.size > 1 else dolfinx.mesh.IdentityPartitionerPlaceholder())
+    for _ in range(max_levels):
+        cells = np.arange(mesh.topology.index_map(tdim).size_local, dtype=np.int32)
+        size = mean_edges(mesh, cells)
+        mid = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)
+        wanted = _wanted_size(mid, 0.5 * size, refinements, background)
+        marked = cells[size > tolerance * wanted]
+        if not comm.allreduce(len(marked), op=MPI.SUM):
+            break
+        mesh.topology.create_entities(1)
+        edges = dolfinx.mesh.compute_incident_entities(mesh.topology, marked, tdim, 1)
+        mesh = dolfinx.mesh.refine(mesh, edges, partitioner=partitioner,
+                                   option=dolfinx.mesh.RefinementOption.parent_cell)[0]
+    cell_tags = None
+    groups = [(n, tag) for n, (d, tag) in domain.names.items() if d == tdim]
+    if len(groups) == 1:
+        n = mesh.topology.index_map(tdim)
+        cells = np.arange(n.size_local + n.num_ghosts, dtype=np.int32)
+        cell_tags = dolfinx.mesh.meshtags(mesh, tdim, cells, np.full(len(cells), groups[0][1],
+                                                                     np.int32))
+    return TaggedMesh(mesh, cell_tags, boundary.tags(mesh), domain.names, domain.source)
 
 
 def load_msh(

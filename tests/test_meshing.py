@@ -120,3 +120,51 @@ def test_the_size_estimate_of_the_3d_dfg_channel_is_its_mesh():
     mesh = meshing.dfg_channel_3d(MPI.COMM_WORLD, h=0.1).mesh
     cells, dim = _dfg_cells("dfg_channel_3d", 0.1, None)
     assert dim == 3 and 0.8 < cells / mesh.topology.index_map(3).size_global < 1.25
+
+
+def _sizes(mesh):
+    n = mesh.topology.index_map(mesh.topology.dim).size_local
+    return meshing.mean_edges(mesh, np.arange(n, dtype=np.int32))
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("dim", [2, 3])
+def test_local_refinement_reaches_the_size_in_its_ball_and_keeps_the_boundary(dim):
+    """Inside the ball the cells (mean edge) end within about sqrt(2) of the size; far from it the
+    base cells stay (at most bisected once, where the closure that keeps the mesh conforming
+    reaches: 3D); the volume and every boundary's area are those of the base, and every
+    exterior facet keeps a tag (the box's planes)."""
+    comm = MPI.COMM_WORLD
+    if dim == 2:
+        base = meshing.box(comm, (0, 0), (2, 3), h=0.25)
+        ball = meshing.Refinement((0.5, 1.5), 0.3, 0.03, 0.3)  # 0.2 from the left wall
+    else:
+        base = meshing.box(comm, (0, 0, 0), (1, 1, 1.5), h=0.25)
+        ball = meshing.Refinement((0.5, 0.5, 0.75), 0.15, 0.06, 0.15)
+    fine = meshing.refine_locally(base, [ball])
+    mesh = fine.mesh
+    n = mesh.topology.index_map(dim).size_local
+    mid = dolfinx.mesh.compute_midpoints(mesh, dim, np.arange(n, dtype=np.int32))
+    edge = _sizes(mesh)
+    dist = np.linalg.norm(mid[:, :dim] - np.asarray(ball.center), axis=1)
+    inside = dist < ball.radius - edge
+    assert comm.allreduce(int(inside.sum())) > 50
+    largest = comm.allreduce(float(edge[inside].max(initial=0)), op=MPI.MAX)
+    assert largest <= meshing.REFINE_TOLERANCE * ball.size
+    assert comm.allreduce(float(edge[inside].min(initial=1)), op=MPI.MIN) > 0.35 * ball.size
+    far = dist > ball.radius + ball.transition + 0.5
+    base_edges = _sizes(base.mesh)
+    assert comm.allreduce(float(edge[far].min(initial=1)), op=MPI.MIN) >= 0.7 * comm.allreduce(
+        float(base_edges.min()), op=MPI.MIN)
+    assert np.isclose(_area(fine), _area(base), rtol=1e-12)
+    assert fine.boundary_names == base.boundary_names
+    for name in base.boundary_names:
+        assert np.isclose(_area(fine, name), _area(base, name), rtol=1e-12)
+    mesh.topology.create_connectivity(dim - 1, dim)
+    exterior = dolfinx.mesh.exterior_facet_indices(mesh.topology)
+    assert comm.allreduce(len(np.setdiff1d(exterior, fine.facet_tags.indices))) == 0
+
+
+def test_local_refinement_without_balls_is_the_mesh_itself():
+    base = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), (2, 2))
+    assert meshing.refine_locally(base, []) is base

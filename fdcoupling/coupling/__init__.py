@@ -5,8 +5,9 @@
   particle state handed to the fluid, rigid-body kinematics, the particles' neighbourhood,
   the coupling's defaults;
 - :mod:`.resolved`: particles larger than the cells: the implicit penalty (Brinkman)
-  forcing at quadrature points (the default), the explicit direct forcing, the indicator
-  and the locating of points near particles;
+  forcing at quadrature points (the default), the explicit direct forcing, the indicator,
+  the locating of points near particles and the mesh that follows them (dynamic
+  refinement);
 - :mod:`.step`: the coupled time step (:class:`CoupledStep`);
 - :mod:`.unresolved`: particles smaller than the cells: drag closures, coarse graining,
   the phase fields and the unresolved coupled step.
@@ -24,6 +25,7 @@ __getattr__, __all__ = lazy_exports(__name__, {
     "UnresolvedStep": "fdcoupling.coupling.unresolved.step",
     "StepTimes": "fdcoupling.coupling.step",
     "DirectForcing": "fdcoupling.coupling.resolved.direct",
+    "FollowingMesh": "fdcoupling.coupling.resolved.adapt",
     "PenaltyForcing": "fdcoupling.coupling.resolved.penalty",
     "DofLocator": "fdcoupling.coupling.resolved.locate",
     "local_cell_size": "fdcoupling.coupling.resolved.locate",

@@ -45,11 +45,13 @@ class StepTimes:
     dem: float = 0.0
     fluid: float = 0.0
     forcing: float = 0.0
+    remesh: float = 0.0  # dynamic refinement: meshing, rebuilding, transfer
     steps: int = 0
 
     def shares(self) -> dict[str, float]:
-        total = self.dem + self.fluid + self.forcing
-        return {k: getattr(self, k) / total for k in ("dem", "fluid", "forcing")} if total else {}
+        parts = ("dem", "fluid", "forcing") + (("remesh",) if self.remesh else ())
+        total = sum(getattr(self, k) for k in parts)
+        return {k: getattr(self, k) / total for k in parts} if total else {}
 
     @contextlib.contextmanager
     def timing(self, part: str):
@@ -113,11 +115,8 @@ class CoupledStep:
             virtual_mass = auto_virtual_mass(dem.particles.density, solver.density)
         self.virtual_mass = float(virtual_mass)
         self.implicit_drag = float(implicit_drag)
-        forcing.check_resolution(dem.particles.radius)
-        forcing.attach(solver)
-        if lubrication_range > 0:
-            dem.enable_lubrication(solver.viscosity, lubrication_range * forcing.h_min,
-                                   lubrication_min_gap * 2 * float(dem.particles.radius.min()))
+        self._lubrication = (lubrication_range, lubrication_min_gap)
+        self._attach(solver, forcing)
         self.times = StepTimes()
         p = dem.particles
         for name in _PER_PARTICLE:
@@ -127,6 +126,23 @@ class CoupledStep:
         p.register("cell_size", fill=forcing.h_min)
         self._first = True  # no accelerations of a last step yet
         self._neighbours: Neighbours | None = None
+
+    def _attach(self, solver, forcing: Forcing) -> None:
+        """Check the mesh resolves the particles, attach the forcing, and set the
+        lubrication range from the mesh's finest cells."""
+        dem = self.dem
+        forcing.check_resolution(dem.particles.radius)
+        forcing.attach(solver)
+        reach, min_gap = self._lubrication
+        if reach > 0:
+            dem.enable_lubrication(solver.viscosity, reach * forcing.h_min,
+                                   min_gap * 2 * float(dem.particles.radius.min()))
+
+    def replace_fluid(self, solver, forcing: Forcing) -> None:
+        """Go on with another solver and forcing (a remeshed fluid: ``solver`` already holds
+        the flow); the particles and their held forces stay."""
+        self._attach(solver, forcing)
+        self.solver, self.forcing = solver, forcing
 
     # -- per-particle state ---------------------------------------------------------------
     def grow(self) -> None:

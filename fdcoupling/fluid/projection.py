@@ -494,17 +494,12 @@ class ProjectionSolver:
         order = 2 if self._history else 1
         self._set_bdf(order)
         self.t += self.dt
-        for g, profile in self._profiles:
-            g.interpolate(lambda x, prof=profile: prof(x, self.t))
+        self._update_profiles()
         if order == 2:
             self.u_ext.x.array[:] = 2.0 * self.u_n.x.array - self.u_nm1.x.array
         else:
             self.u_ext.x.array[:] = self.u_n.x.array
-        if self._lifting:
-            values = self._lift_values.x.array
-            values[:] = 0.0
-            for bc in self._velocity_bcs:
-                bc.set(values)
+        self._set_lift_values()
         A, bcu = self.A, self._velocity_bcs
         A.zeroEntries()
         if self.volume_averaging is None:
@@ -524,10 +519,21 @@ class ProjectionSolver:
         _petsc.set_bc(b, bcu)
         self._solve(self.ksp_momentum, b, self.u_star, "momentum")
 
-    def project(self) -> None:
-        """Steps 3 and 4: the pressure increment from div ``u_star`` (as it is now: a
-        forcing may have changed it), the velocity correction and the pressure update."""
-        bcu = self._velocity_bcs
+    def _update_profiles(self) -> None:
+        """The time-dependent boundary values at t."""
+        for g, profile in self._profiles:
+            g.interpolate(lambda x, prof=profile: prof(x, self.t))
+
+    def _set_lift_values(self) -> None:
+        """The values all velocity conditions give the lifted dofs now (the last wins)."""
+        if self._lifting:
+            values = self._lift_values.x.array
+            values[:] = 0.0
+            for bc in self._velocity_bcs:
+                bc.set(values)
+
+    def _pressure_increment(self) -> None:
+        """phi from div ``u_star`` (step 3)."""
         b = self.b_p
         with b.localForm() as loc:
             loc.set(0.0)
@@ -539,6 +545,8 @@ class ProjectionSolver:
             self._nullspace.remove(b)
         self._solve(self.ksp_pressure, b, self.phi, "pressure")
 
+    def _correct(self, target: _fem.Function) -> None:
+        """``target`` = u* corrected by grad phi (step 4, a mass-matrix solve)."""
         b = self.b_c
         with b.localForm() as loc:
             loc.set(0.0)
@@ -546,8 +554,14 @@ class ProjectionSolver:
         if self._lifting:
             _petsc.apply_lifting(b, [self._a_m], [self._lifting])
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-        _petsc.set_bc(b, bcu)
-        self._solve(self.ksp_correction, b, self.u, "correction")
+        _petsc.set_bc(b, self._velocity_bcs)
+        self._solve(self.ksp_correction, b, target, "correction")
+
+    def project(self) -> None:
+        """Steps 3 and 4: the pressure increment from div ``u_star`` (as it is now: a
+        forcing may have changed it), the velocity correction and the pressure update."""
+        self._pressure_increment()
+        self._correct(self.u)
         self.p.x.array[:] += self.phi.x.array
         if self._nullspace is not None:  # keep the pressure mean at zero
             self._remove_mean(self.p)
@@ -576,6 +590,40 @@ class ProjectionSolver:
             getattr(self, k).x.array[:] = state[k]
         t, steps, history = state["scalars"]
         self.t, self.step_count, self._history = float(t), int(steps), bool(history)
+
+    def take_state(self, source: ProjectionSolver) -> None:
+        """Continue the flow of ``source``, a solver of the same problem on another mesh of
+        the same domain (a remeshed one): the velocity history and the pressure interpolated
+        onto this mesh, t, step count and BDF order taken over, and the interpolated
+        velocities made discretely divergence-free again by this mesh's projection
+        (:meth:`remove_divergence`): otherwise the next step's pressure would first absorb
+        the interpolation's divergence."""
+        tdim = self.mesh.topology.dim
+        imap = self.mesh.topology.index_map(tdim)
+        cells = np.arange(imap.size_local + imap.num_ghosts, dtype=np.int32)
+        for space, names in ((self.V, ("u", "u_n", "u_nm1")), (self.Q, ("p",))):
+            data = _fem.create_interpolation_data(space, getattr(source, names[0])
+                                                  .function_space, cells)
+            for name in names:
+                target = getattr(self, name)
+                target.interpolate_nonmatching(getattr(source, name), cells, data)
+                target.x.scatter_forward()
+        self.t, self.step_count, self._history = source.t, source.step_count, source._history
+        self.iterations = dict(source.iterations)
+        self._update_profiles()
+        self.remove_divergence(self.u)
+        if self._history or self.step_count > 0:
+            self.remove_divergence(self.u_n)
+
+    def remove_divergence(self, func: _fem.Function) -> None:
+        """Replace the velocity ``func`` by its projection (the increment solve and the
+        correction of a step, at the boundary values of t); the pressure is left as it is."""
+        self.u_star.x.array[:] = func.x.array
+        last = self.phi.x.array.copy()
+        self._set_lift_values()
+        self._pressure_increment()
+        self._correct(func)
+        self.phi.x.array[:] = last
 
     def _remove_mean(self, func: _fem.Function) -> None:
         dx = ufl.dx(domain=self.mesh)

@@ -57,12 +57,8 @@ class RunOutput:
                 k += 1
             segment = f".restart{k}"
         self.fields = None
-        if sim.solver is not None and self.fields_every:
-            from fdcoupling.io import FieldWriter
-
-            self.fields = FieldWriter(self.comm, self.out, [sim.solver.u, sim.solver.p]
-                                      + sim.extra_fields(),
-                                      suffix=segment)
+        self._segment = segment
+        self._open_fields(segment)
         self.pwriter = self.tracks = None
         if sim.particles is not None and self.comm.rank == 0:
             from fdcoupling.io import ParticleWriter
@@ -81,6 +77,21 @@ class RunOutput:
             self.tracks.write(",".join(TRACK_COLUMNS) + "\n")
             self.tracks.writelines(ln + "\n" for ln in kept)
             self.tracks.flush()
+
+    def _open_fields(self, suffix: str) -> None:
+        sim = self.sim
+        if sim.solver is not None and self.fields_every:
+            from fdcoupling.io import FieldWriter
+
+            self.fields = FieldWriter(self.comm, self.out, [sim.solver.u, sim.solver.p]
+                                      + sim.extra_fields(), suffix=suffix)
+
+    def new_mesh(self, k: int) -> None:
+        """The fields move to a re-made mesh: the next ones go to files ``*.mesh<k>.bp``
+        (VTX holds one mesh per file)."""
+        if self.fields is not None:
+            self.fields.close()
+            self._open_fields(f"{self._segment}.mesh{k}")
 
     def _due(self, name: str, every: float, t: float) -> bool:
         """True when t has reached the next multiple of ``every`` (counted from 0)."""
@@ -177,6 +188,15 @@ class RunOutput:
             summary["signal"] = signum
         if sim.coupled is not None:
             summary["time_shares"] = sim.coupled.times.shares()
+        if sim.following is not None:
+            steps, after = (float(np.median(w)) if w else None for w in sim.step_walls)
+            simulated = sim.time - (self.restart_time or 0.0)
+            summary["adapt"] = {"remeshes": sim.following.remeshes,
+                                "remeshes_per_s": sim.following.remeshes / simulated
+                                if simulated > 0 else 0.0,
+                                "remesh_s": sim.coupled.times.remesh if sim.coupled else 0.0,
+                                "step_s": steps, "step_after_remesh_s": after,
+                                "dofs_now": sim.solver.num_dofs}
         if sim.dem is not None:
             summary["dem"] = {"steps": sim.dem.step_count, "dt": sim.dem.dt,
                               "free_flight_steps": sim.dem.free_flight_steps,

@@ -54,6 +54,7 @@ class Plan:
     fixed: np.ndarray | None = None  # per particle at the start: held in place
     pours: list = dataclasses.field(default_factory=list)  # [group, inserted so far]
     virtual_mass: float | None = None
+    following: object = None  # the FollowingMesh of domain.adapt, else None
 
     def lines(self) -> list[str]:
         out = [f"{self.dim}D scene; {self.particles} particle(s); {self.dofs} fluid dofs "
@@ -308,6 +309,26 @@ def _forcing_line(scene, virtual_mass: float | None) -> str:
             + vm)
 
 
+def _follow(scene, base, particles):
+    """The FollowingMesh of ``domain.adapt`` and its first mesh, around ``particles``."""
+    from fdcoupling.coupling.resolved.adapt import FollowingMesh
+
+    a = scene.data["domain"]["adapt"]
+    following = FollowingMesh(base, cells_per_diameter=a["cells_per_diameter"],
+                              shell=a["shell"], transition=a["transition"],
+                              trigger=a["trigger"])
+    return following, following.mesh_around(particles.x, particles.radius)
+
+
+def _adapt_line(following, h_min: float, cells: int) -> str:
+    f = following
+    base = f.base.mesh
+    return (f"dynamic refinement: d/{f.cells_per_diameter:g} to {f.shell:g} d beyond each "
+            f"particle, graded over {f.transition:g} d, re-made after {f.trigger * f.shell:g} d "
+            f"of motion, from the {base.topology.index_map(base.topology.dim).size_global} "
+            f"cells of the base mesh (now {cells} cells, finest {h_min:.3g} m)")
+
+
 def make_plan(scene, comm, out: Path) -> Plan:
     """Validate what needs the mesh and the particles, and choose the time steps."""
     from fdcoupling.dem.timestep import rayleigh_time
@@ -354,6 +375,13 @@ def make_plan(scene, comm, out: Path) -> Plan:
         plan.pours = [[i, 1] for i, g in enumerate(data["particles"])
                       if g["generate"] == "poured"]
         unresolved = scene.has_fluid and data["coupling"]["mode"] == "unresolved"
+        if scene.has_fluid and data["domain"]["adapt"] is not None:
+            plan.following, domain = _follow(scene, domain, p)
+            plan.domain, mesh = domain, domain.mesh
+            h_min = finest_cell_size(mesh)
+            plan.cells = mesh.topology.index_map(mesh.topology.dim).size_global
+            plan.dofs = count_dofs(mesh, numerics["elements"])
+            models.append(("adapt", _adapt_line(plan.following, h_min, plan.cells)))
         if scene.has_fluid:
             _check_density_ratio(scene, p)
             _check_inside(scene, domain, p, dim)

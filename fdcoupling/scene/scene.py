@@ -23,12 +23,12 @@ __all__ = ["Scene", "pour_positions"]
 
 _DIM = {"disk": 2, "dfg_channel_2d": 2, "tube": 3, "dfg_channel_3d": 3}
 _BUILDER_KEYS = {
-    "box": ({"lower", "upper"}, {"n", "h", "refine", "refine_path"}),
-    "disk": ({"radius", "h"}, {"center", "refine", "refine_path"}),
-    "tube": ({"radius", "length", "h"}, {"refine", "refine_path"}),
+    "box": ({"lower", "upper"}, {"n", "h", "refine", "refine_path", "adapt"}),
+    "disk": ({"radius", "h"}, {"center", "refine", "refine_path", "adapt"}),
+    "tube": ({"radius", "length", "h"}, {"refine", "refine_path", "adapt"}),
     "dfg_channel_2d": (set(), {"h", "h_cylinder"}),
     "dfg_channel_3d": (set(), {"h", "h_cylinder"}),
-    "file": ({"file"}, set()),
+    "file": ({"file"}, {"adapt"}),
 }
 DEFAULT_MATERIAL = {"young": 1e7, "poisson": 0.3, "restitution": 0.9, "friction": 0.3,
                     "rolling_friction": 0.0}
@@ -207,6 +207,15 @@ class Scene:
                     self._fail(f"{key}.value", f"type {bc['type']!r} takes no value")
         elif self.data["boundary"]:
             self._fail("boundary", "fluid boundary conditions need a [fluid] section")
+        if d["adapt"] is not None:
+            if not (self.has_fluid and self.has_particles):
+                self._fail("domain.adapt", "refines the mesh around particles in a fluid: the "
+                           "scene needs [fluid] and [[particles]]")
+            if self.data["coupling"]["mode"] != "resolved":
+                self._fail("domain.adapt", "follows resolved particles; unresolved ones need "
+                           "no fine cells (leave domain.adapt out)")
+            if self.data["numerics"]["forcing"] != "penalty":
+                self._fail("domain.adapt", "works with numerics.forcing = \"penalty\"")
         if not self.has_fluid and not self.has_particles:
             raise InputError(f"{self.source}: the scene has neither [fluid] nor [[particles]]: "
                              "nothing to simulate")

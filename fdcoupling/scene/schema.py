@@ -13,6 +13,7 @@ import dataclasses
 import typing
 
 from fdcoupling.coupling import base as coupling
+from fdcoupling.coupling.resolved import adapt
 from fdcoupling.coupling.unresolved.drag import CLOSURES
 from fdcoupling.coupling.unresolved.forces import FORCES
 from fdcoupling.dem.contact.kernels import Models
@@ -56,6 +57,7 @@ class Section(typing.NamedTuple):
     many: bool = False
     array: bool = False
     optional: bool = True
+    switch: bool = False  # absent: off (None), even when every key has a default
 
 
 def _pos(unit: str, doc: str, default=REQUIRED) -> Key:
@@ -83,6 +85,18 @@ _REFINE_PATH = Section({
     "transition": _pos("m", "distance over which the size grows back", None),
 }, "a tube of finer cells along a straight path (balls every 0.8 radius)")
 
+_ADAPT = Section({
+    "cells_per_diameter": Key("float", adapt.CELLS_PER_DIAMETER, doc="refined cells' mean edge "
+                              "around a particle: its diameter over this", above=1.0),
+    "shell": _pos("diameters", "the refined zone's reach beyond a particle's surface",
+                  adapt.SHELL),
+    "transition": _pos("diameters", "grading back to the domain's h beyond the zone",
+                       adapt.TRANSITION),
+    "trigger": Key("float", adapt.TRIGGER, doc="remesh once a particle has moved this fraction "
+                   "of its shell", positive=True, high=1.0),
+}, "dynamic refinement: the mesh (domain.h the coarse base) refined around every particle "
+   "and re-made as they move; absent: off", switch=True)
+
 SCHEMA = Section({
     "gravity": Key("vector", None, "m/s^2",
                    "gravity; default (0, -9.81) in 2D, (0, 0, -9.81) in 3D"),
@@ -106,6 +120,7 @@ SCHEMA = Section({
         "file": Key("str", None, doc="file: path of a .msh file (relative to the scene file)"),
         "refine": _REFINE,
         "refine_path": _REFINE_PATH,
+        "adapt": _ADAPT,
     }, "the fluid domain (and, for box/tube/disk, the DEM walls)", optional=False),
     "fluid": Section({
         "density": _pos("kg/m^3", "fluid density rho_f"),

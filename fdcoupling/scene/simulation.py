@@ -77,7 +77,8 @@ class Simulation:
         self.solver = self.dem = self.forcing = self.coupled = None
         self.particles = None
         self.pours: list[list[int]] = []
-        self.domain = None
+        self.domain = self.following = self._output = None
+        self.step_walls: tuple[list[float], list[float]] = ([], [])  # (others, after remesh)
         self._plan: Plan | None = None
         self._built = False
         self.status = "not started"
@@ -101,6 +102,7 @@ class Simulation:
             self.dim, self.domain = plan.dim, plan.domain
             self.particles, self.pours = plan.bodies, plan.pours
             self.virtual_mass = plan.virtual_mass
+            self.following = plan.following
         return self._plan
 
     # -- building ------------------------------------------------------------------------
@@ -151,7 +153,8 @@ class Simulation:
         t_end, dt = numerics["t_end"], plan.steps.dt
         if meta is not None:
             self._restore(meta)
-        output = RunOutput(self, out_spec, restart_time=None if meta is None else meta["t"])
+        output = self._output = RunOutput(self, out_spec,
+                                          restart_time=None if meta is None else meta["t"])
         self._chunk = output.dem_chunk
         every_ck = out_spec.get("checkpoint_every")
         every_ck = t_end / 10 if every_ck is None else every_ck
@@ -197,6 +200,12 @@ class Simulation:
         signum = stop["signal"] if error is None else 0
         with _recording({"signal": 0}):  # a second Ctrl-C must not cut the final writes
             summary = self._finish(output, wall, signum, error, every_ck)
+        adapt = summary.get("adapt")
+        if adapt and adapt["remeshes"]:
+            self.log(f"adapt: {adapt['remeshes']} remeshes ({adapt['remeshes_per_s']:.3g} per "
+                     f"simulated s), {adapt['remesh_s'] / adapt['remeshes']:.3g} s each; a step "
+                     f"{adapt['step_s'] or 0:.3g} s, {adapt['step_after_remesh_s'] or 0:.3g} s "
+                     "right after a remesh")
         if error is not None:
             raise error
         self.exit_code = 128 + signum if signum else 0
@@ -255,12 +264,42 @@ class Simulation:
                 self.coupled.grow()
             pour[1] += len(pos)
 
+    def _build_fluid(self, domain):
+        """The forcing and solver of the scene on ``domain`` (a re-made mesh)."""
+        steps = self.plan().steps
+        return build_fluid(self.scene, self.comm, domain, self.dim, steps.dt,
+                           steps.velocity_scale or 1.0)
+
+    def _remesh(self) -> None:
+        """Re-make the mesh around the particles and go on there (domain.adapt)."""
+        self.following.remesh(self.coupled, self._build_fluid)
+        self._use_fluid(self.coupled.solver, self.coupled.forcing)
+
+    def _use_fluid(self, solver, forcing) -> None:
+        """Make ``solver`` and ``forcing`` (on a new mesh) the run's."""
+        if self.coupled is not None and self.coupled.solver is not solver:
+            self.coupled.replace_fluid(solver, forcing)
+        elif self.coupled is None:
+            forcing.check_resolution(self.particles.radius)
+            forcing.attach(solver, prescribed=True)
+        self.solver, self.forcing, self.domain = solver, forcing, solver.domain
+        if self._output is not None:
+            self._output.new_mesh(self.following.remeshes)
+
     def _advance(self, dt: float, t_end: float) -> None:
         """One fluid step, or (DEM only) DEM steps towards the next output time."""
         if self.pours:
             self._pour()
+        # (held particles do not move: their mesh stays)
+        remeshed = (self.following is not None and self.coupled is not None
+                    and self.following.due(self.particles.x, self.particles.radius))
+        if remeshed:
+            self._remesh()
         if self.coupled is not None:
+            start = time.perf_counter()
             self.coupled.step()
+            if self.following is not None:  # the cost of a step, and of one after a remesh
+                self.step_walls[int(remeshed)].append(time.perf_counter() - start)
         elif self.solver is not None:
             if self.forcing is not None:
                 from fdcoupling.coupling.base import RigidBodies
@@ -298,6 +337,9 @@ class Simulation:
                 "poured": [list(p) for p in self.pours],
                 "scene": str(self.scene.source),
                 "physics_hash": self.scene.physics_hash, "fdcoupling": __version__}
+        if self.following is not None:  # a restart re-makes this mesh
+            meta["following"] = {k: v.tolist()
+                                 for k, v in self.following.state_dict().items()}
         write_checkpoint(self.comm, folder, meta, solver=self.solver, dem=self.dem,
                          coupling=self.coupled, particles=self.particles)
         return {**meta, "folder": str(folder)}
@@ -323,6 +365,11 @@ class Simulation:
 
         if self.pours:
             self.pours = [list(p) for p in meta["poured"]]
+        if self.following is not None:
+            domain = self.following.load_state_dict(
+                {k: np.asarray(v) for k, v in meta["following"].items()})
+            forcing, solver = self._build_fluid(domain)
+            self._use_fluid(solver, forcing)
         restore(self.comm, meta["folder"], solver=self.solver, dem=self.dem,
                 coupling=self.coupled, particles=self.particles)
         if self.dem is not None and self.solver is None:

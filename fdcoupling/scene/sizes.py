@@ -58,6 +58,31 @@ def _refinements(domain: dict):
     return balls, tubes
 
 
+#: cells of a bisected mesh per cell of a gmsh mesh of the same size (largest edges under
+#: the size against gmsh's h: measured 1.13 for triangles, 6.9 for tetrahedra)
+BISECTED_CELLS = {2: 1.2, 3: 7.0}
+
+
+def _followed_cells(scene, dim: int, h: float) -> float:
+    """The cells domain.adapt adds: a refined ball around every particle (overlaps counted
+    twice: an upper estimate)."""
+    from fdcoupling.meshing import Refinement
+    from fdcoupling.meshing import estimate_cells as cells_of
+
+    a = scene.data["domain"]["adapt"]
+    if a is None:
+        return 0.0
+    total = 0.0
+    with np.errstate(all="ignore"):
+        for group in scene.data["particles"]:
+            d = 2 * np.float64(group["radius"])
+            ball = Refinement((0.0,) * dim, d / 2 + a["shell"] * d, d / a["cells_per_diameter"],
+                              a["transition"] * d)
+            count = _group_count(group)
+            total += count * BISECTED_CELLS[dim] * cells_of(dim, 0.0, h, balls=[ball])
+    return total
+
+
 def estimate_cells(scene) -> tuple[float, int] | None:
     """(cells, dimension) of the scene's mesh before meshing; None for a mesh file (its
     size is the file's)."""
@@ -72,13 +97,18 @@ def estimate_cells(scene) -> tuple[float, int] | None:
         if builder == "box":
             dim = len(d["lower"])
             volume = np.prod(np.subtract(d["upper"], d["lower"]))
-            return cells_of(dim, volume, d["h"], n=d["n"], balls=balls, tubes=tubes), dim
+            cells = cells_of(dim, volume, d["h"], n=d["n"], balls=balls, tubes=tubes)
+            h = d["h"] if d["h"] is not None else float(np.min(
+                np.subtract(d["upper"], d["lower"]) / np.asarray(d["n"], float)))
+            return cells + _followed_cells(scene, dim, h), dim
         radius = np.float64(d["radius"]) if d["radius"] is not None else None
         if builder == "disk":
-            return cells_of(2, np.pi * radius**2, d["h"], balls=balls, tubes=tubes), 2
+            return (cells_of(2, np.pi * radius**2, d["h"], balls=balls, tubes=tubes)
+                    + _followed_cells(scene, 2, d["h"])), 2
         if builder == "tube":
             volume = np.pi * radius**2 * d["length"]
-            return cells_of(3, volume, d["h"], balls=balls, tubes=tubes), 3
+            return (cells_of(3, volume, d["h"], balls=balls, tubes=tubes)
+                    + _followed_cells(scene, 3, d["h"])), 3
     return _dfg_cells(builder, d["h"], d["h_cylinder"])
 
 
@@ -148,7 +178,7 @@ def check_sizes(scene, comm) -> None:
         structured = scene.data["domain"]["n"] is not None
         change = ("use fewer cells per direction in domain.n" if structured else
                   f"coarsen domain.h (cells grow as 1/h^{dim}) or the refinement "
-                  "(domain.refine, domain.refine_path)")
+                  "(domain.refine, domain.refine_path, domain.adapt)")
         _fail(scene, "domain.n" if structured else "domain.h", f"the mesh would have about "
               f"{cells:.3g} cells, over limits.cells = {limit:.3g}; {change}, or raise "
               "limits.cells")
@@ -170,15 +200,18 @@ JAMMING = {2: 0.547, 3: 0.38}
 def count_particles(scene) -> float:
     """The particles of all groups, before any is placed (a particle file: 0, it is read
     as it is)."""
-    total = 0.0
-    for group in scene.data["particles"]:
-        if group["positions"] is not None:
-            total += len(group["positions"])
-        elif group["generate"] == "lattice":
-            total += _lattice_count(group)
-        elif group["generate"] in ("random", "poured"):
-            total += group["count"]
-    return total
+    return sum(_group_count(group) for group in scene.data["particles"])
+
+
+def _group_count(group: dict) -> float:
+    """The particles of one group before any is placed (a particle file: 0)."""
+    if group["positions"] is not None:
+        return float(len(group["positions"]))
+    if group["generate"] == "lattice":
+        return _lattice_count(group)
+    if group["generate"] in ("random", "poured"):
+        return float(group["count"])
+    return 0.0
 
 
 def check_particles(scene) -> None:

@@ -98,7 +98,8 @@ def _validate_table(section: Section, table, where: str) -> dict:
                 raise InputError(f"{_at(where)}the section [{here}] is required ({spec.doc})")
             elif spec.array or spec.many:
                 out[name] = [] if spec.array else {}
-            elif any(k.default is REQUIRED for k in spec.keys.values() if isinstance(k, Key)):
+            elif spec.switch or any(k.default is REQUIRED for k in spec.keys.values()
+                                    if isinstance(k, Key)):
                 out[name] = None  # absent: the scene has no such part (a fluid, a reference)
             else:  # absent: every key at its default
                 out[name] = _validate_table(spec, {}, here)

@@ -72,6 +72,9 @@ CASES: dict[str, Entry] = {
     "dkt-2d": Entry("fdcoupling.verify.dkt:dkt_2d",
                     "two disks drafting, kissing and tumbling (Glowinski et al. 2001): "
                     "kiss and tumble times, trajectories"),
+    "dkt-2d-adaptive": Entry("fdcoupling.verify.dkt:dkt_2d_adaptive",
+                             "the DKT with dynamic refinement around the disks against the "
+                             "static path-refined mesh: kiss and tumble times, dofs, cost"),
 }
 
 BENCHES: dict[str, Entry] = {

@@ -93,29 +93,38 @@ def plot_tracks(out: Path, track: np.ndarray, result: dict) -> None:
 _LEVELS = {"quick": (5.0, 2.6), "full": (10.0, 3.0)}
 
 
-def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> CaseResult:
-    """Drafting, kissing and tumbling happen in that order; their times are reported."""
-    from fdcoupling.scene import Scene, Simulation
-
-    d_over_h, t_end = _LEVELS[level]
-    doc = dkt_scene(d_over_h, t_end)
-    doc["output"] = {"fields_every": 0.0, "particles_every": 0.0, "checkpoint_every": 0.0,
-                     "plots": False}
+def _run(comm: MPI.Comm, doc: dict, name: str) -> tuple[np.ndarray, dict, str | None]:
+    """Run a DKT scene; its track, summary (what is known on a failure) and the failure."""
     from fdcoupling.errors import SimulationError
+    from fdcoupling.scene import Scene, Simulation
 
     failure = None
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(comm.bcast(tmp if comm.rank == 0 else None))
-        sim = Simulation(Scene.from_dict(doc, "dkt-2d"), comm, out=folder, quiet=True)
+        sim = Simulation(Scene.from_dict(doc, name), comm, out=folder, quiet=True)
         try:
             summary = sim.run()
         except SimulationError as err:  # report what happened up to the failure
             failure = str(err)
             summary = {"core_s": float("nan"), "dofs": sim.plan().dofs, "dt": sim.plan().steps.dt,
                        "steps": sim.steps_done}
+        summary["remeshes"] = sim.following.remeshes if sim.following is not None else 0
+        summary["remesh_s"] = sim.coupled.times.remesh if sim.coupled is not None else 0.0
         track = (np.loadtxt(folder / "tracks.csv", delimiter=",", skiprows=1, ndmin=2)
                  if comm.rank == 0 else None)
-    track = comm.bcast(track, root=0)
+    return comm.bcast(track, root=0), summary, failure
+
+
+def _quiet_output(doc: dict) -> dict:
+    doc["output"] = {"fields_every": 0.0, "particles_every": 0.0, "checkpoint_every": 0.0,
+                     "plots": False}
+    return doc
+
+
+def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> CaseResult:
+    """Drafting, kissing and tumbling happen in that order; their times are reported."""
+    d_over_h, t_end = _LEVELS[level]
+    track, summary, failure = _run(comm, _quiet_output(dkt_scene(d_over_h, t_end)), "dkt-2d")
     result = analyse(track)
     order = (result["drafting"] and result["t_kiss"] is not None
              and result["t_tumble"] is not None and result["t_kiss"] < result["t_tumble"])
@@ -138,3 +147,70 @@ def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> Cas
     if failure:
         notes["failure"] = failure
     return CaseResult(metrics, summary["dofs"], notes)
+
+
+#: level -> (d/h, t_end) of the static-against-dynamic comparison (the quick level stops
+#: after the kiss, at about 1.3 s)
+_ADAPTIVE_LEVELS = {"quick": (4.0, 1.6), "full": (10.0, 3.0)}
+#: the dynamic run's base mesh: this many times the refined size, the static mesh's
+#: background (4 h): two bisections of gmsh's triangles (mean edges h) reach h exactly, and
+#: the two meshes differ only in where they are fine
+_BASE_FACTOR = 4.0
+#: level -> the largest kiss and tumble time differences, in time steps (the quick level
+#: ends before the tumble)
+_ADAPTIVE_TOLERANCE = {"quick": (2.0, None), "full": (1.0, 1.0)}
+
+
+def adaptive_scene(d_over_h: float, t_end: float, dt: float) -> dict:
+    """The DKT scene on a coarse base mesh refined around the disks as they move."""
+    doc = _quiet_output(dkt_scene(d_over_h, t_end))
+    domain = doc["domain"]
+    del domain["refine_path"]
+    domain["h"] = _BASE_FACTOR * D / d_over_h
+    domain["adapt"] = {"cells_per_diameter": d_over_h}
+    doc["numerics"]["dt"] = dt
+    return doc
+
+
+def dkt_2d_adaptive(comm: MPI.Comm, level: str = "quick",
+                    out: Path | None = None) -> CaseResult:
+    """The DKT on the static path-refined mesh and with dynamic refinement at the same d/h
+    and time step: the full level's kiss and tumble times must agree within a time step
+    (the quick level's kiss within two); the dofs and core-seconds of both are reported."""
+    d_over_h, t_end = _ADAPTIVE_LEVELS[level]
+    static = _quiet_output(dkt_scene(d_over_h, t_end))
+    from fdcoupling.scene import Scene, Simulation
+
+    dt = Simulation(Scene.from_dict(static, "dkt-2d"), comm, quiet=True).plan().steps.dt
+    static["numerics"]["dt"] = dt
+    runs = {"static": _run(comm, static, "dkt-2d-static"),
+            "dynamic": _run(comm, adaptive_scene(d_over_h, t_end, dt), "dkt-2d-dynamic")}
+    results = {k: analyse(track) for k, (track, _, _) in runs.items()}
+    metrics = {}
+    for key, steps in zip(("t_kiss", "t_tumble"), _ADAPTIVE_TOLERANCE[level], strict=True):
+        a, b = (results[k][key] for k in ("static", "dynamic"))
+        both = a is not None and b is not None
+        difference = abs(b - a) if both else float("nan")
+        metrics[f"{key}_difference"] = (
+            Metric(difference, 0.0, steps * dt * (1 + 1e-9), mode="abs", unit="s")
+            if steps is not None else Metric(difference, mode="info", unit="s"))
+        for k in ("static", "dynamic"):
+            value = results[k][key]
+            metrics[f"{key}_{k}"] = Metric(value if value is not None else float("nan"),
+                                           mode="info", unit="s")
+    for k, (track, summary, _) in runs.items():
+        metrics[f"t_reached_{k}"] = Metric(float(track[-1, 0]), [t_end * (1 - 1e-9),
+                                                                 2 * t_end], mode="range",
+                                           unit="s")
+        metrics[f"dofs_{k}"] = Metric(float(summary["dofs"]), mode="info")
+        metrics[f"core_seconds_{k}"] = Metric(summary["core_s"], mode="info", unit="s")
+    metrics["remeshes"] = Metric(float(runs["dynamic"][1]["remeshes"]), mode="info")
+    metrics["remesh_seconds"] = Metric(runs["dynamic"][1]["remesh_s"], mode="info", unit="s")
+    metrics["d_over_h"] = Metric(d_over_h, mode="info")
+    if out is not None and comm.rank == 0:
+        plot_tracks(Path(out), runs["dynamic"][0], results["dynamic"])
+    notes = {"t_end": t_end, "dt": dt, "base_h": _BASE_FACTOR * D / d_over_h}
+    for k, (_, _, failure) in runs.items():
+        if failure:
+            notes[f"failure_{k}"] = failure
+    return CaseResult(metrics, runs["dynamic"][1]["dofs"], notes)

@@ -15,7 +15,7 @@ import numpy as np
 
 from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
-from fdcoupling.coupling import CoupledStep, PenaltyForcing
+from fdcoupling.coupling import CoupledStep, FollowingMesh, PenaltyForcing
 from fdcoupling.coupling.base import INDICATOR, LUBRICATION_RANGE
 from fdcoupling.data import load_table
 from fdcoupling.dem import DEM, Material, Particles, box_walls
@@ -54,35 +54,55 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
                     far_cells_per_d: float = 1.5, elements: str = "P2/P1", dt: float = 0.01,
                     t_end: float = 1.5, path_bottom: float = 0.05, penalty: float = 1e3,
                     indicator: str = INDICATOR, dem_dt: float = DEM_STEP_FRACTION,
-                    lubrication_range: float = LUBRICATION_RANGE, progress=None):
+                    lubrication_range: float = LUBRICATION_RANGE, progress=None,
+                    follow: dict | None = None):
     """Run the settling sphere; returns (times, velocities (downward), simulation).
 
     ``dem_dt``: the DEM step in units of the sphere's Rayleigh time (0: free flight, one
     DEM step per fluid step while the sphere is out of reach of the walls);
     ``indicator``, ``lubrication_range``: as those of
     :class:`~fdcoupling.coupling.PenaltyForcing` and
-    :class:`~fdcoupling.coupling.CoupledStep`."""
+    :class:`~fdcoupling.coupling.CoupledStep`; ``follow``: dynamic refinement instead of
+    the refined path, the keywords of :class:`~fdcoupling.coupling.FollowingMesh`
+    (``cells_per_diameter`` defaults to ``d_over_h``) on the base mesh of size
+    D / ``far_cells_per_d``."""
     fluid = cases()[case]
     h = D / d_over_h
-    path = [meshing.Refinement((BOX[0] / 2, BOX[1] / 2, z), 0.6 * D, h, 0.5 * D)
-            for z in np.arange(path_bottom, Z0 + 0.5 * D, 0.5 * D)]
-    domain = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d, refinements=path)
-    forcing = PenaltyForcing(domain.mesh, quadrature_degree=4, penalty=penalty,
-                             indicator=indicator)
-    solver = ProjectionSolver(domain, [NoSlip(n) for n in domain.boundary_names],
-                              density=fluid["rho_f_kg_m3"], viscosity=fluid["mu_f_Pa_s"], dt=dt,
-                              elements=elements, extra_terms=forcing.terms)
-    particles = Particles.create([[BOX[0] / 2, BOX[1] / 2, Z0]], D / 2, RHO_P)
+    start = [[BOX[0] / 2, BOX[1] / 2, Z0]]
+    following = None
+    if follow is None:
+        path = [meshing.Refinement((BOX[0] / 2, BOX[1] / 2, z), 0.6 * D, h, 0.5 * D)
+                for z in np.arange(path_bottom, Z0 + 0.5 * D, 0.5 * D)]
+        domain = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d,
+                             refinements=path)
+    else:
+        base = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d)
+        following = FollowingMesh(base, **{"cells_per_diameter": d_over_h, **follow})
+        domain = following.mesh_around(np.array(start), np.array([D / 2]))
+
+    def build(domain):
+        forcing = PenaltyForcing(domain.mesh, quadrature_degree=4, penalty=penalty,
+                                 indicator=indicator)
+        solver = ProjectionSolver(domain, [NoSlip(n) for n in domain.boundary_names],
+                                  density=fluid["rho_f_kg_m3"], viscosity=fluid["mu_f_Pa_s"],
+                                  dt=dt, elements=elements, extra_terms=forcing.terms)
+        return forcing, solver
+
+    forcing, solver = build(domain)
+    particles = Particles.create(start, D / 2, RHO_P)
     material = Material(1e7, 0.3, restitution=0.9, friction=0.1)
     rayleigh = rayleigh_time(D / 2, RHO_P, material.shear_modulus, material.poisson)
     dem = DEM(particles, [material], walls=box_walls((0.0, 0.0, 0.0), BOX),
               gravity=(0.0, 0.0, -G), fluid_density=fluid["rho_f_kg_m3"],
               dt=(dem_dt or DEM_STEP_FRACTION) * rayleigh, free_flight=dem_dt == 0)
     sim = CoupledStep(solver, dem, forcing, lubrication_range=lubrication_range)
+    sim.following = following
     times, vel, gap = [0.0], [0.0], [(Z0 - D / 2) / D]
-    while solver.t < t_end - 1e-12:
+    while sim.solver.t < t_end - 1e-12:
+        if following is not None and following.due(particles.x, particles.radius):
+            following.remesh(sim, build)
         sim.step()
-        times.append(solver.t)
+        times.append(sim.solver.t)
         vel.append(-particles.v[0, 2])
         gap.append((particles.x[0, 2] - D / 2) / D)
         if progress is not None:

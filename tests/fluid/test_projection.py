@@ -101,3 +101,34 @@ def test_boundary_condition_on_unknown_tag_is_refused():
     domain = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), (2, 2))
     with pytest.raises(InputError, match="no boundary tag named 'lid'"):
         ProjectionSolver(domain, [NoSlip("lid")], density=1.0, viscosity=1.0, dt=0.1)
+
+
+@pytest.mark.mpi
+def test_state_moves_to_a_refined_mesh_exactly_where_the_space_holds_it():
+    """Poiseuille flow (quadratic velocity, linear pressure) lies in P2/P1 on any mesh: on a
+    locally refined one (a remesh) take_state keeps it exactly, with t and the step count,
+    and the flow goes on unchanged."""
+    solver = _channel()
+    solver.set_initial(u0=_poiseuille, p0=lambda x: 8 * MU * U_MAX / H**2 * (L - x[0]))
+    for _ in range(3):
+        solver.step()
+    fine = meshing.refine_locally(solver.domain, [meshing.Refinement((1.2, 0.4), 0.2, 0.03,
+                                                                     0.2)])
+    assert fine.mesh.topology.index_map(2).size_global > 4 * solver.mesh.topology.index_map(
+        2).size_global
+    bcs = [Velocity("left", _poiseuille, time_dependent=False), NoSlip("bottom"),
+           NoSlip("top"), Outflow("right")]
+    moved = ProjectionSolver(fine, bcs, density=1.0, viscosity=MU, dt=solver.dt)
+    moved.take_state(solver)
+    assert (moved.t, moved.step_count) == (solver.t, solver.step_count)
+    pts = np.array([[0.3, 0.3], [1.2, 0.45], [1.25, 0.35], [2.6, 0.8]])
+    for s in (solver, moved):
+        u = Probe(s.mesh, pts)(s.u)
+        assert np.allclose(u[:, 0], 4 * U_MAX * pts[:, 1] * (H - pts[:, 1]), atol=1e-7)
+        assert np.allclose(u[:, 1], 0.0, atol=1e-7)
+    for _ in range(3):
+        moved.step()
+    u = Probe(moved.mesh, pts)(moved.u)
+    assert np.allclose(u[:, 0], 4 * U_MAX * pts[:, 1] * (H - pts[:, 1]), atol=1e-7)
+    p = Probe(moved.mesh, np.array([[0.5, 0.5], [2.5, 0.5]]))(moved.p)[:, 0]
+    assert np.isclose(p[0] - p[1], 8 * MU * U_MAX / H**2 * 2.0, rtol=1e-6)

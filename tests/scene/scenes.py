@@ -17,6 +17,15 @@ BOUNCING_DISK = {
 }
 
 
+#: the same disk on a coarse base mesh refined around it as it falls (domain.adapt): one
+#: bisection of the base's cells (largest edges 0.2 to 0.22) brings them under d / 4.5,
+#: about the static path's h; remeshed every 0.05 of motion
+FOLLOWED_DISK = copy.deepcopy(BOUNCING_DISK)
+FOLLOWED_DISK["domain"] = {"builder": "box", "lower": [0.0, 0.0], "upper": [1.5, 1.5],
+                           "h": 0.2, "adapt": {"cells_per_diameter": 4.5, "shell": 0.5,
+                                               "trigger": 0.2}}
+
+
 def scene(base: dict = BOUNCING_DISK, **changes) -> dict:
     """A copy of ``base`` with ``section.key=value`` changes (``numerics__t_end=1``)."""
     doc = copy.deepcopy(base)

@@ -17,7 +17,7 @@ from mpi4py import MPI
 from fdcoupling.scene import Scene, Simulation
 from fdcoupling.scene.sizes import estimate_cells
 
-from .scenes import BOUNCING_DISK, scene
+from .scenes import BOUNCING_DISK, FOLLOWED_DISK, scene
 
 SCENES = Path(__file__).parents[2] / "demos" / "scenes"
 serial_only = pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="launches its own processes")
@@ -98,9 +98,11 @@ def test_fixed_particle_feels_the_exact_stokes_drag(shared_tmp):
 
 
 @pytest.mark.mpi
-@pytest.mark.parametrize("doc", [BOUNCING_DISK, PILE, POUR], ids=["coupled", "dem", "poured"])
+@pytest.mark.parametrize("doc", [BOUNCING_DISK, PILE, POUR, FOLLOWED_DISK],
+                         ids=["coupled", "dem", "poured", "adaptive"])
 def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
-    """Interrupted at t_end / 2 and restarted = uninterrupted, to 1e-12 (also on 2 ranks)."""
+    """Interrupted at t_end / 2 and restarted = uninterrupted, to 1e-12 (also on 2 ranks;
+    dynamic refinement: the restart re-makes the mesh of the checkpoint)."""
     t_end = doc["numerics"]["t_end"]
     whole, first = shared_tmp / "whole", shared_tmp / "part"
     Simulation(Scene.from_dict(doc), out=whole, quiet=True).run()
@@ -115,6 +117,29 @@ def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-15)
         pvd = (first / "particles.pvd").read_text()
         assert pvd.count("<DataSet") == (whole / "particles.pvd").read_text().count("<DataSet")
+
+
+@pytest.mark.mpi
+def test_dynamic_refinement_follows_the_disk_and_matches_the_static_mesh(shared_tmp):
+    """domain.adapt: the mesh is re-made as the disk falls (fields in one file per mesh),
+    the disk stays resolved, and its fall matches the run on the static path-refined mesh
+    of the same size (h 0.1) to a few per cent of the distance fallen."""
+    static, followed = shared_tmp / "static", shared_tmp / "followed"
+    Simulation(Scene.from_dict(BOUNCING_DISK), out=static, quiet=True).run()
+    sim = Simulation(Scene.from_dict(FOLLOWED_DISK), out=followed, quiet=True)
+    summary = sim.run()
+    assert summary["status"] == "completed"
+    assert summary["adapt"]["remeshes"] >= 2
+    assert 0 < summary["time_shares"]["remesh"] < 1
+    assert any("dynamic refinement" in line for line in sim.plan().lines())
+    if MPI.COMM_WORLD.rank == 0:
+        k = summary["adapt"]["remeshes"]
+        assert (followed / "velocity.bp").is_dir()
+        assert (followed / f"velocity.mesh{k}.bp").is_dir()
+        a, b = tracks(static), tracks(followed)
+        fallen = a[0, 3] - a[:, 3].min()
+        assert fallen > 0.1
+        assert np.abs(b[:, 3] - a[:, 3]).max() < 0.05 * fallen
 
 
 def test_restart_refuses_another_scene(shared_tmp):

@@ -96,6 +96,19 @@ def test_density_ratio(capsys, ratio, metric):
 
 
 @pytest.mark.slow
+def test_dkt_2d_adaptive(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "dkt-2d-adaptive", "--json", "--out", str(shared_tmp)],
+                              capsys)
+    assert code == 0
+    _check(record, "dkt-2d-adaptive", ["t_kiss_difference", "t_reached_static",
+                                       "t_reached_dynamic"])
+    if MPI.COMM_WORLD.rank == 0:
+        assert record["metrics"]["remeshes"]["value"] > 0
+        assert record["metrics"]["dofs_dynamic"]["value"] < record["metrics"]["dofs_static"][
+            "value"]
+
+
+@pytest.mark.slow
 def test_dkt_2d(capsys, shared_tmp):
     code, record, _ = run_cli(["verify", "dkt-2d", "--json", "--out", str(shared_tmp)], capsys)
     assert code == 0

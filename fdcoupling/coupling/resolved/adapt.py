@@ -1,0 +1,116 @@
+# SPDX-License-Identifier: MIT
+"""Dynamic refinement: the fluid mesh refined around each particle and re-made, from the
+coarse base mesh, when a particle nears the edge of its refined zone.
+
+Each particle gets a ball of cells of mean edge d / ``cells_per_diameter`` reaching
+``shell`` diameters beyond its surface, graded to the base size over ``transition`` diameters
+(:func:`fdcoupling.meshing.refine_locally`, edge bisection). The mesh is re-made when a
+particle has moved ``trigger`` x ``shell`` diameters from where it was at the last remesh
+(or particles were added), always from the base mesh, so the cells coarsen again behind
+the particles. The flow moves to the new mesh by interpolation and a projection
+(:meth:`fdcoupling.fluid.ProjectionSolver.take_state`); the solver, the forcing and
+whatever holds them are rebuilt by the caller's ``build``.
+"""
+
+from __future__ import annotations
+
+import typing
+from collections.abc import Callable
+
+import numpy as np
+
+from fdcoupling.errors import InputError
+
+if typing.TYPE_CHECKING:  # the scene schema reads the defaults without DOLFINx
+    from fdcoupling.meshing import Refinement, TaggedMesh
+
+__all__ = ["CELLS_PER_DIAMETER", "SHELL", "TRANSITION", "TRIGGER", "FollowingMesh"]
+
+#: the refined cells' mean edge around a particle: its diameter over this (d/h)
+CELLS_PER_DIAMETER = 8.0
+#: the refined zone reaches this many diameters beyond the particle's surface
+SHELL = 1.5
+#: over this many diameters beyond the zone the size grows back to the base's
+TRANSITION = 1.0
+#: remesh once a particle has moved this fraction of its shell
+TRIGGER = 0.5
+
+#: build(domain) -> (forcing, solver) on a new mesh
+Build = Callable[["TaggedMesh"], tuple[typing.Any, typing.Any]]
+
+
+class FollowingMesh:
+    """A base mesh and the refined mesh that follows the particles.
+
+    Args:
+        base: the coarse mesh every refined mesh is made from.
+        cells_per_diameter: the cells' mean edge inside a particle's zone is d / this.
+        shell: the zone's reach beyond the surface, in diameters.
+        transition: the grading back to the base size, in diameters.
+        trigger: the fraction of ``shell`` a particle may move before the mesh is re-made
+            (in (0, 1]: a particle never leaves its zone).
+    """
+
+    def __init__(self, base: TaggedMesh, *, cells_per_diameter: float = CELLS_PER_DIAMETER,
+                 shell: float = SHELL, transition: float = TRANSITION,
+                 trigger: float = TRIGGER) -> None:
+        for name, value, low in (("cells_per_diameter", cells_per_diameter, 1.0),
+                                 ("shell", shell, 0.0), ("transition", transition, 0.0)):
+            if not (np.isfinite(value) and value > low):
+                raise InputError(f"adapt: {name} must be a number > {low:g}, got {value}")
+        if not (np.isfinite(trigger) and 0 < trigger <= 1):
+            raise InputError(f"adapt: trigger must lie in (0, 1], got {trigger}")
+        self.base = base
+        self.cells_per_diameter, self.shell = float(cells_per_diameter), float(shell)
+        self.transition, self.trigger = float(transition), float(trigger)
+        self.centres = np.zeros((0, 3))  # where the particles were when the mesh was made
+        self.radius = np.zeros(0)
+        self.remeshes = 0  # meshes made after the first
+
+    def refinements(self, x: np.ndarray, radius: np.ndarray) -> list[Refinement]:
+        """One ball per particle: size d / cells_per_diameter to R + shell d."""
+        from fdcoupling.meshing import Refinement
+
+        gdim = self.base.mesh.geometry.dim
+        d = 2 * np.asarray(radius, float)
+        return [Refinement(tuple(c[:gdim]), r + self.shell * di, di / self.cells_per_diameter,
+                           self.transition * di)
+                for c, r, di in zip(np.asarray(x, float), radius, d, strict=True)]
+
+    def mesh_around(self, x: np.ndarray, radius: np.ndarray) -> TaggedMesh:
+        """The base mesh refined around particles at ``x`` (remembered for :meth:`due`)."""
+        from fdcoupling.meshing import refine_locally
+
+        self.centres, self.radius = np.array(x, float), np.array(radius, float)
+        return refine_locally(self.base, self.refinements(x, radius))
+
+    def due(self, x: np.ndarray, radius: np.ndarray) -> bool:
+        """Whether a particle has moved ``trigger`` x ``shell`` diameters since the mesh
+        was made, or the particles changed (the same on every rank: the DEM is)."""
+        if len(x) != len(self.centres) or not np.array_equal(radius, self.radius):
+            return True
+        moved = np.linalg.norm(np.asarray(x) - self.centres, axis=1)
+        return bool(np.any(moved > self.trigger * self.shell * 2 * self.radius))
+
+    def remesh(self, coupled, build: Build) -> None:
+        """Re-make the mesh around the particles of ``coupled`` (a
+        :class:`~fdcoupling.coupling.CoupledStep`) and move its flow onto it; the wall
+        time goes to the step's ``times.remesh``."""
+        with coupled.times.timing("remesh"):
+            p = coupled.dem.particles
+            domain = self.mesh_around(p.x, p.radius)
+            forcing, solver = build(domain)
+            solver.take_state(coupled.solver)
+            coupled.replace_fluid(solver, forcing)
+        self.remeshes += 1
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Where the particles were when the mesh was made: a restart re-makes that mesh."""
+        return {"centres": self.centres.copy(), "radius": self.radius.copy(),
+                "remeshes": np.array(self.remeshes)}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> TaggedMesh:
+        """The mesh of :meth:`state_dict` (the caller rebuilds the solver on it)."""
+        self.remeshes = int(state["remeshes"])
+        return self.mesh_around(state["centres"], state["radius"])
+
