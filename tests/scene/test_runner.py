@@ -119,7 +119,6 @@ def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
         assert pvd.count("<DataSet") == (whole / "particles.pvd").read_text().count("<DataSet")
 
 
-@pytest.mark.mpi
 def test_dynamic_refinement_follows_the_disk_and_matches_the_static_mesh(shared_tmp):
     """domain.adapt: the mesh is re-made as the disk falls (fields in one file per mesh),
     the disk stays resolved, and its fall matches the run on the static path-refined mesh
