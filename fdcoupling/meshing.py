@@ -515,8 +515,8 @@ MAX_REFINEMENT_LEVELS = 8
 
 def mean_edges(mesh: dolfinx.mesh.Mesh, cells: np.ndarray) -> np.ndarray:
     """The mean edge length of each of ``cells``: the size :func:`refine_locally` aims at
-    (a cell's largest edge, ``mesh.h``, drops by less than half when a tetrahedron is
-    bisected, its mean edge by about half)."""
+    (marking gmsh's tetrahedra by their largest edge, ``mesh.h``, instead left the bisected
+    ones at about half the asked size on average)."""
     tdim = mesh.topology.dim
     x = mesh.geometry.x[dolfinx.mesh.entities_to_geometry(mesh, tdim, cells)]
     i, j = np.triu_indices(x.shape[1], 1)
@@ -538,13 +538,10 @@ def _wanted_size(points: np.ndarray, extent: np.ndarray, balls: Sequence[Refinem
     if not len(points):
         return wanted
     reach = float((radius + transition).max() + extent.max())
-    near = cKDTree(centres).query_ball_point(points[:, :gdim], reach)
-    counts = np.fromiter((len(n) for n in near), np.int64, len(near))
-    if not counts.sum():
-        return wanted
-    row = np.repeat(np.arange(len(points)), counts)
-    ball = np.fromiter((j for n in near for j in n), np.int64, int(counts.sum()))
-    gap = np.linalg.norm(points[row, :gdim] - centres[ball], axis=1) - extent[row] - radius[ball]
+    near = cKDTree(points[:, :gdim]).sparse_distance_matrix(cKDTree(centres), reach,
+                                                            output_type="ndarray")
+    row, ball = near["i"], near["j"]
+    gap = near["v"] - extent[row] - radius[ball]
     with np.errstate(divide="ignore", invalid="ignore"):
         grow = np.where(gap <= 0.0, 0.0, gap / transition[ball])
     local = np.where(grow <= 1.0, size[ball] + (background - size[ball]) * grow, np.inf)

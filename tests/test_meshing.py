@@ -168,3 +168,18 @@ def test_local_refinement_reaches_the_size_in_its_ball_and_keeps_the_boundary(di
 def test_local_refinement_without_balls_is_the_mesh_itself():
     base = meshing.box(MPI.COMM_WORLD, (0, 0), (1, 1), (2, 2))
     assert meshing.refine_locally(base, []) is base
+
+
+def test_local_refinement_of_a_disk_keeps_its_polygon_and_its_wall_tag():
+    """A curved boundary: the bisected facets lie on the base mesh's polygon (its length is
+    the base's, not the circle's) and all carry the wall's tag."""
+    base = meshing.disk(MPI.COMM_WORLD, 1.0, 0.3)
+    fine = meshing.refine_locally(base, [meshing.Refinement((0.8, 0.0), 0.3, 0.05, 0.2)])
+    assert np.isclose(_area(fine, "wall"), _area(base, "wall"), rtol=1e-12)
+    assert _area(base, "wall") < 2 * np.pi
+    mesh = fine.mesh
+    mesh.topology.create_connectivity(1, 2)
+    exterior = dolfinx.mesh.exterior_facet_indices(mesh.topology)
+    assert MPI.COMM_WORLD.allreduce(len(np.setdiff1d(exterior, fine.facet_tags.indices))) == 0
+    assert MPI.COMM_WORLD.allreduce(len(exterior)) > MPI.COMM_WORLD.allreduce(
+        len(dolfinx.mesh.exterior_facet_indices(base.mesh.topology)))

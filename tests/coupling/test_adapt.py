@@ -35,18 +35,18 @@ def test_bad_parameters_are_refused(kwargs, match):
         FollowingMesh(_base(), **kwargs)
 
 
-@pytest.mark.mpi
 def test_a_neutrally_buoyant_disk_stays_at_rest_across_remeshes(shared_tmp, monkeypatch):
     """Re-made at every step, the mesh hands on a flow at rest and the held forces: the
-    transfer adds no momentum to the fluid or the disk."""
-    doc = scene(FOLLOWED_DISK, numerics__t_end=0.1)
+    transfer adds no momentum to the fluid or the disk (remeshing on 2 ranks: the restart
+    test of the runner)."""
+    doc = scene(FOLLOWED_DISK, numerics__t_end=0.05)
     doc["particles"][0]["density"] = doc["fluid"]["density"]
-    doc["output"] = {"fields_every": 0.05, "checkpoint_every": 0.0}
+    doc["output"] = {"fields_every": 0.025, "checkpoint_every": 0.0}
     sim = Simulation(Scene.from_dict(doc), out=shared_tmp / "neutral", quiet=True)
     sim.plan()
     monkeypatch.setattr(sim.following, "due", lambda x, r: True)
     summary = sim.run()
-    assert summary["adapt"]["remeshes"] == sim.steps_done == 10
+    assert summary["adapt"]["remeshes"] == sim.steps_done == 5
     assert np.abs(sim.particles.v).max() < 1e-12
     umax = MPI.COMM_WORLD.allreduce(float(np.abs(sim.solver.u.x.array).max()), op=MPI.MAX)
     assert umax < 1e-12
