@@ -631,8 +631,8 @@ def refine_locally(domain: TaggedMesh, refinements: Sequence[Refinement], *,
     size / tolerance and tolerance x size (a little below for tetrahedra, whose children
     differ): a base mesh of mean edges 2^k x size ends at size after k bisections. With a
     tolerance of 1 every cell would end under the size, but a base's cells differ in size
-    (gmsh's tetrahedra by a factor 2.4) and the bisected ones would average 0.6 of it, five
-    times the cells in 3D. Gmsh aims at ``h`` as well, but its tetrahedra come out with mean
+    (gmsh's tetrahedra by a factor 2.4) and the bisected ones averaged 0.6 of it: twice the
+    cells of sqrt(2) in a 3D ball. Gmsh aims at ``h`` as well, but its tetrahedra come out with mean
     edges of about 1.3 h (triangles: h). Boundary tags are carried over (a refined facet
     lies on the facet it came from: curved boundaries keep the base mesh's facets); cell
     tags only when the mesh has a single cell group. Under MPI every level is

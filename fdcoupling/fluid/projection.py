@@ -610,10 +610,14 @@ class ProjectionSolver:
                 target.x.scatter_forward()
         self.t, self.step_count, self._history = source.t, source.step_count, source._history
         self.iterations = dict(source.iterations)
+        t = self.t
+        if self._history or self.step_count > 0:  # u^n at the boundary values of t - dt
+            self.t = t - self.dt
+            self._update_profiles()
+            self.remove_divergence(self.u_n)
+        self.t = t
         self._update_profiles()
         self.remove_divergence(self.u)
-        if self._history or self.step_count > 0:
-            self.remove_divergence(self.u_n)
 
     def remove_divergence(self, func: _fem.Function) -> None:
         """Replace the velocity ``func`` by its projection (the increment solve and the

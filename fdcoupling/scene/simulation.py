@@ -270,11 +270,6 @@ class Simulation:
         return build_fluid(self.scene, self.comm, domain, self.dim, steps.dt,
                            steps.velocity_scale or 1.0)
 
-    def _remesh(self) -> None:
-        """Re-make the mesh around the particles and go on there (domain.adapt)."""
-        self.following.remesh(self.coupled, self._build_fluid)
-        self._use_fluid(self.coupled.solver, self.coupled.forcing)
-
     def _use_fluid(self, solver, forcing) -> None:
         """Make ``solver`` and ``forcing`` (on a new mesh) the run's."""
         if self.coupled is not None and self.coupled.solver is not solver:
@@ -292,9 +287,9 @@ class Simulation:
             self._pour()
         # (held particles do not move: their mesh stays)
         remeshed = (self.following is not None and self.coupled is not None
-                    and self.following.due(self.particles.x, self.particles.radius))
+                    and self.following.follow(self.coupled, self._build_fluid))
         if remeshed:
-            self._remesh()
+            self._use_fluid(self.coupled.solver, self.coupled.forcing)
         if self.coupled is not None:
             start = time.perf_counter()
             self.coupled.step()

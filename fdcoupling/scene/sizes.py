@@ -58,9 +58,9 @@ def _refinements(domain: dict):
     return balls, tubes
 
 
-#: cells of a bisected mesh per cell of a gmsh mesh of the same size (largest edges under
-#: the size against gmsh's h: measured 1.13 for triangles, 6.9 for tetrahedra)
-BISECTED_CELLS = {2: 1.2, 3: 7.0}
+#: cells of a bisected ball per cell of a gmsh ball of the same size (refine_locally's mean
+#: edges against gmsh's h, a base of 8 h: measured 1.13 for triangles, 2.9 for tetrahedra)
+BISECTED_CELLS = {2: 1.2, 3: 3.0}
 
 
 def _followed_cells(scene, dim: int, h: float) -> float:

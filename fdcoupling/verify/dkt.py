@@ -180,13 +180,9 @@ def dkt_2d_adaptive(comm: MPI.Comm, level: str = "quick",
     and time step: the full level's kiss and tumble times must agree within a time step
     (the quick level's kiss within six); the dofs and core-seconds of both are reported."""
     d_over_h, t_end = _ADAPTIVE_LEVELS[level]
-    static = _quiet_output(dkt_scene(d_over_h, t_end))
-    from fdcoupling.scene import Scene, Simulation
-
-    dt = Simulation(Scene.from_dict(static, "dkt-2d"), comm, quiet=True).plan().steps.dt
-    static["numerics"]["dt"] = dt
-    runs = {"static": _run(comm, static, "dkt-2d-static"),
-            "dynamic": _run(comm, adaptive_scene(d_over_h, t_end, dt), "dkt-2d-dynamic")}
+    runs = {"static": _run(comm, _quiet_output(dkt_scene(d_over_h, t_end)), "dkt-2d-static")}
+    dt = runs["static"][1]["dt"]  # its CFL step, given to the dynamic run
+    runs["dynamic"] = _run(comm, adaptive_scene(d_over_h, t_end, dt), "dkt-2d-dynamic")
     results = {k: analyse(track) for k, (track, _, _) in runs.items()}
     metrics = {}
     for key, steps in zip(("t_kiss", "t_tumble"), _ADAPTIVE_TOLERANCE[level], strict=True):

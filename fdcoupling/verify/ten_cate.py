@@ -99,8 +99,8 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
     sim.following = following
     times, vel, gap = [0.0], [0.0], [(Z0 - D / 2) / D]
     while sim.solver.t < t_end - 1e-12:
-        if following is not None and following.due(particles.x, particles.radius):
-            following.remesh(sim, build)
+        if following is not None:
+            following.follow(sim, build)
         sim.step()
         times.append(sim.solver.t)
         vel.append(-particles.v[0, 2])

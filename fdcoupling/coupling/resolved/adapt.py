@@ -92,6 +92,14 @@ class FollowingMesh:
         moved = np.linalg.norm(np.asarray(x) - self.centres, axis=1)
         return bool(np.any(moved > self.trigger * self.shell * 2 * self.radius))
 
+    def follow(self, coupled, build: Build) -> bool:
+        """Remesh ``coupled`` if it is :meth:`due`; whether it did (call before each step)."""
+        p = coupled.dem.particles
+        if not self.due(p.x, p.radius):
+            return False
+        self.remesh(coupled, build)
+        return True
+
     def remesh(self, coupled, build: Build) -> None:
         """Re-make the mesh around the particles of ``coupled`` (a
         :class:`~fdcoupling.coupling.CoupledStep`) and move its flow onto it; the wall
