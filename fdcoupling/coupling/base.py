@@ -41,6 +41,7 @@ __all__ = [
     "RigidBodies",
     "add_moments",
     "auto_virtual_mass",
+    "relaxation_time",
     "rigid_velocity",
     "scatter_add",
     "sum_over_ranks",
@@ -70,8 +71,9 @@ LUBRICATION_RANGE = 1.0
 LUBRICATION_MIN_GAP = 1e-3
 
 
-#: the coupling modes a scene may ask for
-MODES = ("resolved", "unresolved")
+#: the coupling modes a scene may ask for (hybrid: both in one fluid; auto: each particle
+#: classified by its size against the mesh, :mod:`fdcoupling.coupling.hybrid`)
+MODES = ("resolved", "unresolved", "hybrid", "auto")
 MODE = "resolved"
 #: unresolved coupling: the coarse-graining methods (each a module of
 #: :mod:`fdcoupling.coupling.unresolved.coarse_graining`), the default, its bandwidth in
@@ -103,6 +105,14 @@ VIRTUAL_MASS_RULE = "max(1, 1 / density ratio^2) of the lightest particle"
 #: 1000 resolved and 2000 unresolved (docs/accuracy.md); beyond these bounds (bubbles in
 #: water are 1e-3, steel in air 7e3) the explicit coupling is untested
 DENSITY_RATIOS = (1e-3, 1e5)
+
+
+def relaxation_time(radius, density, viscosity: float) -> float:
+    """The shortest Stokes relaxation time rho_p d^2 / (18 mu) of the particles (inf for
+    none): the time-step choices' particle time scale; below it an explicit drag would be
+    unstable, the semi-implicit one is not."""
+    d = 2.0 * np.asarray(radius, dtype=float)
+    return float(np.min(np.asarray(density) * d**2 / (18.0 * viscosity), initial=np.inf))
 
 
 def auto_virtual_mass(particle_density, fluid_density: float) -> float:

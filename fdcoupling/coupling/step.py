@@ -91,6 +91,10 @@ class CoupledStep:
             (:mod:`fdcoupling.dem.contact.lubrication`); 0: off.
         lubrication_min_gap: the gap below which that force stops growing (roughness), in
             units of the smallest particle diameter.
+        members: the indices of the DEM's particles this step resolves (the hybrid step's
+            large ones, :class:`~fdcoupling.coupling.hybrid.HybridStep`); None: all. The
+            others are not forced and do not count in the neighbourhood; the DEM advance is
+            then the hybrid step's.
 
     Its per-particle state lives in the particles' registry: the hydrodynamic force and
     torque held for the next DEM advance, the accelerations of the last step (virtual
@@ -106,13 +110,15 @@ class CoupledStep:
     def __init__(self, solver, dem, forcing: Forcing, *, virtual_mass: float | None = None,
                  implicit_drag: float = IMPLICIT_DRAG,
                  lubrication_range: float = LUBRICATION_RANGE,
-                 lubrication_min_gap: float = LUBRICATION_MIN_GAP) -> None:
+                 lubrication_min_gap: float = LUBRICATION_MIN_GAP,
+                 members: np.ndarray | None = None) -> None:
         if not isinstance(forcing, Forcing):
             raise InputError(f"coupling: {type(forcing).__name__} is not a Forcing "
                              "(fdcoupling.coupling.base.Forcing)")
         self.solver, self.dem, self.forcing = solver, dem, forcing
+        self.members = members
         if virtual_mass is None:
-            virtual_mass = auto_virtual_mass(dem.particles.density, solver.density)
+            virtual_mass = auto_virtual_mass(dem.particles.density[self.rows], solver.density)
         self.virtual_mass = float(virtual_mass)
         self.implicit_drag = float(implicit_drag)
         self._lubrication = (lubrication_range, lubrication_min_gap)
@@ -127,16 +133,22 @@ class CoupledStep:
         self._first = True  # no accelerations of a last step yet
         self._neighbours: Neighbours | None = None
 
+    @property
+    def rows(self) -> slice | np.ndarray:
+        """The resolved particles' rows of the DEM's arrays."""
+        return slice(None) if self.members is None else self.members
+
     def _attach(self, solver, forcing: Forcing) -> None:
         """Check the mesh resolves the particles, attach the forcing, and set the
         lubrication range from the mesh's finest cells."""
         dem = self.dem
-        forcing.check_resolution(dem.particles.radius)
+        radius = dem.particles.radius[self.rows]
+        forcing.check_resolution(radius)
         forcing.attach(solver)
         reach, min_gap = self._lubrication
         if reach > 0:
             dem.enable_lubrication(solver.viscosity, reach * forcing.h_min,
-                                   min_gap * 2 * float(dem.particles.radius.min()))
+                                   min_gap * 2 * float(radius.min()))
 
     def replace_fluid(self, solver, forcing: Forcing) -> None:
         """Go on with another solver and forcing (a remeshed fluid: ``solver`` already holds
@@ -148,7 +160,7 @@ class CoupledStep:
     def grow(self) -> None:
         """Particles were added to the DEM: check that the mesh resolves them (their state
         grew with the particles' registry: no hydrodynamic force yet)."""
-        self.forcing.check_resolution(self.dem.particles.radius)
+        self.forcing.check_resolution(self.dem.particles.radius[self.rows])
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """What the particles' registry does not hold: whether a step was taken."""
@@ -161,10 +173,10 @@ class CoupledStep:
     # -- the stabilised particle update -------------------------------------------------
     def _neighbourhood(self) -> Neighbours:
         """The k-d tree over the particle centres, rebuilt only when they moved."""
-        p = self.dem.particles
-        centres = p.x[:, :p.dim]
+        p, rows = self.dem.particles, self.rows
+        centres = p.x[rows, :p.dim]
         if self._neighbours is None or not self._neighbours.matches(centres):
-            self._neighbours = Neighbours(centres, p.radius)
+            self._neighbours = Neighbours(centres, p.radius[rows])
         return self._neighbours
 
     def _drag_rates(self) -> tuple[np.ndarray, np.ndarray]:
@@ -175,15 +187,15 @@ class CoupledStep:
         sphere; 18 mu V / d^2 (the relaxation time rho_p d^2 / 18 mu of the time-step
         choice; an unbounded cylinder has no Stokes drag) and pi mu d^2 (exact) for a disk.
         """
-        p, mu, dt = self.dem.particles, self.solver.viscosity, self.solver.dt
-        d = 2 * p.radius
-        volume = p.mass / p.density
+        p, mu, dt, rows = self.dem.particles, self.solver.viscosity, self.solver.dt, self.rows
+        d, mass = 2 * p.radius[rows], p.mass[rows]
+        volume = mass / p.density[rows]
         if p.dim == 3:
             drag, spin = 3 * np.pi * mu * d, np.pi * mu * d**3
         else:
             drag, spin = 18 * mu * volume / d**2, np.pi * mu * d**2
         k = self.implicit_drag * dt * self._gap_factor()
-        return k * drag / p.mass, k * spin / p.inertia
+        return k * drag / mass, k * spin / p.inertia[rows]
 
     def _gap_factor(self) -> np.ndarray:
         """R / gap to the nearest wall or particle, at least 1: how the drag per velocity
@@ -191,12 +203,13 @@ class CoupledStep:
         Brenner 1961). The gap is taken no smaller than half the smallest cell under the
         particle: below it the mesh resolves no film, and the drag stops growing. Walls: the
         DEM's planes, cylinders and triangle meshes (only gaps below R matter)."""
-        p = self.dem.particles
-        gap = self.dem.walls.gaps(p.x, p.radius, float(p.radius.max()) if len(p) else 0.0)
+        p, rows = self.dem.particles, self.rows
+        radius = p.radius[rows]
+        gap = self.dem.walls.gaps(p.x[rows], radius, float(radius.max()) if len(radius) else 0.0)
         gap = np.minimum(gap, self._neighbourhood().surface_gaps())
-        floor = 0.5 * self._cell_size
-        floor = np.where(np.isfinite(floor) & (floor > 0), floor, p.radius)
-        return np.maximum(1.0, p.radius / np.maximum(gap, floor))
+        floor = 0.5 * self._cell_size[rows]
+        floor = np.where(np.isfinite(floor) & (floor > 0), floor, radius)
+        return np.maximum(1.0, radius / np.maximum(gap, floor))
 
     def _stabilised(self):
         """External force and torque for the DEM that realise the stabilised update
@@ -210,19 +223,20 @@ class CoupledStep:
         m + m_v + dt D, while contact forces keep acting on m alone (the DEM's time step and
         contact dynamics are those of the real particle).
         """
-        p = self.dem.particles
+        p, rows = self.dem.particles, self.rows
         first = self._first
+        held_force, held_torque = self.hydro_force[rows], self.hydro_torque[rows]
         if (self.virtual_mass == 0 or first) and self.implicit_drag == 0:
-            return self.hydro_force, self.hydro_torque
-        m, inertia = p.mass[:, None], p.inertia[:, None]
-        vm = 0.0 if first else self.virtual_mass * self.solver.density / p.density[:, None]
-        a_prev = 0.0 if first else self._a_prev
-        alpha_prev = 0.0 if first else self._alpha_prev
+            return held_force, held_torque
+        m, inertia = p.mass[rows, None], p.inertia[rows, None]
+        vm = 0.0 if first else self.virtual_mass * self.solver.density / p.density[rows, None]
+        a_prev = 0.0 if first else self._a_prev[rows]
+        alpha_prev = 0.0 if first else self._alpha_prev[rows]
         rate, spin_rate = (r[:, None] for r in self._drag_rates())
-        weight = self.dem.m_eff[:, None] * self.dem.gravity[None, :]
-        force = (m * (self.hydro_force + vm * m * a_prev) - (vm + rate) * m * weight) / (
+        weight = self.dem.m_eff[rows, None] * self.dem.gravity[None, :]
+        force = (m * (held_force + vm * m * a_prev) - (vm + rate) * m * weight) / (
             m * (1.0 + vm + rate))
-        torque = (self.hydro_torque + vm * inertia * alpha_prev) / (1.0 + vm + spin_rate)
+        torque = (held_torque + vm * inertia * alpha_prev) / (1.0 + vm + spin_rate)
         return force, torque
 
     def _check_resolution(self) -> None:
@@ -232,10 +246,11 @@ class CoupledStep:
             return
         minimum = self.forcing.min_cells_per_diameter * RUNNING_RESOLUTION
         p = self.dem.particles
-        per_d = 2 * p.radius / size
+        per_d = 2 * p.radius[self.rows] / size
         worst = int(np.argmin(per_d))
         if per_d[worst] < minimum:
-            where = np.round(p.x[worst, :p.dim], 6).tolist()
+            where = np.round(p.x[self.rows][worst, :p.dim], 6).tolist()
+            worst = int(np.arange(len(p))[self.rows][worst])
             found = (f"is resolved by {per_d[worst]:.2f} cells per diameter"
                      f" (smallest cell under it {size[worst]:.3g})" if np.isfinite(size[worst])
                      else "covers no cell midpoint of the mesh")
@@ -245,18 +260,35 @@ class CoupledStep:
                 "mesh along the particle's path (domain.refine_path, meshing.Refinement)")
 
     # -- the step -----------------------------------------------------------------------
+    def bodies(self) -> RigidBodies:
+        """The resolved particles' state (copies)."""
+        p, rows = self.dem.particles, self.rows
+        return RigidBodies(p.x[rows].copy(), p.v[rows].copy(), p.omega[rows].copy(),
+                           p.radius[rows].copy())
+
+    def external_load(self) -> tuple[np.ndarray, np.ndarray]:
+        """1's external force and torque on the members (:meth:`_stabilised`), for a DEM
+        advanced by another step (the hybrid one)."""
+        return self._stabilised()
+
     def step(self) -> None:
         """One coupled step of length ``solver.dt``."""
+        before = self.bodies()
+        with self.times.timing("dem"):
+            force, torque = self._stabilised()
+            self.dem.advance(self.solver.dt, force, torque)                # 1. DEM
+        self.fluid_step(before, force, torque)
+
+    def fluid_step(self, before: RigidBodies, force: np.ndarray, torque: np.ndarray) -> None:
+        """2-7 after the DEM advanced with the external ``force`` and ``torque`` of
+        :meth:`_stabilised` from the state ``before``."""
         p, dt, solver, forcing, timing = (self.dem.particles, self.solver.dt, self.solver,
                                           self.forcing, self.times.timing)
-        before = RigidBodies(p.x.copy(), p.v.copy(), p.omega.copy(), p.radius)
-        with timing("dem"):
-            force, torque = self._stabilised()
-            self.dem.advance(dt, force, torque)                           # 1. DEM
+        rows = self.rows
         with timing("forcing"):
-            bodies = RigidBodies(p.x, p.v, p.omega, p.radius)
+            bodies = self.bodies()
             forcing.update(bodies, self._neighbourhood())                  # 2. hand over
-            self._cell_size = forcing.cell_size
+            self._cell_size[rows] = forcing.cell_size
             self._check_resolution()
         with timing("fluid"):
             solver.tentative()                                            # 3. u*
@@ -267,14 +299,14 @@ class CoupledStep:
         with timing("forcing"):
             forcing.momentum_change(before)                               # 6. inner fluid
             hydro_force, hydro_torque, change, angular = forcing.reduce()  # 7. one sum
-        self.hydro_force = hydro_force + change / dt
-        self.hydro_torque = hydro_torque + angular / dt
+        self.hydro_force[rows] = hydro_force + change / dt
+        self.hydro_torque[rows] = hydro_torque + angular / dt
         # the acceleration the held forces gave (contacts excluded: a collision's impulse
         # must not come back as a virtual-mass force in the next step; without contacts
         # it is exactly the velocity change over the step)
-        weight = self.dem.m_eff[:, None] * self.dem.gravity[None, :]
-        self._a_prev = (force + weight) / p.mass[:, None]
-        self._alpha_prev = torque / p.inertia[:, None]
+        weight = self.dem.m_eff[rows, None] * self.dem.gravity[None, :]
+        self._a_prev[rows] = (force + weight) / p.mass[rows, None]
+        self._alpha_prev[rows] = torque / p.inertia[rows, None]
         self._first = False
         if p.dim == 2:
             self.hydro_force[:, 2] = 0.0

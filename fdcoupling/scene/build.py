@@ -137,28 +137,31 @@ def _boundary_conditions(scene, domain, dim: int) -> list:
     return bcs
 
 
-def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float):
-    """The forcing or, unresolved, the phase fields (None without particles) and the fluid
-    solver: the penalty forcing and the phase fields are made first (they add terms to the
-    momentum equation), the direct forcing after (it corrects the solver's tentative
+def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float,
+                mode: str = "resolved", diameter: float | None = None):
+    """The forcing (resolved and hybrid), the phase fields (unresolved and hybrid; made for
+    particles up to ``diameter``, default the scene's largest) and the fluid solver, for the
+    coupling ``mode`` (the plan's; None for what a mode or a scene without particles does
+    not have): the penalty forcing and the phase fields are made first (they add terms to
+    the momentum equation), the direct forcing after (it corrects the solver's tentative
     velocity)."""
     from fdcoupling.coupling import DirectForcing, PenaltyForcing
     from fdcoupling.fluid import ProjectionSolver, SolverOptions
 
     numerics, fluid, coupling = (scene.data[k] for k in ("numerics", "fluid", "coupling"))
-    forcing = averaging = None
-    unresolved = scene.has_particles and coupling["mode"] == "unresolved"
-    if unresolved:
+    forcing = fields = averaging = None
+    unresolved = scene.has_particles and mode == "unresolved"
+    if scene.has_particles and mode in ("unresolved", "hybrid"):
         from fdcoupling.coupling import PhaseFields
 
-        forcing = PhaseFields(domain.mesh, scene.largest_diameter(),
-                              coarse_graining=coupling["coarse_graining"],
-                              bandwidth=coupling["bandwidth"],
-                              fraction_rate=coupling["fraction_rate"],
-                              min_fluid_fraction=coupling["min_fluid_fraction"],
-                              model=coupling["model"])
-        averaging = forcing.volume_averaging
-    elif scene.has_particles and numerics["forcing"] == "penalty":
+        fields = PhaseFields(domain.mesh, diameter or scene.largest_diameter(),
+                             coarse_graining=coupling["coarse_graining"],
+                             bandwidth=coupling["bandwidth"],
+                             fraction_rate=coupling["fraction_rate"],
+                             min_fluid_fraction=coupling["min_fluid_fraction"],
+                             model=coupling["model"])
+        averaging = fields.volume_averaging
+    if scene.has_particles and not unresolved and numerics["forcing"] == "penalty":
         forcing = PenaltyForcing(domain.mesh, indicator=numerics["indicator"],
                                  width=numerics["smoothing_width"],
                                  quadrature_degree=numerics["quadrature_degree"],
@@ -170,7 +173,7 @@ def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float)
     solver = ProjectionSolver(
         domain, _boundary_conditions(scene, domain, dim), density=fluid["density"],
         viscosity=fluid["viscosity"], dt=dt, elements=numerics["elements"], options=options,
-        extra_terms=forcing.terms if forcing is not None and not unresolved else None,
+        extra_terms=forcing.terms if forcing is not None else None,
         max_velocity=100.0 * velocity_scale, volume_averaging=averaging,
         grad_div=numerics["grad_div"])
     if scene.has_particles and not unresolved and numerics["forcing"] == "direct":
@@ -179,7 +182,7 @@ def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float)
     if fluid["initial_velocity"] is not None:
         u0 = np.asarray(fluid["initial_velocity"], float)
         solver.set_initial(lambda x: np.tile(u0[:, None], (1, x.shape[1])))
-    return forcing, solver
+    return forcing, fields, solver
 
 
 def build_dem(scene, particles, dim: int, dt_dem: float):
@@ -194,16 +197,24 @@ def build_dem(scene, particles, dim: int, dt_dem: float):
                free_flight=numerics["free_flight"], threads=numerics["dem_threads"])
 
 
-def build_coupling(scene, solver, dem, forcing, virtual_mass: float, particles=None):
-    """The coupled step of fluid and DEM through the forcing (or the phase fields); for
-    unresolved fixed particles (``dem`` None), the step with ``particles`` held."""
+def build_coupling(scene, solver, dem, forcing, fields, virtual_mass: float, *,
+                   mode: str = "resolved", resolved=None, particles=None):
+    """The coupled step of fluid and DEM for the plan's ``mode``: through the forcing
+    (resolved), the phase fields (unresolved; with fixed particles, ``dem`` None, the step
+    with ``particles`` held) or both (hybrid, ``resolved`` saying which particle is)."""
     from fdcoupling.coupling import CoupledStep, UnresolvedStep
 
     numerics, coupling = scene.data["numerics"], scene.data["coupling"]
-    if coupling["mode"] == "unresolved":
-        return UnresolvedStep(solver, dem, forcing, drag=coupling["drag"],
+    if mode == "unresolved":
+        return UnresolvedStep(solver, dem, fields, drag=coupling["drag"],
                               forces=coupling["forces"],
                               particles=particles if dem is None else None)
+    if mode == "hybrid":
+        from fdcoupling.coupling.hybrid import HybridStep
+
+        return HybridStep(solver, dem, forcing, fields, resolved=resolved,
+                          drag=coupling["drag"], forces=coupling["forces"],
+                          virtual_mass=virtual_mass, implicit_drag=numerics["implicit_drag"])
     return CoupledStep(solver, dem, forcing, virtual_mass=virtual_mass,
                        implicit_drag=numerics["implicit_drag"],
                        lubrication_range=numerics["lubrication_range"],

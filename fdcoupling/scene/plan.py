@@ -19,17 +19,13 @@ from fdcoupling.coupling.base import (
     PENALTY,
     SMOOTH_COARSE_GRAININGS,
     VIRTUAL_MASS_RULE,
+    relaxation_time,
 )
 from fdcoupling.coupling.unresolved.forces import FLUID_CARRIED
 from fdcoupling.errors import InputError
 from fdcoupling.scene.build import build_mesh, velocity_profile
 from fdcoupling.scene.sizes import check_sizes, check_steps
-from fdcoupling.scene.timesteps import (
-    TimeSteps,
-    choose_time_steps,
-    relaxation_time,
-    terminal_velocity,
-)
+from fdcoupling.scene.timesteps import TimeSteps, choose_time_steps, terminal_velocity
 
 __all__ = ["Plan", "make_plan"]
 
@@ -55,6 +51,10 @@ class Plan:
     pours: list = dataclasses.field(default_factory=list)  # [group, inserted so far]
     virtual_mass: float | None = None
     following: object = None  # the FollowingMesh of domain.adapt, else None
+    #: the coupling mode the run uses (auto resolved to one of the others)
+    mode: str = "resolved"
+    #: hybrid: per particle, resolved (True) or unresolved
+    resolved: np.ndarray | None = None
 
     def lines(self) -> list[str]:
         out = [f"{self.dim}D scene; {self.particles} particle(s); {self.dofs} fluid dofs "
@@ -117,24 +117,43 @@ def _check_resolution(scene, domain, particles) -> None:
               f"with h <= {d_min / MIN_CELLS_PER_DIAMETER:.3g} around the particles")
 
 
-def _check_unresolved(scene, domain, particles, dim: int) -> None:
-    """Unresolved particles: spheres no wider than the cells allow, and a bandwidth of at
-    least one diameter."""
+def _classify(scene, domain, particles, dim: int):
+    """Hybrid and auto: which particles the mesh resolves and which are unresolved
+    (:func:`fdcoupling.coupling.hybrid.classify`); a particle between the two refused."""
+    from fdcoupling.coupling.hybrid import classify
+    from fdcoupling.coupling.resolved.locate import local_cell_size
+    from fdcoupling.coupling.unresolved.fields import equivalent_cell_size
+
+    p = particles
+    local = local_cell_size(domain.mesh, p.x, p.radius)
+    if dim != 3:  # no unresolved particles in 2D: every one must be resolved
+        _check_resolution(scene, domain, p)
+        return np.ones(len(p), dtype=bool), [f"{len(p)} resolved (2D: no unresolved mode)"]
+    try:
+        classes = classify(2 * p.radius, local, equivalent_cell_size(domain.mesh))
+    except InputError as err:
+        _fail(scene, "domain.h", str(err).removeprefix("coupling: "))
+    return classes.resolved, classes.lines(2 * p.radius)
+
+
+def _check_unresolved(scene, domain, particles, dim: int, d_max: float | None = None) -> None:
+    """Unresolved particles (``d_max`` the largest of them, default every particle's):
+    spheres no wider than the cells allow, and a bandwidth of at least one diameter."""
     from fdcoupling.coupling.base import MAX_DIAMETER_PER_CELL, MIN_CELLS_PER_DIAMETER
     from fdcoupling.coupling.unresolved.fields import equivalent_cell_size
 
     if dim != 3:
         _fail(scene, "coupling.mode", "unresolved coupling needs a 3D scene (its drag "
               "closures are for spheres)")
-    d_max = scene.largest_diameter()
+    d_max = scene.largest_diameter() if d_max is None else d_max
     h = equivalent_cell_size(domain.mesh)
     if d_max > MAX_DIAMETER_PER_CELL * h:
         _fail(scene, "domain.h", f"the largest particle (d = {d_max:.3g} m) spans "
               f"{d_max / h:.2f} of the smallest cells (h = {h:.3g} m); unresolved coupling "
               f"takes at most {MAX_DIAMETER_PER_CELL:g}: coarsen the mesh to h >= "
               f"{d_max / MAX_DIAMETER_PER_CELL:.3g} m, or use coupling.mode = \"resolved\" "
-              f"with h <= {d_max / MIN_CELLS_PER_DIAMETER:.3g} m around the particles (or the "
-              "hybrid mode, when built, for a mix of sizes)")
+              f"with h <= {d_max / MIN_CELLS_PER_DIAMETER:.3g} m around the particles (or "
+              "coupling.mode = \"auto\" for a mix of sizes)")
     coupling = scene.data["coupling"]
     b = coupling["bandwidth"]
     if coupling["coarse_graining"] in SMOOTH_COARSE_GRAININGS and b is not None and b < d_max:
@@ -160,12 +179,11 @@ def _particle_forces(coupling: dict) -> tuple[str, ...]:
     return PARTICLE_FORCES[coupling["model"]] if given is None else tuple(given)
 
 
-def _coupling_line(scene) -> str:
+def _coupling_line(scene, d_max: float) -> str:
     from fdcoupling.coupling.base import BANDWIDTH_DIAMETERS
 
     coupling = scene.data["coupling"]
     method = coupling["coarse_graining"]
-    d_max = scene.largest_diameter()
     b = coupling["bandwidth"] or BANDWIDTH_DIAMETERS * d_max
     spread = (f", b = {b:.3g} m ({b / d_max:.3g} d)" if method in SMOOTH_COARSE_GRAININGS
               else "")
@@ -250,14 +268,14 @@ def _boundary_speed(scene, comm, domain, dim: int) -> float:
     return speed
 
 
-def _virtual_mass(scene, particles) -> float:
-    """The scene's virtual mass, or the default for its lightest particle."""
+def _virtual_mass(scene, density: np.ndarray) -> float:
+    """The scene's virtual mass, or the default for its lightest resolved particle."""
     from fdcoupling.coupling.base import auto_virtual_mass
 
     value = scene.data["numerics"]["virtual_mass"]
     if value is not None:
         return value
-    return auto_virtual_mass(particles.density, scene.data["fluid"]["density"])
+    return auto_virtual_mass(density, scene.data["fluid"]["density"])
 
 
 def _fluid_line(scene, domain) -> str:
@@ -374,7 +392,20 @@ def make_plan(scene, comm, out: Path) -> Plan:
         plan.bodies, plan.particles = p, len(p)
         plan.pours = [[i, 1] for i, g in enumerate(data["particles"])
                       if g["generate"] == "poured"]
-        unresolved = scene.has_fluid and data["coupling"]["mode"] == "unresolved"
+        mode = data["coupling"]["mode"] if scene.has_fluid else "resolved"
+        if mode in ("hybrid", "auto"):
+            plan.resolved, classes = _classify(scene, domain, p, dim)
+            if mode == "auto":
+                n_res = int(np.count_nonzero(plan.resolved))
+                mode = ("resolved" if n_res == len(p) else "unresolved" if n_res == 0
+                        else "hybrid")
+            models.append(("classes", f"coupling.mode = {data['coupling']['mode']!r} -> "
+                           f"{mode}: " + "; ".join(classes)))
+        plan.mode = mode
+        unresolved, hybrid = mode == "unresolved", mode == "hybrid"
+        # the unresolved particles' largest diameter (poured groups included)
+        d_small = (2.0 * float(p.radius[~plan.resolved].max())
+                   if hybrid and not plan.resolved.all() else scene.largest_diameter())
         if scene.has_fluid and data["domain"]["adapt"] is not None:
             plan.following, domain = _follow(scene, domain, p)
             plan.domain, mesh = domain, domain.mesh
@@ -387,6 +418,8 @@ def make_plan(scene, comm, out: Path) -> Plan:
             _check_inside(scene, domain, p, dim)
             if unresolved:
                 _check_unresolved(scene, domain, p, dim)
+            elif hybrid:  # the classification checked each particle's size
+                _check_unresolved(scene, domain, p, dim, d_small)
             else:
                 _check_resolution(scene, domain, p)
         _check_overlaps(scene, p)
@@ -410,11 +443,12 @@ def make_plan(scene, comm, out: Path) -> Plan:
                 tau = relaxation_time(p.radius, p.density, fluid["viscosity"])
                 nu = fluid["viscosity"] / fluid["density"]
                 if not unresolved:
-                    plan.virtual_mass = _virtual_mass(scene, p)
-        if unresolved:
-            models.append(("coupling", _coupling_line(scene)))
-        elif scene.has_fluid:
+                    plan.virtual_mass = _virtual_mass(
+                        scene, p.density[plan.resolved] if hybrid else p.density)
+        if scene.has_fluid and not unresolved:
             models.append(("forcing", _forcing_line(scene, plan.virtual_mass)))
+        if unresolved or hybrid:
+            models.append(("coupling", _coupling_line(scene, d_small)))
     else:
         models.append(("DEM", "not built: the scene has no particles (fluid only)"))
     plan.steps = choose_time_steps(
@@ -424,7 +458,7 @@ def make_plan(scene, comm, out: Path) -> Plan:
         settling_label=settling_label)
     steps = plan.steps
     check_steps(scene, steps)
-    if (scene.has_fluid and scene.has_particles and data["coupling"]["mode"] != "unresolved"
+    if (scene.has_fluid and scene.has_particles and plan.mode != "unresolved"
             and numerics["forcing"] == "penalty" and numerics["penalty"] < WEAK_PENALTY):
         models.append(("warning", f"numerics.penalty = {numerics['penalty']:g}: the implicit "
                        f"penalty leaves about 1/(1 + penalty) = {1 / (1 + numerics['penalty']):.1%}"

@@ -212,8 +212,9 @@ class Scene:
                 self._fail("domain.adapt", "refines the mesh around particles in a fluid: the "
                            "scene needs [fluid] and [[particles]]")
             if self.data["coupling"]["mode"] != "resolved":
-                self._fail("domain.adapt", "follows resolved particles; unresolved ones need "
-                           "no fine cells (leave domain.adapt out)")
+                self._fail("domain.adapt", "follows resolved particles (coupling.mode = "
+                           "\"resolved\"); unresolved ones need no fine cells, and the "
+                           "hybrid modes do not re-mesh yet (leave domain.adapt out)")
             if self.data["numerics"]["forcing"] != "penalty":
                 self._fail("domain.adapt", "works with numerics.forcing = \"penalty\"")
         if not self.has_fluid and not self.has_particles:
@@ -255,6 +256,16 @@ class Scene:
                        "not supported; make them all free or all fixed")
         if "fixed" in motions and not self.has_fluid:
             self._fail("particles.motion", "fixed particles only make sense with a [fluid]")
+        if self.data["coupling"]["mode"] in ("hybrid", "auto") and self.has_fluid:
+            if "fixed" in motions:
+                self._fail("particles.motion", "the hybrid modes take free particles only "
+                           "(fixed ones: coupling.mode = \"resolved\" or \"unresolved\")")
+            if any(g["generate"] == "poured" for g in self.data["particles"]):
+                self._fail("particles.generate", "the hybrid modes classify the particles "
+                           "present at the start; poured ones are not classified yet")
+            if self.data["numerics"]["forcing"] != "penalty":
+                self._fail("numerics.forcing", "the hybrid modes resolve their large "
+                           "particles with the penalty forcing (\"penalty\")")
         walls = self.data["walls"]
         if walls is not None:
             if walls["material"] is not None and walls["material"] not in names:

@@ -222,8 +222,10 @@ SCHEMA = Section({
     }, "parameters of the optional laws"),
     "coupling": Section({
         "mode": Key("str", coupling.MODE, choices=coupling.MODES,
-                    doc="resolved (particles larger than the cells, fictitious domain) or "
-                        "unresolved (smaller: volume-averaged fluid, drag closures)"),
+                    doc="resolved (particles larger than the cells, fictitious domain), "
+                        "unresolved (smaller: volume-averaged fluid, drag closures), hybrid "
+                        "(both in one fluid, each particle by its size against the mesh) or "
+                        "auto (classified: one mode when all are alike, else hybrid)"),
         "coarse_graining": Key("str", coupling.COARSE_GRAINING,
                                choices=coupling.COARSE_GRAININGS,
                                doc="unresolved: particles to fields (centroid PCM, divided "

@@ -74,7 +74,7 @@ class Simulation:
         self.out = Path(folder) if folder is not None else Path("results") / self.scene.name
         self.restart = Path(restart) if restart is not None else None
         self.quiet = quiet
-        self.solver = self.dem = self.forcing = self.coupled = None
+        self.solver = self.dem = self.forcing = self.fields = self.coupled = None
         self.particles = None
         self.pours: list[list[int]] = []
         self.domain = self.following = self._output = None
@@ -113,18 +113,19 @@ class Simulation:
         plan, scene = self.plan(), self.scene
         try:
             if scene.has_fluid:
-                self.forcing, self.solver = build_fluid(
+                self.forcing, self.fields, self.solver = build_fluid(
                     scene, self.comm, self.domain, self.dim, plan.steps.dt,
-                    plan.steps.velocity_scale or 1.0)
+                    plan.steps.velocity_scale or 1.0, plan.mode, self._small_diameter())
             if scene.has_particles and not self.fixed.all():
                 self.dem = build_dem(scene, self.particles, self.dim, plan.steps.dt_dem)
+            mode = {"mode": plan.mode, "resolved": plan.resolved}
             if self.solver is not None and self.dem is not None:
                 self.coupled = build_coupling(scene, self.solver, self.dem, self.forcing,
-                                              self.virtual_mass)
-            elif self.forcing is not None and scene.data["coupling"]["mode"] == "unresolved":
-                # a fixed bed: its fields and forces, no DEM
+                                              self.fields, self.virtual_mass, **mode)
+            elif self.fields is not None:  # a fixed bed: its fields and forces, no DEM
                 self.coupled = build_coupling(scene, self.solver, None, self.forcing,
-                                              self.virtual_mass, particles=self.particles)
+                                              self.fields, self.virtual_mass, **mode,
+                                              particles=self.particles)
             elif self.forcing is not None:  # a prescribed motion: force measured in the step
                 self.forcing.check_resolution(self.particles.radius)
                 self.forcing.attach(self.solver, prescribed=True)
@@ -264,11 +265,20 @@ class Simulation:
                 self.coupled.grow()
             pour[1] += len(pos)
 
+    def _small_diameter(self) -> float | None:
+        """Hybrid: the unresolved particles' largest diameter (the fields' unit)."""
+        plan = self.plan()
+        if plan.mode != "hybrid" or plan.resolved.all():
+            return None
+        return 2.0 * float(self.particles.radius[~plan.resolved].max())
+
     def _build_fluid(self, domain):
-        """The forcing and solver of the scene on ``domain`` (a re-made mesh)."""
+        """The forcing and solver of the scene on ``domain`` (a re-made mesh; resolved
+        particles only)."""
         steps = self.plan().steps
-        return build_fluid(self.scene, self.comm, domain, self.dim, steps.dt,
-                           steps.velocity_scale or 1.0)
+        forcing, _, solver = build_fluid(self.scene, self.comm, domain, self.dim, steps.dt,
+                                         steps.velocity_scale or 1.0)
+        return forcing, solver
 
     def _use_fluid(self, solver, forcing) -> None:
         """Make ``solver`` and ``forcing`` (on a new mesh) the run's."""
@@ -310,10 +320,9 @@ class Simulation:
             self.dem.run(min(steps, max(1, DEM_PIECE // max(1, len(self.particles)))))
 
     def extra_fields(self) -> list:
-        """Fields written beside velocity and pressure: unresolved, the fluid fraction."""
-        if self.forcing is None or self.scene.data["coupling"]["mode"] != "unresolved":
-            return []
-        return [self.forcing.fraction]
+        """Fields written beside velocity and pressure: unresolved and hybrid, the fluid
+        fraction."""
+        return [] if self.fields is None else [self.fields.fraction]
 
     def hydro_force(self) -> np.ndarray | None:
         """Hydrodynamic force on each particle at the current time (None without fluid)."""

@@ -12,8 +12,6 @@ from __future__ import annotations
 import math
 import typing
 
-import numpy as np
-
 from fdcoupling.dem.timestep import DEM_STEP_FRACTION
 from fdcoupling.errors import InputError
 
@@ -173,8 +171,3 @@ def choose_time_steps(source: str, numerics: dict, *, h_min: float | None,
     substeps = max(1, step_count(dt / dt_dem)) if dt_dem else 1
     return TimeSteps(dt, dt_cfl, speed, what, h_min, tau, dt_viscous, dt_dem, rayleigh, substeps,
                      steps, why)
-
-
-def relaxation_time(radius: np.ndarray, density: np.ndarray, mu: float) -> float:
-    """Smallest Stokes relaxation time rho_p d^2 / (18 mu) of the particles."""
-    return float(np.min(density * (2 * radius) ** 2 / (18.0 * mu)))

@@ -66,13 +66,18 @@ def advise(sim, target: float) -> list[str]:
     lines = []
     if sim.particles is None or not scene.has_fluid:
         return ["no resolved particles in a fluid: the target error applies to nothing here"]
-    if scene.data["coupling"]["mode"] == "unresolved":
+    if plan.mode == "unresolved":
         return _unresolved(sim, target)
+    if plan.mode == "hybrid":
+        lines.append("hybrid: the target error is the resolved particles' drag error; the "
+                     "unresolved ones' accuracy is their closure's")
     fit = load_fit()
     case = "stokes-drag-2d" if plan.dim == 2 else "stokes-drag-3d"
     model = fit[case]
     c, p, q = model["error_C"], model["error_order"], model["cost_exponent"]
-    d = 2 * float(sim.particles.radius.min())
+    radius = (sim.particles.radius[plan.resolved] if plan.mode == "hybrid"
+              else sim.particles.radius)
+    d = 2 * float(radius.min())
     now = d / nominal_h(scene.data["domain"])
     needed = max((c / target) ** (1.0 / p), MIN_CELLS_PER_DIAMETER)
     lines.append(f"model ({case}, fitted {model['date']} on d/h = {model['d_over_h']}): drag "

@@ -49,7 +49,9 @@ def map_cells(quick: bool) -> list[dict]:
         add("density ratio", ratio=0.5, d_over_h=4.0)
         add("time step", dt_over_tau=1.0)
         add("resolution", d_over_h=2.0)
-        add("wall contact", gap_over_d=0.02, ratio=1.5)
+        # stable at d/h = 4 as at 6 (37 s against 86 s on 2026-12-16); two disks side by
+        # side need more than 4 cells across each (refused there)
+        add("wall contact", gap_over_d=0.02, ratio=1.5, d_over_h=4.0)
         add("particle contact", gap_over_d=0.02, ratio=1.5, galileo=50.0)
         return cells
     for r in (0.1, 0.5, 1.0, 1.1, 1.5, 2.0, 10.0, 100.0, 1000.0):

@@ -230,7 +230,7 @@ def fit_time_step(rows: list[dict]) -> dict | None:
     """The time-step term: ten Cate E1's signed u_max error against dt / tau (tau =
     rho_p d^2 / (18 mu), the runner's relaxation time), error = offset + slope dt / tau,
     fitted at the resolution run with the most time steps (None without two)."""
-    from fdcoupling.scene.timesteps import relaxation_time
+    from fdcoupling.coupling.base import relaxation_time
     from fdcoupling.verify import ten_cate
 
     sub = [r for r in rows if r["case"] == "ten-cate" and r["elements"] == "P2/P1"

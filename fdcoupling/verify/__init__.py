@@ -75,6 +75,9 @@ CASES: dict[str, Entry] = {
     "dkt-2d-adaptive": Entry("fdcoupling.verify.dkt:dkt_2d_adaptive",
                              "the DKT with dynamic refinement around the disks against the "
                              "static path-refined mesh: kiss and tumble times, dofs, cost"),
+    "hybrid-buoyancy": Entry("fdcoupling.verify.hybrid_buoyancy:hybrid_buoyancy",
+                             "a resolved sphere held in a fluidised bed of unresolved spheres: "
+                             "its force against the bed's bulk density rho_bulk g V"),
 }
 
 BENCHES: dict[str, Entry] = {

@@ -28,7 +28,7 @@ def test_an_unresolved_scene_runs_and_writes_the_fluid_fraction(shared_tmp):
     assert len(p) == 27
     vz = p.v[:, 2]
     assert np.all(vz < -0.015) and np.all(vz > -0.0315)
-    assert sim.forcing.extremes.minimum > 0.9 and sim.forcing.solid_volume() == pytest.approx(
+    assert sim.fields.extremes.minimum > 0.9 and sim.fields.solid_volume() == pytest.approx(
         27 * np.pi * 2e-3**3 / 6, rel=1e-10)
     assert json.loads((out / "summary.json").read_text())["status"] == "completed"
 

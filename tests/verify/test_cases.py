@@ -109,6 +109,15 @@ def test_dkt_2d_adaptive(capsys, shared_tmp):
 
 
 @pytest.mark.slow
+def test_hybrid_buoyancy(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "hybrid-buoyancy", "--json", "--out",
+                               str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "hybrid-buoyancy", ["force_eps0.6", "drag_share_eps0.6"])
+    assert MPI.COMM_WORLD.rank != 0 or (shared_tmp / "hybrid_buoyancy.csv").is_file()
+
+
+@pytest.mark.slow
 def test_dkt_2d(capsys, shared_tmp):
     code, record, _ = run_cli(["verify", "dkt-2d", "--json", "--out", str(shared_tmp)], capsys)
     assert code == 0

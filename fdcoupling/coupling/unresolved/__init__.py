@@ -22,5 +22,5 @@ from fdcoupling._lazy import lazy_exports
 __getattr__, __all__ = lazy_exports(__name__, {
     "PhaseFields": "fdcoupling.coupling.unresolved.fields",
     "UnresolvedStep": "fdcoupling.coupling.unresolved.step",
-    "relaxation_time": "fdcoupling.coupling.unresolved.step",
+    "relaxation_time": "fdcoupling.coupling.base",
 })

@@ -28,6 +28,7 @@ from fdcoupling.coupling.base import (
     SMOOTH_COARSE_GRAININGS,
 )
 from fdcoupling.coupling.unresolved.coarse_graining import make
+from fdcoupling.coupling.unresolved.exclusion import Exclusion
 from fdcoupling.errors import InputError
 from fdcoupling.fluid.options import VANS_MODEL, VANS_MODELS
 from fdcoupling.fluid.projection import VolumeAveraging
@@ -145,6 +146,19 @@ class PhaseFields:
         self._radii = np.zeros(0)
         #: the smallest cell's size (:func:`equivalent_cell_size`)
         self.cell_size = equivalent_cell_size(mesh)
+        #: the solid regions the fields are kept out of (:meth:`exclude`), or None
+        self.exclusion: Exclusion | None = None
+
+    def exclude(self, centres: np.ndarray, radii: np.ndarray) -> None:
+        """Keep the fields out of these balls (the resolved particles of a hybrid scene),
+        from the next deposit on: what the coarse graining puts inside one goes to a shell
+        around it of the bandwidth (the smooth methods) or two cells (the cellwise ones),
+        conservatively, and the fluid read back stays the deposit's adjoint
+        (:mod:`~fdcoupling.coupling.unresolved.exclusion`)."""
+        if self.exclusion is None:
+            shell = max(self.bandwidth or 0.0, 2.0 * self.cell_size)
+            self.exclusion = Exclusion(self.method.space, shell)
+        self.exclusion.set_regions(centres, radii)
 
     # -- the fluid's fields at the particles --------------------------------------------
     def attach(self, solver, quantities: dict | None = None) -> None:
@@ -160,7 +174,12 @@ class PhaseFields:
                 raise InputError(f"coupling: the fluid quantity {name!r} must be a vector")
         self._names = tuple(quantities)
         reads = [self.method.projection(e) for e in (solver.u, *quantities.values())]
-        self._read = lambda: np.column_stack([read() for read in reads])
+
+        def read() -> np.ndarray:
+            values = np.column_stack([r() for r in reads])
+            return values if self.exclusion is None else self.exclusion.adjoint(values)
+
+        self._read = read
 
     def fluid_at(self, centres: np.ndarray) -> FluidAtParticles:
         """The fluid velocity u_i and the attached quantities at the particles by the
@@ -187,6 +206,8 @@ class PhaseFields:
         q = np.column_stack([volume, drag, drag[:, None] * velocity])
         self._radii = np.cbrt(0.75 / np.pi * np.asarray(volume, dtype=float))
         values = self.method.deposit(centres, q, self._radii)
+        if self.exclusion is not None:
+            values = self.exclusion.apply(values)
         self.solid.x.array[:] = values[:, 0]
         self.exchange.x.array[:] = values[:, 1]
         gdim = self.mesh.geometry.dim

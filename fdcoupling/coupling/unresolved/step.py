@@ -31,7 +31,12 @@ import typing
 
 import numpy as np
 
-from fdcoupling.coupling.base import DRAG, MAX_DIAMETER_PER_CELL, PARTICLE_FORCES
+from fdcoupling.coupling.base import (
+    DRAG,
+    MAX_DIAMETER_PER_CELL,
+    PARTICLE_FORCES,
+    relaxation_time,
+)
 from fdcoupling.coupling.step import StepTimes
 from fdcoupling.coupling.unresolved import forces as particle_forces
 from fdcoupling.coupling.unresolved.drag import coefficient
@@ -40,18 +45,11 @@ from fdcoupling.coupling.unresolved.forces import FLUID_CARRIED
 from fdcoupling.dem.particles import registered
 from fdcoupling.errors import InputError
 
-__all__ = ["UnresolvedStep", "relaxation_time"]
+__all__ = ["UnresolvedStep"]
 
 #: the unresolved step's per-particle vectors and scalars, in the particles' registry
 _VECTORS = ("hydro_force", "fluid_velocity")
 _SCALARS = ("drag_coefficient", "fluid_fraction")
-
-
-def relaxation_time(particles, viscosity: float) -> float:
-    """The shortest particle relaxation time rho_p d^2 / (18 mu) (Stokes drag): below it
-    the explicit drag would be unstable, the semi-implicit one is not."""
-    d = 2.0 * particles.radius
-    return float(np.min(particles.density * d**2 / (18.0 * viscosity), initial=np.inf))
 
 
 class UnresolvedStep:
@@ -72,6 +70,9 @@ class UnresolvedStep:
             needs ``"pressure-gradient"`` (leave it out only to study its effect: without
             it a bed is not carried by the pressure); model B refuses it and
             ``"viscous-stress"`` (its fluid carries both whole).
+        members: the indices of the particles this step treats (the hybrid step's small
+            ones, :class:`~fdcoupling.coupling.hybrid.HybridStep`); None: all. The DEM
+            advance is then the hybrid step's.
 
     The model (A or B) is the fields' (``fields.volume_averaging.model``), so that fluid
     and particles cannot disagree on it.
@@ -83,7 +84,8 @@ class UnresolvedStep:
     fluid_fraction = registered("fluid_fraction")
 
     def __init__(self, solver, dem, fields: PhaseFields, *, drag: str = DRAG,
-                 forces: typing.Iterable[str] | None = None, particles=None) -> None:
+                 forces: typing.Iterable[str] | None = None, particles=None,
+                 members: np.ndarray | None = None) -> None:
         if (dem is None) == (particles is None):
             raise InputError("coupling: give a DEM (free particles) or the particles (held "
                              "at their positions, a fixed bed)")
@@ -105,6 +107,7 @@ class UnresolvedStep:
                              f"leave {', '.join(map(repr, doubled))} out of the forces (or "
                              "use model A)")
         self.solver, self.dem, self.fields, self.drag = solver, dem, fields, drag
+        self.members = members
         self.forces = particle_forces.make(forces)
         self.h_min = fields.cell_size
         quantities: dict = {}
@@ -121,12 +124,17 @@ class UnresolvedStep:
         self._deposit(dt=None)
         self._read()
 
+    @property
+    def rows(self) -> slice | np.ndarray:
+        """The unresolved particles' rows of the particles' arrays."""
+        return slice(None) if self.members is None else self.members
+
     def grow(self) -> None:
         """Particles were added: refuse any that are too large for the cells."""
-        p = self.particles
-        if not len(p):
+        radius = self.particles.radius[self.rows]
+        if not len(radius):
             return
-        per_cell = 2.0 * float(p.radius.max()) / self.h_min
+        per_cell = 2.0 * float(radius.max()) / self.h_min
         if per_cell > MAX_DIAMETER_PER_CELL:
             raise InputError(
                 f"coupling: the largest particle spans {per_cell:.2f} of the smallest cells "
@@ -137,39 +145,43 @@ class UnresolvedStep:
     @property
     def relaxation_time(self) -> float:
         """The shortest particle relaxation time (s)."""
-        return relaxation_time(self.particles, self.solver.viscosity)
+        p, rows = self.particles, self.rows
+        return relaxation_time(p.radius[rows], p.density[rows], self.solver.viscosity)
 
     # -- the parts ----------------------------------------------------------------------
     def _volumes(self) -> np.ndarray:
-        p = self.particles
-        return p.mass / p.density
+        p, rows = self.particles, self.rows
+        return p.mass[rows] / p.density[rows]
 
     def _deposit(self, dt: float | None) -> None:
         """2: each particle's drag coefficient from its fluid fraction and slip, then the
         fields (the solver's matrices that hold the fluid fraction re-assembled)."""
-        p, solver = self.particles, self.solver
-        slip = np.linalg.norm(self.fluid_velocity - p.v, axis=1)
-        k = coefficient(self.drag, 2.0 * p.radius, self.fluid_fraction, slip,
-                        solver.density, solver.viscosity)
-        self.drag_coefficient = k / self.fluid_fraction if self.model == "B" else k
-        self.fields.deposit(p.x, self._volumes(), self.drag_coefficient, p.v, dt)
+        p, solver, rows = self.particles, self.solver, self.rows
+        v, eps = p.v[rows], self.fluid_fraction[rows]
+        slip = np.linalg.norm(self.fluid_velocity[rows] - v, axis=1)
+        k = coefficient(self.drag, 2.0 * p.radius[rows], eps, slip, solver.density,
+                        solver.viscosity)
+        k = k / eps if self.model == "B" else k
+        self.drag_coefficient[rows] = k
+        self.fields.deposit(p.x[rows], self._volumes(), k, v, dt)
         solver.update_fluid_fraction()
 
     def _read(self) -> None:
         """4 and 5: the fluid at the particles, and the force held for the next DEM
         advance."""
-        p, solver = self.particles, self.solver
-        fluid = self.fields.fluid_at(p.x)
-        self.fluid_velocity, self.fluid_fraction = fluid.velocity, fluid.fraction
-        slip = fluid.velocity - p.v
-        force = self.drag_coefficient[:, None] * slip
+        p, solver, rows = self.particles, self.solver, self.rows
+        v = p.v[rows]
+        fluid = self.fields.fluid_at(p.x[rows])
+        self.fluid_velocity[rows], self.fluid_fraction[rows] = fluid.velocity, fluid.fraction
+        slip = fluid.velocity - v
+        force = self.drag_coefficient[rows, None] * slip
         state = particle_forces.ForceState(
-            self._volumes(), 2.0 * p.radius, p.v, slip, fluid.fraction, fluid.values,
+            self._volumes(), 2.0 * p.radius[rows], v, slip, fluid.fraction, fluid.values,
             solver.density, solver.viscosity, solver.dt)
         for _, module in self.forces:
             force += module.force(state)
         self._added_mass = particle_forces.added_mass(self.forces, state)
-        self.hydro_force = force
+        self.hydro_force[rows] = force
 
     def _semi_implicit(self) -> np.ndarray:
         """The external force for the DEM that realises the semi-implicit drag
@@ -179,17 +191,17 @@ class UnresolvedStep:
         (W the buoyant weight, m_a the virtual mass if asked for): contacts keep acting on
         m alone, and a particle whose relaxation time is below dt relaxes to its slip
         instead of overshooting it."""
-        p, dt = self.dem.particles, self.solver.dt
-        m = p.mass[:, None]
-        weight = self.dem.m_eff[:, None] * self.dem.gravity[None, :]
-        inertia = 1.0 + (dt * self.drag_coefficient[:, None] + self._added_mass_of(p)) / m
-        return (self.hydro_force + weight) / inertia - weight
+        p, dt, rows = self.dem.particles, self.solver.dt, self.rows
+        m = p.mass[rows, None]
+        weight = self.dem.m_eff[rows, None] * self.dem.gravity[None, :]
+        inertia = 1.0 + (dt * self.drag_coefficient[rows, None] + self._added_mass_of(len(m))) / m
+        return (self.hydro_force[rows] + weight) / inertia - weight
 
-    def _added_mass_of(self, p) -> np.ndarray:
+    def _added_mass_of(self, count: int) -> np.ndarray:
         """The virtual mass per particle of the last read (zero for particles added
         since)."""
-        extra = np.zeros((len(p), 1))
-        n = min(len(p), len(self._added_mass))
+        extra = np.zeros((count, 1))
+        n = min(count, len(self._added_mass))
         extra[:n, 0] = self._added_mass[:n]
         return extra
 
@@ -200,13 +212,26 @@ class UnresolvedStep:
         if self.dem is not None:  # a fixed bed stays where it is
             with timing("dem"):
                 self.dem.advance(dt, self._semi_implicit())               # 1. DEM
-        with timing("forcing"):
-            self._deposit(dt)                                             # 2. fields
+        self.deposit(dt)                                                  # 2. fields
         with timing("fluid"):
             self.solver.step()                                            # 3. fluid
-        with timing("forcing"):
-            self._read()                                                  # 4, 5.
+        self.read()                                                       # 4, 5.
         self.times.steps += 1
+
+    def external_force(self) -> np.ndarray:
+        """1's external force on the members (held force, buoyant weight, semi-implicit
+        drag), for a DEM advanced by another step (the hybrid one)."""
+        return self._semi_implicit()
+
+    def deposit(self, dt: float | None) -> None:
+        """2: the fields from the particles (timed as the coupling's share)."""
+        with self.times.timing("forcing"):
+            self._deposit(dt)
+
+    def read(self) -> None:
+        """4, 5: the fluid at the particles and the force held for the next advance."""
+        with self.times.timing("forcing"):
+            self._read()
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """What the particles' registry does not hold: the fluid fraction of the last

@@ -1,0 +1,165 @@
+# SPDX-License-Identifier: MIT
+"""``hybrid-buoyancy``: a large sphere held in a uniformly fluidised bed of small spheres
+feels the bed's bulk density, F = rho_bulk g V with rho_bulk = eps rho + (1 - eps) rho_p:
+the pressure gradient of a uniformly fluidised bed carries the bed's weight, so a body
+large against the bed's particles is buoyed as in a liquid of the bed's bulk density (a
+force balance, no fitted law).
+
+The sphere is resolved (penalty, D / h = 5 near it), the bed unresolved (diffusion coarse
+graining, model A, Di Felice drag) and free in the DEM; the sphere is held in the DEM (the
+small spheres collide with it and rest on it) and its force is the fluid's (the penalty's,
+dynamic pressure) plus rho g V (the hydrostatic part, which the dynamic pressure leaves to
+the DEM's buoyancy) plus the mean contact force of the small spheres on it. The bed is a
+jittered lattice at the wanted fluid fraction over a distributor plate, the inlet's
+superficial velocity the closure's fluidisation velocity at that fraction (model A: each
+particle's drag carries eps of its buoyant weight, the pressure gradient the rest), so that
+it starts in equilibrium and stays at that fraction; a viscous liquid keeps the Reynolds
+numbers small and the sphere's own drag, 3 pi mu D U at the superficial velocity, is
+reported beside the force (the issue asks it below 1 % of rho_bulk g V).
+
+Two bed fractions; the force is averaged over the second half of the run.
+"""
+
+from __future__ import annotations
+
+import math
+import typing
+from pathlib import Path
+
+import numpy as np
+
+from fdcoupling import meshing
+from fdcoupling._dolfinx import MPI
+from fdcoupling.coupling.hybrid import HybridStep, classify
+from fdcoupling.coupling.resolved.locate import local_cell_size
+from fdcoupling.coupling.resolved.penalty import PenaltyForcing
+from fdcoupling.coupling.unresolved.drag import terminal_velocity
+from fdcoupling.coupling.unresolved.fields import PhaseFields
+from fdcoupling.dem import DEM, Material, Particles
+from fdcoupling.dem.packing import lattice
+from fdcoupling.dem.walls import box_walls
+from fdcoupling.fluid import Outflow, ProjectionSolver, Slip, Velocity
+from fdcoupling.verify.report import CaseResult, Metric, write_csv
+
+__all__ = ["hybrid_buoyancy", "run_held_sphere"]
+
+#: the small spheres (glass beads) and the liquid (a glycerol-water mixture)
+D_SMALL, RHO_SMALL = 1e-3, 2500.0
+RHO, MU = 1000.0, 0.05
+GRAVITY = 9.81
+DRAG = "di-felice"
+#: the large sphere, held at the bed's middle
+D_LARGE = 8e-3
+#: the coarse graining's bandwidth (three small diameters, as in the fluidised beds)
+BANDWIDTH = 3 * D_SMALL
+MATERIAL = Material(young=5e6, poisson=0.3, restitution=0.5, friction=0.3)
+
+
+class Level(typing.NamedTuple):
+    fractions: tuple[float, ...]
+    width: float  # the square column's side (m)
+    bed: float  # the bed's height (m)
+    d_over_h: float  # the large sphere's cells per diameter
+    far_h: float  # the background cell size (m)
+    duration: float  # s
+    tolerance: float | None  # on F / (rho_bulk g V); None: reported only
+
+
+_LEVELS = {
+    "quick": Level((0.6,), 3 * D_LARGE, 2.5 * D_LARGE, 5.0, 3e-3, 0.02, 0.05),
+    "full": Level((0.6, 0.7), 3 * D_LARGE, 3.0 * D_LARGE, 6.0, 3e-3, 0.15, 0.05),
+}
+
+
+def fluidisation_velocity(eps: float) -> float:
+    """The superficial velocity that fluidises a bed of fluid fraction ``eps``: model A's
+    balance K(eps, s) s = eps (rho_p - rho) g V_p at the interstitial slip s = U / eps."""
+    slip = terminal_velocity(DRAG, D_SMALL, RHO + eps * (RHO_SMALL - RHO), RHO, MU, GRAVITY,
+                             eps)
+    return eps * slip
+
+
+def run_held_sphere(comm: MPI.Comm, eps: float, level: Level, log=None) -> dict:
+    """The held sphere in a bed of fluid fraction ``eps``: the time series of its force
+    (N, vertical: fluid, contact) and what the reference needs."""
+    plate = 2 * BANDWIDTH
+    top = plate + level.bed + 3 * BANDWIDTH
+    centre = np.array([level.width / 2, level.width / 2, plate + level.bed / 2])
+    h = D_LARGE / level.d_over_h
+    domain = meshing.box(comm, (0.0, 0.0, 0.0), (level.width, level.width, top),
+                         h=level.far_h,
+                         refinements=[meshing.Refinement(centre, D_LARGE / 2 + 2 * h, h,
+                                                         D_LARGE)])
+    # the bed: a lattice of the wanted solid fraction, jittered, outside the large sphere
+    volume_small = math.pi * D_SMALL**3 / 6
+    spacing = (volume_small / (1.0 - eps)) ** (1 / 3)
+    r = D_SMALL / 2
+    x = lattice((r, r, plate + r), (level.width - r, level.width - r, plate + level.bed),
+                spacing)
+    x += np.random.default_rng(7).uniform(-0.05, 0.05, x.shape) * (spacing - D_SMALL)
+    x = x[np.linalg.norm(x - centre, axis=1) > D_LARGE / 2 + 0.55 * D_SMALL]
+    positions = np.vstack([centre, x])
+    radius = np.r_[D_LARGE / 2, np.full(len(x), r)]
+    particles = Particles.create(positions, radius, RHO_SMALL)
+    walls = box_walls((0.0, 0.0, plate), (level.width, level.width, top))
+    dem = DEM(particles, [MATERIAL], walls=walls, gravity=(0.0, 0.0, -GRAVITY),
+              fluid_density=RHO)
+    fields = PhaseFields(domain.mesh, D_SMALL, bandwidth=BANDWIDTH, fraction_rate=False)
+    classes = classify(2 * radius, local_cell_size(domain.mesh, positions, radius),
+                       fields.cell_size)
+    forcing = PenaltyForcing(domain.mesh)
+    superficial = fluidisation_velocity(eps)
+    inlet = Velocity("bottom", lambda x, t: np.vstack([np.zeros((2, x.shape[1])),
+                                                       np.full(x.shape[1], superficial)]),
+                     time_dependent=False)
+    bcs = [inlet, Outflow("top")] + [Slip(b) for b in ("left", "right", "front", "back")]
+    tau = RHO_SMALL * D_SMALL**2 / (18 * MU)
+    dt = tau / 2
+    solver = ProjectionSolver(domain, bcs, density=RHO, viscosity=MU, dt=dt,
+                              extra_terms=forcing.terms,
+                              volume_averaging=fields.volume_averaging,
+                              petsc_options_prefix="fdc_hb_")
+    step = HybridStep(solver, dem, forcing, fields, resolved=classes.resolved,
+                      held=np.arange(len(positions)) == 0, drag=DRAG)
+    steps = round(level.duration / dt)
+    history = []
+    for k in range(steps):
+        step.step()
+        fluid = float(step.hydro_force[0, 2])
+        contact = float(step.contact_force[0, 2])
+        history.append((solver.t, fluid, contact, float(np.mean(dem.particles.x[1:, 2]))))
+        if log is not None and k % 10 == 0:
+            log(f"eps {eps}: t {solver.t:.4f} fluid {fluid:.4e} contact {contact:.4e}")
+    volume = math.pi * D_LARGE**3 / 6
+    return {"history": np.array(history), "volume": volume, "superficial": superficial,
+            "dofs": solver.num_dofs, "particles": len(x), "dt": dt,
+            "classified": classes.lines(2 * radius)}
+
+
+def hybrid_buoyancy(comm: MPI.Comm, level: str = "quick", out: Path | None = None
+                    ) -> CaseResult:
+    """The held sphere's force against rho_bulk g V at each bed fraction."""
+    spec = _LEVELS[level]
+    metrics, notes, rows, dofs = {}, {}, [], 0
+    for eps in spec.fractions:
+        run = run_held_sphere(comm, eps, spec)
+        hist, volume = run["history"], run["volume"]
+        late = hist[len(hist) // 2:]
+        fluid, contact = float(np.mean(late[:, 1])), float(np.mean(late[:, 2]))
+        total = fluid + contact + RHO * GRAVITY * volume
+        bulk = (eps * RHO + (1 - eps) * RHO_SMALL) * GRAVITY * volume
+        drag = 3 * math.pi * MU * D_LARGE * run["superficial"]
+        tag = f"eps{eps:g}"
+        judged = ({"tolerance": spec.tolerance} if spec.tolerance is not None
+                  else {"mode": "info"})
+        metrics[f"force_{tag}"] = Metric(total, bulk, **judged, unit="N")
+        metrics[f"fluid_share_{tag}"] = Metric(fluid / bulk, mode="info")
+        metrics[f"contact_share_{tag}"] = Metric(contact / bulk, mode="info")
+        metrics[f"drag_share_{tag}"] = Metric(drag / bulk, 0.0, 0.01, mode="abs")
+        notes[tag] = {"superficial_velocity": run["superficial"], "particles": run["particles"],
+                      "dt": run["dt"], "classified": run["classified"]}
+        rows.append(np.column_stack([np.full(len(hist), eps), hist]))
+        dofs = max(dofs, run["dofs"])
+    write_csv(comm, out, "hybrid_buoyancy.csv", np.vstack(rows),
+              "eps,t,fluid_force_z,contact_force_z,mean_height")
+    return CaseResult(metrics, dofs, notes)

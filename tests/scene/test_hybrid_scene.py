@@ -1,0 +1,75 @@
+# SPDX-License-Identifier: MIT
+"""Scenes in the hybrid modes: ``auto`` classifies each particle by its size against the
+mesh and says why, a mix runs as one hybrid step and restarts where it stopped, and the
+sizes neither mode takes are refused with the ways out."""
+
+import numpy as np
+import pytest
+
+from fdcoupling.errors import InputError
+from fdcoupling.scene import Scene, Simulation
+
+from .scenes import UNRESOLVED_SETTLING, scene
+
+#: a sphere of d = 8 mm (5.7 cells of 1.4 mm across) above 27 of d = 2 mm in 4 mm cells,
+#: settling through the liquid of UNRESOLVED_SETTLING
+HYBRID = scene(UNRESOLVED_SETTLING, coupling__mode="auto", numerics__t_end=0.04,
+               numerics__elements="P2/P1", output__checkpoint_every=0.02)
+HYBRID["domain"] = {"builder": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.02, 0.02, 0.04],
+                    "h": 0.004, "refine": [{"center": [0.01, 0.01, 0.012], "radius": 0.006,
+                                            "h": 0.0014, "transition": 0.004}]}
+HYBRID["particles"] = HYBRID["particles"] + [
+    {"radius": 0.004, "density": 1150.0, "positions": [[0.01, 0.01, 0.012]]}]
+
+
+def test_auto_classifies_the_particles_and_runs_them_in_one_hybrid_step(shared_tmp):
+    out = shared_tmp / "hybrid"
+    sim = Simulation(Scene.from_dict(HYBRID), out=out, quiet=True)
+    lines = "\n".join(sim.plan().lines())
+    assert "coupling.mode = 'auto' -> hybrid" in lines
+    assert "1 resolved" in lines and "27 unresolved" in lines
+    assert "forcing" in lines and "unresolved: diffusion coarse graining" in lines
+    sim.run()
+    assert (out / "fluid_fraction.bp").exists()
+    p = sim.particles
+    large = np.flatnonzero(p.radius > 0.003)
+    assert len(large) == 1 and p.v[large[0], 2] < 0  # heavier than the liquid: it sinks
+    assert np.all(p.v[p.radius < 0.003, 2] < 0)
+    # no small-particle volume inside the large one, and none lost
+    fields = sim.fields
+    assert fields.solid_volume() == pytest.approx(27 * np.pi * 2e-3**3 / 6, rel=1e-10)
+
+
+def test_a_hybrid_scene_restarts_where_it_stopped(shared_tmp):
+    whole, half = shared_tmp / "hybrid_whole", shared_tmp / "hybrid_half"
+    Simulation(Scene.from_dict(HYBRID), out=whole, quiet=True).run()
+    Simulation(Scene.from_dict(scene(HYBRID, numerics__t_end=0.02)), out=half,
+               quiet=True).run()
+    Simulation(Scene.from_dict(HYBRID), out=half, restart=half, quiet=True).run()
+    ends = [np.loadtxt(folder / "tracks.csv", delimiter=",", skiprows=1)[-1]
+            for folder in (whole, half)]
+    # the large sphere's motion (t, id, x, v, omega) as uninterrupted; its force to the
+    # solvers' tolerance (their first guesses after a restart differ: 4e-5 measured)
+    assert np.allclose(ends[0][:11], ends[1][:11], rtol=1e-6, atol=1e-9)
+    assert np.allclose(ends[0][11:], ends[1][11:], rtol=1e-3)
+
+
+def test_auto_with_one_kind_of_particle_is_that_mode(shared_tmp):
+    sim = Simulation(Scene.from_dict(scene(UNRESOLVED_SETTLING, coupling__mode="auto")),
+                     out=shared_tmp / "auto_unresolved", quiet=True)
+    assert "-> unresolved: d = 0.002: 27 unresolved" in "\n".join(sim.plan().lines())
+
+
+@pytest.mark.parametrize(("changes", "message"), [
+    # 4 mm spheres in 4 mm cells: neither resolved nor unresolved
+    ({"particles": [{"radius": 0.002, "density": 1200.0, "positions": [[0.01, 0.01, 0.03]]}],
+      "domain": {"builder": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.02, 0.02, 0.04],
+                 "h": 0.0016}},
+     "neither resolved nor unresolved.*refine the mesh to h <= 0.001.*h >= 0.002"),
+    ({"domain": {**HYBRID["domain"], "adapt": {}}}, "domain.adapt"),
+    ({"numerics": {**HYBRID["numerics"], "forcing": "direct"}}, "numerics.forcing"),
+])
+def test_what_the_hybrid_modes_cannot_do_is_refused(changes, message, shared_tmp):
+    with pytest.raises(InputError, match=message):
+        Simulation(Scene.from_dict({**HYBRID, **changes}), out=shared_tmp / "bad",
+                   quiet=True).plan()
