@@ -41,14 +41,15 @@ def write_checkpoint(comm, folder: str | Path, meta: dict, *, solver=None, dem=N
     comm.barrier()
     if solver is not None:
         np.savez(tmp / f"fluid_rank{comm.rank}.npz", **solver.state_dict())
+    # on every rank: a coupling's state may be gathered (the fluid fraction's field)
+    coupled = {} if coupling is None else coupling.state_dict()
     if comm.rank == 0:
         state = {}
         if dem is not None:
             state.update(dem.state_dict())
         elif particles is not None:
             state.update({f"particles.{k}": getattr(particles, k) for k in _PARTICLES})
-        if coupling is not None:
-            state.update({f"coupling.{k}": v for k, v in coupling.state_dict().items()})
+        state.update({f"coupling.{k}": v for k, v in coupled.items()})
         np.savez(tmp / "state.npz", **state)
         (tmp / "checkpoint.json").write_text(json.dumps({**meta, "ranks": comm.size}, indent=1))
     comm.barrier()

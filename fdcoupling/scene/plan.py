@@ -312,15 +312,17 @@ def _dem_lines(scene, n: int, dim: int) -> list[tuple[str, str]]:
                 else "default: OMP_NUM_THREADS, else 1)"))]
 
 
-def _forcing_line(scene, virtual_mass: float | None) -> str:
+def _forcing_line(scene, virtual_mass: float | None, hybrid: bool = False) -> str:
     numerics = scene.data["numerics"]
     vm = ""
     if virtual_mass is not None:
         vm = (f", virtual mass {virtual_mass:.3g} rho_f V"
-              + (f" (auto: {VIRTUAL_MASS_RULE})" if numerics["virtual_mass"] is None
-                 else "")
+              + (f" (auto: {VIRTUAL_MASS_RULE}" + (" resolved" if hybrid else "") + ")"
+                 if numerics["virtual_mass"] is None else "")
               + f", implicit drag {numerics['implicit_drag']:g} x Stokes"
-              + (f", lubrication below {numerics['lubrication_range']:g} cell(s)"
+              + (", no lubrication (hybrid: the DEM would add it between unresolved "
+                 "particles too)" if hybrid else
+                 f", lubrication below {numerics['lubrication_range']:g} cell(s)"
                  if numerics["lubrication_range"] > 0 else ", no lubrication"))
     return (f"{numerics['forcing']}, {numerics['indicator']} indicator"
             + (f", penalty {numerics['penalty']:g}" if numerics["forcing"] == "penalty" else "")
@@ -446,7 +448,7 @@ def make_plan(scene, comm, out: Path) -> Plan:
                     plan.virtual_mass = _virtual_mass(
                         scene, p.density[plan.resolved] if hybrid else p.density)
         if scene.has_fluid and not unresolved:
-            models.append(("forcing", _forcing_line(scene, plan.virtual_mass)))
+            models.append(("forcing", _forcing_line(scene, plan.virtual_mass, hybrid)))
         if unresolved or hybrid:
             models.append(("coupling", _coupling_line(scene, d_small)))
     else:

@@ -78,6 +78,9 @@ CASES: dict[str, Entry] = {
     "hybrid-buoyancy": Entry("fdcoupling.verify.hybrid_buoyancy:hybrid_buoyancy",
                              "a resolved sphere held in a fluidised bed of unresolved spheres: "
                              "its force against the bed's bulk density rho_bulk g V"),
+    "hybrid-intruder": Entry("fdcoupling.verify.hybrid_buoyancy:hybrid_intruder",
+                             "a free resolved sphere in a fluidised bed: lighter than its bulk "
+                             "density it rises, heavier it sinks"),
 }
 
 BENCHES: dict[str, Entry] = {

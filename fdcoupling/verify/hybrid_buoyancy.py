@@ -41,7 +41,7 @@ from fdcoupling.dem.walls import box_walls
 from fdcoupling.fluid import Outflow, ProjectionSolver, Slip, Velocity
 from fdcoupling.verify.report import CaseResult, Metric, write_csv
 
-__all__ = ["hybrid_buoyancy", "run_held_sphere"]
+__all__ = ["bulk_density", "hybrid_buoyancy", "hybrid_intruder", "run_sphere"]
 
 #: the small spheres (glass beads) and the liquid (a glycerol-water mixture)
 D_SMALL, RHO_SMALL = 1e-3, 2500.0
@@ -66,8 +66,15 @@ class Level(typing.NamedTuple):
 
 
 _LEVELS = {
-    "quick": Level((0.6,), 3 * D_LARGE, 2.5 * D_LARGE, 5.0, 3e-3, 0.02, 0.05),
+    "quick": Level((0.6,), 3 * D_LARGE, 2.5 * D_LARGE, 5.0, 4e-3, 0.015, 0.05),
     "full": Level((0.6, 0.7), 3 * D_LARGE, 3.0 * D_LARGE, 6.0, 3e-3, 0.15, 0.05),
+}
+
+
+#: the intruder runs: one bed fraction, the free sphere followed from rest
+_INTRUDER_LEVELS = {
+    "quick": _LEVELS["quick"]._replace(duration=0.01),
+    "full": _LEVELS["full"]._replace(fractions=(0.6,), duration=0.15),
 }
 
 
@@ -79,9 +86,12 @@ def fluidisation_velocity(eps: float) -> float:
     return eps * slip
 
 
-def run_held_sphere(comm: MPI.Comm, eps: float, level: Level, log=None) -> dict:
-    """The held sphere in a bed of fluid fraction ``eps``: the time series of its force
-    (N, vertical: fluid, contact) and what the reference needs."""
+def run_sphere(comm: MPI.Comm, eps: float, level: Level, density: float | None = None,
+               log=None) -> dict:
+    """The large sphere in a bed of fluid fraction ``eps``, held (``density`` None) or free
+    at that density: the time series of its vertical force (N: fluid, contact), height and
+    velocity, and the mean fluid fraction the small spheres within a diameter of its
+    surface see."""
     plate = 2 * BANDWIDTH
     top = plate + level.bed + 3 * BANDWIDTH
     centre = np.array([level.width / 2, level.width / 2, plate + level.bed / 2])
@@ -100,7 +110,8 @@ def run_held_sphere(comm: MPI.Comm, eps: float, level: Level, log=None) -> dict:
     x = x[np.linalg.norm(x - centre, axis=1) > D_LARGE / 2 + 0.55 * D_SMALL]
     positions = np.vstack([centre, x])
     radius = np.r_[D_LARGE / 2, np.full(len(x), r)]
-    particles = Particles.create(positions, radius, RHO_SMALL)
+    particles = Particles.create(positions, radius,
+                                 np.r_[density or RHO_SMALL, np.full(len(x), RHO_SMALL)])
     walls = box_walls((0.0, 0.0, plate), (level.width, level.width, top))
     dem = DEM(particles, [MATERIAL], walls=walls, gravity=(0.0, 0.0, -GRAVITY),
               fluid_density=RHO)
@@ -120,16 +131,21 @@ def run_held_sphere(comm: MPI.Comm, eps: float, level: Level, log=None) -> dict:
                               volume_averaging=fields.volume_averaging,
                               petsc_options_prefix="fdc_hb_")
     step = HybridStep(solver, dem, forcing, fields, resolved=classes.resolved,
-                      held=np.arange(len(positions)) == 0, drag=DRAG)
+                      held=(np.arange(len(positions)) == 0) & (density is None), drag=DRAG)
     steps = round(level.duration / dt)
     history = []
+    p = dem.particles
     for k in range(steps):
         step.step()
         fluid = float(step.hydro_force[0, 2])
-        contact = float(step.contact_force[0, 2])
-        history.append((solver.t, fluid, contact, float(np.mean(dem.particles.x[1:, 2]))))
+        contact = float(step.contact_force[0, 2]) if density is None else math.nan
+        near = np.linalg.norm(p.x[1:] - p.x[0], axis=1) < 1.5 * D_LARGE
+        around = float(np.mean(step.unresolved.fluid_fraction[1:][near]))
+        history.append((solver.t, fluid, contact, float(p.x[0, 2]), float(p.v[0, 2]),
+                        around))
         if log is not None and k % 10 == 0:
-            log(f"eps {eps}: t {solver.t:.4f} fluid {fluid:.4e} contact {contact:.4e}")
+            log(f"eps {eps}: t {solver.t:.4f} fluid {fluid:.4e} contact {contact:.4e} "
+                f"z {p.x[0, 2]:.5f} vz {p.v[0, 2]:.3e} eps around {around:.3f}")
     volume = math.pi * D_LARGE**3 / 6
     return {"history": np.array(history), "volume": volume, "superficial": superficial,
             "dofs": solver.num_dofs, "particles": len(x), "dt": dt,
@@ -142,12 +158,12 @@ def hybrid_buoyancy(comm: MPI.Comm, level: str = "quick", out: Path | None = Non
     spec = _LEVELS[level]
     metrics, notes, rows, dofs = {}, {}, [], 0
     for eps in spec.fractions:
-        run = run_held_sphere(comm, eps, spec)
+        run = run_sphere(comm, eps, spec)
         hist, volume = run["history"], run["volume"]
         late = hist[len(hist) // 2:]
         fluid, contact = float(np.mean(late[:, 1])), float(np.mean(late[:, 2]))
         total = fluid + contact + RHO * GRAVITY * volume
-        bulk = (eps * RHO + (1 - eps) * RHO_SMALL) * GRAVITY * volume
+        bulk = bulk_density(eps) * GRAVITY * volume
         drag = 3 * math.pi * MU * D_LARGE * run["superficial"]
         tag = f"eps{eps:g}"
         judged = ({"tolerance": spec.tolerance} if spec.tolerance is not None
@@ -161,5 +177,44 @@ def hybrid_buoyancy(comm: MPI.Comm, level: str = "quick", out: Path | None = Non
         rows.append(np.column_stack([np.full(len(hist), eps), hist]))
         dofs = max(dofs, run["dofs"])
     write_csv(comm, out, "hybrid_buoyancy.csv", np.vstack(rows),
-              "eps,t,fluid_force_z,contact_force_z,mean_height")
+              "eps,t,fluid_force_z,contact_force_z,z,vz,eps_around")
+    return CaseResult(metrics, dofs, notes)
+
+
+def bulk_density(eps: float) -> float:
+    """rho_bulk = eps rho + (1 - eps) rho_p of the bed."""
+    return eps * RHO + (1 - eps) * RHO_SMALL
+
+
+#: the intruders' densities: the bulk density of the bed (eps = 0.6: 1600 kg/m^3) minus and
+#: plus this; both heavier than the liquid, so that only the bed's buoyancy lifts one
+INTRUDER_OFFSET = 300.0
+
+
+def hybrid_intruder(comm: MPI.Comm, level: str = "quick", out: Path | None = None
+                    ) -> CaseResult:
+    """A free sphere lighter than the bed's bulk density rises, a heavier one sinks (each
+    heavier than the liquid); their mean velocities over the second half of the run and
+    the bed's fluid fraction around them."""
+    spec = _INTRUDER_LEVELS[level]
+    eps = spec.fractions[0]
+    metrics, notes, rows, dofs = {}, {}, [], 0
+    for name, sign in (("light", -1.0), ("heavy", 1.0)):
+        density = bulk_density(eps) + sign * INTRUDER_OFFSET
+        run = run_sphere(comm, eps, spec, density=density)
+        hist = run["history"]
+        late = hist[len(hist) // 2:]
+        velocity = float(np.mean(late[:, 4]))
+        # the light one must rise (v > 0), the heavy one sink (v < 0)
+        metrics[f"rises_{name}"] = Metric(float(velocity > 0), float(sign < 0), 0.0,
+                                          mode="abs")
+        metrics[f"velocity_{name}"] = Metric(velocity, mode="info", unit="m/s")
+        metrics[f"eps_around_{name}"] = Metric(float(np.mean(late[:, 5])), mode="info")
+        notes[name] = {"density": density, "rise": float(hist[-1, 3] - hist[0, 3])}
+        rows.append(np.column_stack([np.full(len(hist), density), hist]))
+        dofs = max(dofs, run["dofs"])
+    notes.update(eps=eps, bulk_density=bulk_density(eps), dt=run["dt"],
+                 particles=run["particles"])
+    write_csv(comm, out, "hybrid_intruder.csv", np.vstack(rows),
+              "density,t,fluid_force_z,contact_force_z,z,vz,eps_around")
     return CaseResult(metrics, dofs, notes)

@@ -13,8 +13,8 @@ from .scenes import UNRESOLVED_SETTLING, scene
 
 #: a sphere of d = 8 mm (5.7 cells of 1.4 mm across) above 27 of d = 2 mm in 4 mm cells,
 #: settling through the liquid of UNRESOLVED_SETTLING
-HYBRID = scene(UNRESOLVED_SETTLING, coupling__mode="auto", numerics__t_end=0.04,
-               numerics__elements="P2/P1", output__checkpoint_every=0.02)
+HYBRID = scene(UNRESOLVED_SETTLING, coupling__mode="auto", numerics__t_end=0.02,
+               numerics__elements="P2/P1", output__checkpoint_every=0.01)
 HYBRID["domain"] = {"builder": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.02, 0.02, 0.04],
                     "h": 0.004, "refine": [{"center": [0.01, 0.01, 0.012], "radius": 0.006,
                                             "h": 0.0014, "transition": 0.004}]}
@@ -22,6 +22,7 @@ HYBRID["particles"] = HYBRID["particles"] + [
     {"radius": 0.004, "density": 1150.0, "positions": [[0.01, 0.01, 0.012]]}]
 
 
+@pytest.mark.mpi
 def test_auto_classifies_the_particles_and_runs_them_in_one_hybrid_step(shared_tmp):
     out = shared_tmp / "hybrid"
     sim = Simulation(Scene.from_dict(HYBRID), out=out, quiet=True)
@@ -40,10 +41,11 @@ def test_auto_classifies_the_particles_and_runs_them_in_one_hybrid_step(shared_t
     assert fields.solid_volume() == pytest.approx(27 * np.pi * 2e-3**3 / 6, rel=1e-10)
 
 
+@pytest.mark.mpi
 def test_a_hybrid_scene_restarts_where_it_stopped(shared_tmp):
     whole, half = shared_tmp / "hybrid_whole", shared_tmp / "hybrid_half"
     Simulation(Scene.from_dict(HYBRID), out=whole, quiet=True).run()
-    Simulation(Scene.from_dict(scene(HYBRID, numerics__t_end=0.02)), out=half,
+    Simulation(Scene.from_dict(scene(HYBRID, numerics__t_end=0.01)), out=half,
                quiet=True).run()
     Simulation(Scene.from_dict(HYBRID), out=half, restart=half, quiet=True).run()
     ends = [np.loadtxt(folder / "tracks.csv", delimiter=",", skiprows=1)[-1]

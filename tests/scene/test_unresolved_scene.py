@@ -33,6 +33,7 @@ def test_an_unresolved_scene_runs_and_writes_the_fluid_fraction(shared_tmp):
     assert json.loads((out / "summary.json").read_text())["status"] == "completed"
 
 
+@pytest.mark.mpi
 def test_an_unresolved_scene_restarts_where_it_stopped(shared_tmp):
     whole, half = shared_tmp / "whole", shared_tmp / "half"
     Simulation(Scene.from_dict(UNRESOLVED_SETTLING), out=whole, quiet=True).run()

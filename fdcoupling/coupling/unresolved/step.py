@@ -235,10 +235,22 @@ class UnresolvedStep:
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """What the particles' registry does not hold: the fluid fraction of the last
-        deposit (for d eps / dt)."""
-        return {"fraction": self.fields.fraction.x.array.copy()}
+        deposit (for d eps / dt), in the global dof numbering (the same on every rank, as
+        the rest of the coupling's state)."""
+        fraction = self.fields.fraction
+        imap = fraction.function_space.dofmap.index_map
+        owned = imap.size_local
+        comm = fraction.function_space.mesh.comm
+        dofs = np.concatenate(comm.allgather(imap.local_to_global(
+            np.arange(owned, dtype=np.int32))))
+        full = np.empty(imap.size_global)
+        full[dofs] = np.concatenate(comm.allgather(fraction.x.array[:owned]))
+        return {"fraction": full}
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
         """Restore :meth:`state_dict` (the particles' registry holds the held force and the
         drag coefficients; the next step deposits the fields anew)."""
-        self.fields.fraction.x.array[:] = state["fraction"]
+        fraction = self.fields.fraction
+        imap = fraction.function_space.dofmap.index_map
+        local = np.arange(imap.size_local + imap.num_ghosts, dtype=np.int32)
+        fraction.x.array[:] = np.asarray(state["fraction"])[imap.local_to_global(local)]
