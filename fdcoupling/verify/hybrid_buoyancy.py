@@ -73,7 +73,7 @@ _LEVELS = {
 
 #: the intruder runs: one bed fraction, the free sphere followed from rest
 _INTRUDER_LEVELS = {
-    "quick": _LEVELS["quick"]._replace(duration=0.01),
+    "quick": _LEVELS["quick"]._replace(duration=0.007),
     "full": _LEVELS["full"]._replace(fractions=(0.6,), duration=0.15),
 }
 

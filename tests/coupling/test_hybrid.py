@@ -8,7 +8,6 @@ import pytest
 from mpi4py import MPI
 
 from fdcoupling import meshing
-from fdcoupling._dolfinx import dolfinx, ufl
 from fdcoupling.coupling.base import SMOOTH_COARSE_GRAININGS
 from fdcoupling.coupling.hybrid import HybridStep, classify
 from fdcoupling.coupling.resolved.penalty import PenaltyForcing
@@ -20,6 +19,8 @@ from fdcoupling.dem.packing import lattice
 from fdcoupling.dem.walls import box_walls
 from fdcoupling.errors import InputError
 from fdcoupling.fluid import NoSlip, ProjectionSolver
+
+from .exchange import assert_exchange_balances
 
 L = 0.04
 D = 2e-3
@@ -77,16 +78,8 @@ def test_fields_kept_out_of_a_large_particle_conserve_volume_and_momentum(method
     inside = _inside(fields, centre, radius)
     assert np.all(fields.solid.x.array[inside] == 0.0)
     assert np.all(fields.exchange.x.array[inside] == 0.0)
-    solver.u.interpolate(lambda p: np.vstack([np.sin(40 * p[1]), p[0] * p[2] * 300,
-                                              np.cos(30 * p[0])]))
-    solver.u.x.scatter_forward()
-    u_i, _, _ = fields.fluid_at(x)
     # the fluid reads stay the deposit's adjoint: what the fluid loses the particles gain
-    beta, m = fields.exchange, fields.exchange_momentum
-    fluid = np.array([MPI.COMM_WORLD.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
-        (beta * solver.u[k] - m[k]) * ufl.dx)), op=MPI.SUM) for k in range(3)])
-    particles = (drag[:, None] * (u_i - v)).sum(axis=0)
-    assert np.allclose(fluid, particles, rtol=1e-11, atol=1e-14 * np.abs(particles).max())
+    assert_exchange_balances(fields, solver, x, v, drag)
 
 
 def _inside(fields, centre, radius):

@@ -8,7 +8,6 @@ import pytest
 from mpi4py import MPI
 
 from fdcoupling import meshing
-from fdcoupling._dolfinx import dolfinx, ufl
 from fdcoupling.coupling.unresolved.drag import terminal_velocity
 from fdcoupling.coupling.unresolved.fields import PhaseFields
 from fdcoupling.coupling.unresolved.step import UnresolvedStep
@@ -16,6 +15,8 @@ from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.walls import box_walls
 from fdcoupling.errors import InputError
 from fdcoupling.fluid import NoSlip, ProjectionSolver
+
+from .exchange import assert_exchange_balances
 
 L = 0.04
 D = 2e-3
@@ -46,17 +47,8 @@ def test_volume_is_conserved_and_momentum_exchanged_without_loss(method):
     drag = np.linspace(1e-3, 3e-3, len(x))
     fields.deposit(x, volume, drag, v)
     assert fields.solid_volume() == pytest.approx(volume.sum(), rel=1e-12)
-    # a fluid velocity field, as the solver holds it (P1 vector)
-    solver.u.interpolate(lambda p: np.vstack([np.sin(40 * p[1]), p[0] * p[2] * 300,
-                                              np.cos(30 * p[0])]))
-    solver.u.x.scatter_forward()
-    u_i, _, _ = fields.fluid_at(x)
     # what the fluid loses, int beta u - beta v_s dx, the particles gain: sum K (u_i - v_i)
-    beta, m = fields.exchange, fields.exchange_momentum
-    fluid = np.array([MPI.COMM_WORLD.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
-        (beta * solver.u[k] - m[k]) * ufl.dx)), op=MPI.SUM) for k in range(3)])
-    particles = (drag[:, None] * (u_i - v)).sum(axis=0)
-    assert np.allclose(fluid, particles, rtol=1e-11, atol=1e-14 * np.abs(particles).max())
+    assert_exchange_balances(fields, solver, x, v, drag)
 
 
 def test_the_fluid_fraction_is_bounded_and_its_extremes_reported():

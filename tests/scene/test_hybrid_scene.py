@@ -22,7 +22,6 @@ HYBRID["particles"] = HYBRID["particles"] + [
     {"radius": 0.004, "density": 1150.0, "positions": [[0.01, 0.01, 0.012]]}]
 
 
-@pytest.mark.mpi
 def test_auto_classifies_the_particles_and_runs_them_in_one_hybrid_step(shared_tmp):
     out = shared_tmp / "hybrid"
     sim = Simulation(Scene.from_dict(HYBRID), out=out, quiet=True)

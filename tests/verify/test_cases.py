@@ -118,6 +118,14 @@ def test_hybrid_buoyancy(capsys, shared_tmp):
 
 
 @pytest.mark.slow
+def test_hybrid_intruder(capsys, shared_tmp):
+    code, record, _ = run_cli(["verify", "hybrid-intruder", "--json", "--out",
+                               str(shared_tmp)], capsys)
+    assert code == 0
+    _check(record, "hybrid-intruder", ["rises_light", "rises_heavy"])
+
+
+@pytest.mark.slow
 def test_dkt_2d(capsys, shared_tmp):
     code, record, _ = run_cli(["verify", "dkt-2d", "--json", "--out", str(shared_tmp)], capsys)
     assert code == 0
