@@ -225,7 +225,8 @@ class CoupledStep:
         """
         p, rows = self.dem.particles, self.rows
         first = self._first
-        held_force, held_torque = self.hydro_force[rows], self.hydro_torque[rows]
+        # copies: the step writes the new held force into the registry in place
+        held_force, held_torque = self.hydro_force[rows].copy(), self.hydro_torque[rows].copy()
         if (self.virtual_mass == 0 or first) and self.implicit_drag == 0:
             return held_force, held_torque
         m, inertia = p.mass[rows, None], p.inertia[rows, None]
