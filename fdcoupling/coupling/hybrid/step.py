@@ -85,6 +85,7 @@ class HybridStep:
             raise InputError("coupling: hybrid coupling needs spheres (3D), as the unresolved "
                              "closures do")
         self.solver, self.dem, self.forcing, self.fields = solver, dem, forcing, fields
+        p.register("hydro_force", (3,))  # the sub-steps' shared held force (kept if there)
         self.large, self.small = np.flatnonzero(resolved), np.flatnonzero(~resolved)
         self.held = np.flatnonzero(held)
         #: per held particle, the mean contact force of the last step (n_held x 3)
