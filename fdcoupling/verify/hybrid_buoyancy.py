@@ -62,7 +62,7 @@ class Level(typing.NamedTuple):
     d_over_h: float  # the large sphere's cells per diameter
     far_h: float  # the background cell size (m)
     duration: float  # s
-    tolerance: float | None  # on F / (rho_bulk g V); None: reported only
+    tolerance: float  # on F / (rho_bulk g V)
 
 
 _LEVELS = {
@@ -166,9 +166,7 @@ def hybrid_buoyancy(comm: MPI.Comm, level: str = "quick", out: Path | None = Non
         bulk = bulk_density(eps) * GRAVITY * volume
         drag = 3 * math.pi * MU * D_LARGE * run["superficial"]
         tag = f"eps{eps:g}"
-        judged = ({"tolerance": spec.tolerance} if spec.tolerance is not None
-                  else {"mode": "info"})
-        metrics[f"force_{tag}"] = Metric(total, bulk, **judged, unit="N")
+        metrics[f"force_{tag}"] = Metric(total, bulk, spec.tolerance, unit="N")
         metrics[f"fluid_share_{tag}"] = Metric(fluid / bulk, mode="info")
         metrics[f"contact_share_{tag}"] = Metric(contact / bulk, mode="info")
         metrics[f"drag_share_{tag}"] = Metric(drag / bulk, 0.0, 0.01, mode="abs")
