@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 """Every demo runs at a reduced size and writes its output; those of the fluid on two ranks
-(mpiexec -n 2), but for the four longest: a second rank doubles their share of CI's cores,
+(mpiexec -n 2), but for the five longest: a second rank doubles their share of CI's cores,
 while their scenes (and the Stokes-drag runs of the convergence demo) run on two ranks in the
 MPI tests anyway."""
 
@@ -33,6 +33,9 @@ REDUCED = {  # demo: (arguments, outputs, ranks)
                          ["velocity.bp", "fluid_fraction_exchange_coefficient.bp",
                           "particles.pvd", "fluidized_bed.csv", "pressure_profile.csv",
                           "fluidized_bed.png"], 2),
+    "intruder_in_fluidized_bed.py": (["--t-end", "0.008"],
+                                     ["velocity.bp", "fluid_fraction.bp", "particles.pvd",
+                                      "intruder.csv", "intruder.png"], 1),
     "packed_bed_ergun.py": (["--n", "600", "--steps", "20"],
                             ["velocity.bp", "fluid_fraction.bp", "particles.pvd",
                              "pressure_drop.csv", "pressure_drop.png"], 1),

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: MIT
-"""Initial particle placements: random non-overlapping in a box, and lattices."""
+"""Initial particle placements: random non-overlapping in a box, and lattices (of a given
+spacing, or filling a box at a given solid fraction)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import numpy as np
 
 from fdcoupling.errors import InputError
 
-__all__ = ["lattice", "random_in_box", "random_positions"]
+__all__ = ["lattice", "lattice_at_fraction", "random_in_box", "random_positions"]
 
 
 def random_positions(n: int, radius: float, lower, upper, rng: np.random.Generator, *,
@@ -80,3 +81,52 @@ def lattice(lower, upper, spacing: float) -> np.ndarray:
     axes = [np.arange(a + spacing / 2, b - spacing / 2 + 1e-12, spacing)
             for a, b in zip(lower, upper, strict=True)]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, len(axes))
+
+
+def lattice_at_fraction(lower, upper, diameter: float, solid_fraction: float, *,
+                        jitter: float = 0.0, seed: int = 0) -> np.ndarray:
+    """Centres of spheres (disks in 2D) of ``diameter`` on a rectangular lattice that fills
+    the box across (the first axes, each cell as wide as the box divided evenly) at
+    ``solid_fraction`` exactly, in layers along the last axis up to its upper bound: a
+    uniform bed whose solid fraction is the asked one to the box's walls (a lattice of a
+    given spacing leaves a gap of up to a spacing at each wall: 0.63 instead of 0.6 for
+    21 beads across 24 diameters). ``jitter`` in [0, 1]: each centre moved at random by
+    up to that fraction of half the gap along each axis (no two touch).
+
+    Raises:
+        InputError: a fraction no such lattice reaches without overlap (above pi / 6 in 3D,
+            pi / 4 in 2D), or a box narrower than one spacing.
+    """
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    dim = len(lo)
+    volume = np.pi * diameter**3 / 6 if dim == 3 else np.pi * diameter**2 / 4
+    if not 0.0 < solid_fraction <= volume / diameter**dim:
+        raise InputError(f"lattice_at_fraction: solid fraction {solid_fraction:g} is outside "
+                         f"(0, {volume / diameter**dim:.4g}] (spheres on a lattice that "
+                         "touch at most)")
+    extent = hi - lo
+    across = np.maximum(1, np.round(extent[:-1] / (volume / solid_fraction) ** (1 / dim)))
+    spacing = extent[:-1] / across
+    layer = volume / (solid_fraction * np.prod(spacing))  # the last axis' spacing
+    while np.any(spacing < diameter) or layer < diameter:  # flatter cells: fewer across
+        if layer < diameter:
+            across = across + 1
+        else:
+            across = np.maximum(1, across - (spacing < diameter))
+        spacing = extent[:-1] / across
+        layer = volume / (solid_fraction * np.prod(spacing))
+        if np.any(across > extent[:-1] / diameter):
+            raise InputError(f"lattice_at_fraction: the box {list(lower)}..{list(upper)} "
+                             f"cannot hold a lattice of d = {diameter:g} at solid fraction "
+                             f"{solid_fraction:g}")
+    layers = int(np.floor(extent[-1] / layer + 1e-9))
+    if layers < 1:
+        raise InputError(f"lattice_at_fraction: the box {list(lower)}..{list(upper)} is "
+                         f"lower than one layer ({layer:.4g})")
+    axes = [lo[i] + (np.arange(int(across[i])) + 0.5) * spacing[i] for i in range(dim - 1)]
+    axes.append(lo[-1] + (np.arange(layers) + 0.5) * layer)
+    x = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, dim)
+    if jitter:
+        gaps = np.r_[spacing, layer] - diameter
+        x += np.random.default_rng(seed).uniform(-jitter, jitter, x.shape) * gaps / 2
+    return x

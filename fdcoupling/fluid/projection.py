@@ -377,6 +377,8 @@ class ProjectionSolver:
         self._pending_options = {name: (f"{prefix}{name}_", getattr(options, name))
                                  for name in ("momentum", "pressure", "correction")}
         self.iterations = {"momentum": 0, "pressure": 0, "correction": 0}
+        #: solves whose iterative method stalled (ran out of iterations) and that LU did
+        self.direct_solves = dict.fromkeys(self.iterations, 0)
         self._force_forms: dict = {}
 
     # -- set-up -------------------------------------------------------------------------
@@ -462,6 +464,13 @@ class ProjectionSolver:
         if name in self._pending_options:
             _forget_options(*self._pending_options.pop(name))
         reason = ksp.getConvergedReason()
+        if reason == PETSc.KSP.ConvergedReason.DIVERGED_MAX_IT and ksp.getType() != "preonly":
+            # a restarted Krylov method can stall on a system it solves in a few dozen
+            # iterations a step before or after (a moving resolved particle in a dense bed:
+            # 50-500 iterations, once 10 000): that one solve is done by LU instead
+            self.iterations[name] += ksp.getIterationNumber()
+            reason = self._solve_directly(ksp, b, x)
+            self.direct_solves[name] += 1
         if reason < 0:
             raise SimulationError(
                 f"fluid: the {name} solve diverged (PETSc reason {reason}) at step "
@@ -469,6 +478,18 @@ class ProjectionSolver:
             )
         self.iterations[name] += ksp.getIterationNumber()
         x.x.scatter_forward()
+
+    def _solve_directly(self, ksp: PETSc.KSP, b: PETSc.Vec, x: _fem.Function) -> int:
+        """Solve ``ksp``'s system by MUMPS' LU (from scratch); PETSc's converged reason."""
+        direct = PETSc.KSP().create(self.comm)
+        direct.setOperators(*ksp.getOperators())
+        direct.setType("preonly")
+        direct.getPC().setType("lu")
+        direct.getPC().setFactorSolverType("mumps")
+        direct.solve(b, x.x.petsc_vec)
+        reason = direct.getConvergedReason()
+        direct.destroy()
+        return reason
 
     def step(self) -> None:
         """Advance the flow by one time step (u, p at t + dt): :meth:`tentative`, the
@@ -610,6 +631,7 @@ class ProjectionSolver:
                 target.x.scatter_forward()
         self.t, self.step_count, self._history = source.t, source.step_count, source._history
         self.iterations = dict(source.iterations)
+        self.direct_solves = dict(source.direct_solves)
         t = self.t
         if self._history or self.step_count > 0:  # u^n at the boundary values of t - dt
             self.t = t - self.dt

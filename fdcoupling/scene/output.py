@@ -224,6 +224,7 @@ class RunOutput:
                         "label": ref["label"]}
         if sim.solver is not None:
             summary["solver_iterations"] = dict(sim.solver.iterations)
+            summary["direct_solves"] = dict(sim.solver.direct_solves)
         return summary
 
     def _plot(self, summary: dict) -> None:

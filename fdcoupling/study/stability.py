@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: MIT
 """Where the coupled method stops being stable: a map over density ratio, Reynolds number,
 time step, resolution, contact with a wall or another particle, and DEM stiffness (the
-resolved rows, here), and over the unresolved knobs
-(:mod:`fdcoupling.study.stability_unresolved`).
+resolved rows, here), over the unresolved knobs
+(:mod:`fdcoupling.study.stability_unresolved`) and the hybrid ones
+(:mod:`fdcoupling.study.stability_hybrid`).
 
 Every cell is a disk settling (or rising) in the closed channel of ``density-ratio``
 (W = 4 d) run through the scene runner, and is classified:
@@ -25,12 +26,14 @@ from __future__ import annotations
 import numpy as np
 
 from fdcoupling._dolfinx import MPI
-from fdcoupling.errors import InputError, SimulationError
+from fdcoupling.errors import InputError
+from fdcoupling.study.verdicts import attempt
 
 __all__ = ["COLUMNS", "classify", "map_cells", "run_map"]
 
 COLUMNS = ("mode", "sweep", "ratio", "galileo", "reynolds", "dt_over_tau", "cfl", "d_over_h",
-           "gap_over_d", "young", "fluid", "method", "fraction_rate", "verdict", "error",
+           "gap_over_d", "young", "fluid", "method", "fraction_rate", "size_ratio",
+           "fluid_fraction", "intruder", "far_h", "verdict", "error", "dofs", "wall_s",
            "detail")
 
 
@@ -123,19 +126,15 @@ def _run(comm: MPI.Comm, cell: dict) -> dict:
     else:
         x0, y0 = WIDTH / 2, (0.8 if r >= 1.0 else 0.2) * height
     result = {**cell, "reynolds": reynolds, "verdict": "", "error": float("nan"), "detail": ""}
-    try:
-        track, summary = settling_disk_run(
-            comm, ratio=r, nu=nu, height=height, d_over_h=cell["d_over_h"], t_end=t_end,
-            x0=x0, y0=y0, dt=dt, partner=partner,
-            far_h=None if cell["sweep"] in ("wall contact", "particle contact") else max(
-                4.0 / cell["d_over_h"], 1.0 / cell["d_over_h"]),
-            numerics=numerics, young=cell["young"])
-    except InputError as err:
-        result.update(verdict="refused", detail=str(err).split(": ", 1)[-1][:200])
+    run = attempt(result, lambda: settling_disk_run(
+        comm, ratio=r, nu=nu, height=height, d_over_h=cell["d_over_h"], t_end=t_end,
+        x0=x0, y0=y0, dt=dt, partner=partner,
+        far_h=None if cell["sweep"] in ("wall contact", "particle contact") else max(
+            4.0 / cell["d_over_h"], 1.0 / cell["d_over_h"]),
+        numerics=numerics, young=cell["young"]))
+    if run is None:
         return result
-    except SimulationError as err:
-        result.update(verdict="unstable", detail=str(err)[:200])
-        return result
+    track, summary = run
     contact = cell["sweep"] in ("wall contact", "particle contact", "DEM stiffness")
     verdict, error = classify(track, None if contact else reference, reynolds)
     vy = track[len(track) // 2:, 4]
@@ -148,17 +147,18 @@ def _run(comm: MPI.Comm, cell: dict) -> dict:
 
 def run_map(comm: MPI.Comm, quick: bool, progress=None,
             sweeps: list[str] | None = None) -> list[dict]:
-    """Every cell of the map (of the named ``sweeps`` only, if given), resolved then
-    unresolved (:mod:`fdcoupling.study.stability_unresolved`), run one after the other.
+    """Every cell of the map (of the named ``sweeps`` only, if given), resolved, unresolved
+    (:mod:`fdcoupling.study.stability_unresolved`) then hybrid
+    (:mod:`fdcoupling.study.stability_hybrid`), run one after the other.
 
     Raises:
         InputError: a sweep name the map does not have.
     """
-    from fdcoupling.study import stability_unresolved
+    from fdcoupling.study import stability_hybrid, stability_unresolved
 
     runs = [(_run, cell) for cell in map_cells(quick)]
-    runs += [(stability_unresolved.run_cell, cell)
-             for cell in stability_unresolved.map_cells(quick)]
+    runs += [(module.run_cell, cell) for module in (stability_unresolved, stability_hybrid)
+             for cell in module.map_cells(quick)]
     if sweeps is not None:
         known = list(dict.fromkeys(cell["sweep"] for _, cell in runs))
         unknown = [name for name in sweeps if name not in known]

@@ -39,8 +39,8 @@ from fdcoupling.coupling.unresolved.fields import PhaseFields
 from fdcoupling.coupling.unresolved.step import UnresolvedStep
 from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.walls import box_walls
-from fdcoupling.errors import InputError, SimulationError
 from fdcoupling.fluid import Outflow, ProjectionSolver, Slip, Velocity
+from fdcoupling.study.verdicts import attempt
 
 __all__ = ["map_cells", "run_cell"]
 
@@ -107,7 +107,8 @@ def run_cell(comm: MPI.Comm, cell: dict) -> dict:
     result = {**cell, "reynolds": reynolds, "dt_over_tau": dt / tau,
               "cfl": u_t * dt * n[2] / height, "verdict": "", "error": float("nan"),
               "detail": ""}
-    try:
+
+    def simulate():
         domain = meshing.box(comm, (0.0, 0.0, 0.0), (width, width, height), n=n)
         options = {"bandwidth": 3 * d} if cell["method"] in SMOOTH_COARSE_GRAININGS else {}
         fields = PhaseFields(domain.mesh, d, coarse_graining=cell["method"],
@@ -134,12 +135,12 @@ def run_cell(comm: MPI.Comm, cell: dict) -> dict:
             low, high = min(low, fields.extremes.minimum), max(high, fields.extremes.maximum)
             if not np.isfinite(velocity[-1]):
                 break
-    except InputError as err:
-        result.update(verdict="refused", detail=str(err).split(": ", 1)[-1][:200])
+        return velocity, low, high, fields.min_fluid_fraction
+
+    run = attempt(result, simulate)
+    if run is None:
         return result
-    except SimulationError as err:
-        result.update(verdict="unstable", detail=str(err)[:200])
-        return result
+    velocity, low, high, floor = run
     v = np.asarray(velocity)
     half = v[len(v) // 2:]
     detail = f"{len(v)} steps, U_t {u_t:.3g} m/s, eps {low:.3f} ... {high:.3f}"
@@ -148,9 +149,9 @@ def run_cell(comm: MPI.Comm, cell: dict) -> dict:
         return result
     error = abs(float(np.mean(v[-max(1, len(v) // 5):])) + sinking) / u_t
     result.update(error=error, detail=detail)
-    if low < fields.min_fluid_fraction or high > 1.0 + OVERSHOOT:
+    if low < floor or high > 1.0 + OVERSHOOT:
         result.update(verdict="inaccurate", detail=f"{detail}: the fluid fraction was bounded "
-                      f"(to [{fields.min_fluid_fraction:g}, 1]): cells too small for the method")
+                      f"(to [{floor:g}, 1]): cells too small for the method")
     else:
         result["verdict"] = "accurate" if error <= 0.05 else "inaccurate"
     return result

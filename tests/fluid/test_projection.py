@@ -5,7 +5,7 @@ from mpi4py import MPI
 
 from fdcoupling import meshing
 from fdcoupling.errors import InputError, SimulationError
-from fdcoupling.fluid import NoSlip, Outflow, Probe, ProjectionSolver, Velocity
+from fdcoupling.fluid import NoSlip, Outflow, Probe, ProjectionSolver, SolverOptions, Velocity
 
 H, L, U_MAX, MU = 1.0, 3.0, 1.0, 0.1
 
@@ -82,6 +82,27 @@ def test_hook_runs_between_tentative_step_and_projection_and_nan_stops_the_run()
         for _ in range(3):
             solver.step()
     assert seen == [0, 1, 2]
+
+
+@pytest.mark.mpi
+def test_a_stalled_momentum_solve_is_done_by_lu():
+    """A Krylov solve that runs out of iterations (here: allowed two) is redone by MUMPS'
+    LU, counted, and gives the flow of the converged iterative solve."""
+    reference = _channel()
+    options = SolverOptions.default(2, parallel=MPI.COMM_WORLD.size > 1)
+    options.momentum["ksp_max_it"] = 2
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (L, H), (12, 4))
+    bcs = [Velocity("left", _poiseuille, time_dependent=False), NoSlip("bottom"),
+           NoSlip("top"), Outflow("right")]
+    stalled = ProjectionSolver(domain, bcs, density=1.0, viscosity=MU, dt=0.1, options=options,
+                               petsc_options_prefix="fdc_stall_")
+    for _ in range(3):
+        reference.step()
+        stalled.step()
+    assert stalled.direct_solves == {"momentum": 3, "pressure": 0, "correction": 0}
+    assert reference.direct_solves["momentum"] == 0
+    scale = np.abs(reference.u.x.array).max()
+    assert np.abs(stalled.u.x.array - reference.u.x.array).max() < 1e-6 * scale
 
 
 @pytest.mark.parametrize("kwargs, match", [

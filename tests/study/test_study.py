@@ -93,13 +93,17 @@ QUICK_VERDICTS = {
     "unresolved: d/h": ("refused", "resolved mode"),
     "unresolved: coupling interval": ("accurate", ""),
     "unresolved: gas-like": ("accurate", ""),
+    # hybrid: beads of 0.4 times the resolved sphere's size are neither resolved nor
+    # unresolved
+    "hybrid: size ratio": ("refused", "(d = 0.0032) is neither resolved nor unresolved"),
 }
 
 
 def test_the_quick_map_is_the_tested_one_and_unknown_sweeps_are_refused(capsys):
-    from fdcoupling.study import stability_unresolved
+    from fdcoupling.study import stability_hybrid, stability_unresolved
 
-    cells = stability.map_cells(True) + stability_unresolved.map_cells(True)
+    cells = (stability.map_cells(True) + stability_unresolved.map_cells(True)
+             + stability_hybrid.map_cells(True))
     assert sorted(c["sweep"] for c in cells) == sorted(QUICK_VERDICTS)
     code, _, err = run_cli(["study", "stability", "--quick", "--case", "colour"], capsys)
     assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "time step" in err)
