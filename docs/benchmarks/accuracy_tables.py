@@ -35,12 +35,32 @@ def stability(path):
     def g(r, k):
         return "" if r[k] in ("", "None", "nan") else f"{float(r[k]):.3g}"
 
+    hybrid = [r for r in rows if r.get("mode") == "hybrid"]
+    rows = [r for r in rows if r.get("mode") != "hybrid"]
     for r in rows:
         err = "" if r["error"] in ("", "nan") else f"{100 * float(r['error']):.2f} %"
         print(f"| {r['sweep']} | {g(r, 'ratio')} | {g(r, 'galileo')} | {g(r, 'reynolds')} | "
               f"{g(r, 'dt_over_tau')} | {g(r, 'cfl')} | {g(r, 'd_over_h')} | "
               f"{g(r, 'gap_over_d')} | {g(r, 'young')} | {r['verdict']} | {err} | "
               f"{r['detail'][:80]} |")
+    if hybrid:
+        print()
+        stability_hybrid(hybrid)
+
+
+def stability_hybrid(rows):
+    print("| sweep | D/d | rho_p/rho | eps | rho_s/rho_bulk | D/h | far h (mm) | Re_p | verdict "
+          "| F/(rho_bulk g V) − 1 | dofs | wall (s) | detail |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        err = "" if r["error"] in ("", "nan") else f"{100 * float(r['error']):.1f} %"
+        wall = "" if r["wall_s"] in ("", "nan") else f"{float(r['wall_s']):.0f}"
+        detail = r["detail"][:110] if r["verdict"] == "refused" else r["detail"]
+        print(f"| {r['sweep'].removeprefix('hybrid: ')} | {float(r['size_ratio']):g} | "
+              f"{float(r['ratio']):g} | {float(r['fluid_fraction']):g} | "
+              f"{r['intruder'] or 'held'} | {float(r['d_over_h']):g} | "
+              f"{1e3 * float(r['far_h']):g} | {float(r['reynolds']):.3g} | {r['verdict']} | "
+              f"{err} | {r['dofs'] if r['dofs'] != '0' else ''} | {wall} | {detail} |")
 
 
 tradeoff(sys.argv[1])

@@ -42,7 +42,7 @@ __all__ = ["map_cells", "run_cell"]
 #: the map's runs: the quick level of hybrid-buoyancy, longer
 LEVEL = hb.LEVELS["quick"]._replace(duration=0.04)
 #: a fluid fraction this far above one counts as bounded (the diffusion solves leave up
-#: to 1.4e-3 above one next to the large sphere's excluded ball: measured, 2026-12-17)
+#: to 1.4e-3 above one with 4 mm cells, 6.2e-3 with 6 mm: measured, 2026-12-17)
 OVERSHOOT = 1e-2
 
 
