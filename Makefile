@@ -22,7 +22,7 @@ $(VENV)/.installed: pyproject.toml
 	echo "Using $$py ($$($$py --version))"; \
 	[ -x $(VENV)/bin/python ] || $$py -m venv $(VENV)
 	$(VENV)/bin/python -m pip install -q --upgrade pip
-	$(VENV)/bin/python -m pip install -q -e ".[wheel,test]"
+	$(VENV)/bin/python -m pip install -q -e ".[wheel,test,lammps]"
 	@touch $@
 
 install: $(VENV)/.installed

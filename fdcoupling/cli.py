@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 from fdcoupling import __version__
+from fdcoupling.dem.engine import ENGINES
 from fdcoupling.errors import FdcError
 
 __all__ = ["main"]
@@ -49,6 +50,8 @@ def _parser() -> argparse.ArgumentParser:
                            help="DEM threads (dem-settle; default: OMP_NUM_THREADS, else 1)")
             s.add_argument("--particles", type=int, default=None, metavar="N",
                            help="number of particles instead of the level's (dem-settle)")
+            s.add_argument("--engine", choices=ENGINES, default=None,
+                           help="the DEM engine (dem-settle, fluidized-bed; default: builtin)")
     run = sub.add_parser("run", help="run a scene (TOML)")
     run.add_argument("scene", type=Path, help="the scene file (TOML; keys in docs/scenes.md)")
     run.add_argument("--out", type=Path, default=None, help="output folder (default: the "
@@ -184,7 +187,7 @@ def _run_case(comm, registry: dict, name: str, args) -> dict:
         if "case" not in inspect.signature(func).parameters:
             raise _usage(f"{name} has no sub-cases (--case)")
         kwargs["case"] = args.case
-    for option in ("duration", "threads", "particles"):
+    for option in ("duration", "threads", "particles", "engine"):
         value = getattr(args, option, None)
         if value is None:
             continue
@@ -192,7 +195,7 @@ def _run_case(comm, registry: dict, name: str, args) -> dict:
 
         if option not in inspect.signature(func).parameters:
             raise _usage(f"{name} has no --{option}")
-        if not value > 0:
+        if option != "engine" and not value > 0:
             raise _usage(f"--{option} must be positive, got {value}")
         kwargs[option] = value
     result = func(comm, level=args.level, out=out, **kwargs)

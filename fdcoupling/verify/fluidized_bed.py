@@ -34,7 +34,8 @@ from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
 from fdcoupling.coupling.unresolved.fields import PhaseFields
 from fdcoupling.coupling.unresolved.step import UnresolvedStep
-from fdcoupling.dem import Material, Models
+from fdcoupling.dem import Material, Models, Particles
+from fdcoupling.dem.engine import DEFAULT_ENGINE, make_dem
 from fdcoupling.dem.walls import box_walls
 from fdcoupling.fluid import Outflow, ProjectionSolver, Slip, Velocity
 from fdcoupling.verify.beds import (
@@ -99,10 +100,12 @@ def _bed(level: Level, duration: float = 0.3):
 
 
 def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
-                        duration: float | None = None) -> CaseResult:
+                        duration: float | None = None,
+                        engine: str = DEFAULT_ENGINE) -> CaseResult:
     """Core-seconds per simulated second and the bed fluid fraction of Lethe's bed;
     ``duration``: simulated seconds of the coupled run, if not the level's (a shorter run
-    measures the cost; its fluid fraction is then not judged)."""
+    measures the cost; its fluid fraction is then not judged); ``engine``: the DEM engine
+    of the coupled run (the bed is settled by the built-in one)."""
     spec = _LEVELS[level]
     if duration is not None:
         spec = spec._replace(duration=float(duration),
@@ -110,6 +113,12 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
     start = time.perf_counter()
     dem = _bed(spec)
     settle_wall = time.perf_counter() - start
+    if engine != "builtin":
+        bed = dem.particles
+        dem = make_dem(comm, engine, Particles.create(
+            bed.x, bed.radius, bed.density, velocities=bed.v, omega=bed.omega,
+            material=bed.material), dem.materials, walls=dem.walls, gravity=dem.gravity,
+            models=dem.models, dt=dem.dt, skin=dem.skin, fluid_density=dem.fluid_density)
     settled = float(np.quantile(dem.particles.x[:, 2], 0.99)) + DIAMETER / 2 - PLATE
     box = (spec.width, spec.width, spec.height)
     domain = meshing.box(comm, (0.0, 0.0, 0.0), box, n=spec.cells)
@@ -163,5 +172,5 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
              "n": EXPONENT, "ranks": comm.size,
              "cells": domain.mesh.topology.index_map(3).size_global,
              "dem_dt": dem.dt, "fluid_steps": steps, "dem_steps": dem_steps,
-             "density_ratio": PARTICLE_DENSITY / FLUID_DENSITY}
+             "density_ratio": PARTICLE_DENSITY / FLUID_DENSITY, "engine": engine}
     return CaseResult(metrics, solver.num_dofs, notes)

@@ -1,10 +1,13 @@
 # SPDX-License-Identifier: MIT
-"""Collisions against the analytic Hertz results (reference README §6)."""
+"""Collisions against the analytic Hertz results (reference README §6), on both engines
+where the law exists in both (spheres; the LAMMPS engine runs no disks)."""
 
 import numpy as np
 import pytest
 
 from fdcoupling.dem import DEM, Material, Models, Particles, Plane, Walls, hertz_time
+
+from .engines import ENGINES, NEEDS_LAMMPS, make
 
 R, RHO, V0 = 1e-3, 2500.0, 0.5
 
@@ -21,13 +24,14 @@ def _collide(dem, p, index=0, v_axis=0):
     raise AssertionError("no contact ended")
 
 
-@pytest.mark.parametrize("dim", [3, 2])
+@pytest.mark.parametrize("engine, dim", [("builtin", 2), ("builtin", 3),
+                                         pytest.param("lammps", 3, marks=NEEDS_LAMMPS)])
 @pytest.mark.parametrize("e", [0.3, 0.5, 0.9])
-def test_head_on_restitution_and_duration(e, dim):
+def test_head_on_restitution_and_duration(e, engine, dim):
     p = Particles.create([[-1.001 * R, 0], [1.001 * R, 0]], R, RHO,
                          velocities=[[V0, 0], [-V0, 0]], dim=dim)
     mat = Material(1e7, 0.3, restitution=e, friction=0.0)
-    dem = DEM(p, [mat], gravity=(0, 0) if dim == 2 else (0, 0, 0), dt=2e-7)
+    dem = make(engine, p, [mat], gravity=(0, 0) if dim == 2 else (0, 0, 0), dt=2e-7)
     v, duration = _collide(dem, p)
     assert -v / V0 == pytest.approx(e, rel=0.01)
     if e == 0.9:  # nearly elastic: the Hertz estimate of the duration holds
@@ -36,22 +40,24 @@ def test_head_on_restitution_and_duration(e, dim):
             hertz_time(m_star, r_star, dem.table.y_star[0, 0], 2 * V0), rel=0.02)
 
 
-def test_elastic_contact_duration_matches_hertz():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_elastic_contact_duration_matches_hertz(engine):
     p = Particles.create([[-1.001 * R, 0, 0], [1.001 * R, 0, 0]], R, RHO,
                          velocities=[[V0, 0, 0], [-V0, 0, 0]])
-    dem = DEM(p, [Material(1e7, 0.3, restitution=1.0, friction=0.0)], gravity=(0, 0, 0),
-              dt=2e-7)
+    dem = make(engine, p, [Material(1e7, 0.3, restitution=1.0, friction=0.0)],
+               gravity=(0, 0, 0), dt=2e-7)
     v, duration = _collide(dem, p)
     assert -v / V0 == pytest.approx(1.0, abs=1e-3)
     t_h = hertz_time(p.mass[0] / 2, R / 2, dem.table.y_star[0, 0], 2 * V0)
     assert duration == pytest.approx(t_h, rel=0.02)
 
 
-def test_sphere_on_wall_restitution():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_sphere_on_wall_restitution(engine):
     p = Particles.create([[0, 0, 1.001 * R]], R, RHO, velocities=[[0, 0, -V0]])
     walls = Walls([Plane((0, 0, 0), (0, 0, 1))])
-    dem = DEM(p, [Material(1e7, 0.3, restitution=0.5, friction=0.0)], walls=walls,
-              gravity=(0, 0, 0), dt=2e-7)
+    dem = make(engine, p, [Material(1e7, 0.3, restitution=0.5, friction=0.0)], walls=walls,
+               gravity=(0, 0, 0), dt=2e-7)
     v, duration = _collide(dem, p, v_axis=2)
     assert v / V0 == pytest.approx(0.5, rel=0.01)
     t_h = hertz_time(p.mass[0], R, dem.table.y_star[0, 0], V0)
@@ -59,22 +65,43 @@ def test_sphere_on_wall_restitution():
     assert np.allclose(dem.wall_force, 0.0)
 
 
-def test_oblique_impact_in_the_sliding_regime_follows_coulomb():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_oblique_impact_in_the_sliding_regime_follows_coulomb(engine):
     """Sliding throughout the contact: the tangential impulse is mu times the normal impulse,
     so v_t' = v_t - mu (1 + e) v_n and w' = (5/2) mu (1 + e) v_n / R (Maw et al. 1976).
     The normal force is kept non-negative (limit_force) as the rigid-body result assumes,
     and e is the rebound measured in this run (the normal impulse is m (1 + e) v_n)."""
     e, mu, vn, vt = 0.5, 0.1, 0.5, 1.0
     p = Particles.create([[0, 0, 1.001 * R]], R, RHO, velocities=[[vt, 0, -vn]])
-    dem = DEM(p, [Material(1e7, 0.3, restitution=e, friction=mu)],
-              walls=Walls([Plane((0, 0, 0), (0, 0, 1))]), gravity=(0, 0, 0), dt=2e-7,
-              models=Models(limit_force=True))
+    dem = make(engine, p, [Material(1e7, 0.3, restitution=e, friction=mu)],
+               walls=Walls([Plane((0, 0, 0), (0, 0, 1))]), gravity=(0, 0, 0), dt=2e-7,
+               models=Models(limit_force=True))
     _collide(dem, p, v_axis=2)
     e_actual = p.v[0, 2] / vn  # clipping the attraction raises e (about 0.55 here)
     impulse = mu * (1 + e_actual) * vn
     assert vt - p.v[0, 0] == pytest.approx(impulse, rel=0.01)
     assert p.omega[0, 1] == pytest.approx(2.5 * impulse / R, rel=0.01)
     assert p.v[0, 0] - R * p.omega[0, 1] > 0  # still sliding at the end
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_rolling_sphere_decelerates_at_five_sevenths_mu_r_g(engine):
+    """Rolling without slip on a floor against the constant torque mu_r R F_n: m a = F_t
+    and I a / R = -F_t R - mu_r R m g give a = -5/7 mu_r g for a sphere. It starts on the
+    floor at the Hertz overlap of its weight, v = w R."""
+    mu_r, g, v0 = 0.05, 9.81, 0.1
+    mat = Material(1e7, 0.3, restitution=0.5, friction=0.5, rolling_friction=mu_r)
+    mass = 4 / 3 * np.pi * R**3 * RHO
+    y_star = mat.young / (2 * (1 - mat.poisson**2))
+    overlap = (3 * mass * g / (4 * y_star * np.sqrt(R))) ** (2 / 3)
+    p = Particles.create([[0, 0, R - overlap]], R, RHO, velocities=[[v0, 0, 0]],
+                         omega=[[0, v0 / R, 0]])
+    dem = make(engine, p, [mat], walls=Walls([Plane((0, 0, 0), (0, 0, 1))]),
+               gravity=(0, 0, -g), dt=1e-6, models=Models(rolling=True))
+    dem.run(20000)
+    deceleration = (v0 - p.v[0, 0]) / dem.time
+    assert deceleration == pytest.approx(5 / 7 * mu_r * g, rel=0.01)
+    assert p.v[0, 0] - R * p.omega[0, 1] == pytest.approx(0.0, abs=1e-3 * v0)  # rolling
 
 
 def test_energy_is_conserved_without_damping_and_friction():

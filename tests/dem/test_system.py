@@ -22,6 +22,8 @@ from fdcoupling.dem.neighbours import bin_grid, brute_force_pairs, build_pairs
 from fdcoupling.dem.packing import random_in_box
 from fdcoupling.errors import InputError
 
+from .engines import ENGINES, make
+
 R, RHO = 1e-3, 2500.0
 MAT = Material(1e7, 0.3, restitution=0.5, friction=0.5)
 
@@ -163,19 +165,25 @@ def test_glowinski_repulsion_against_particle_and_wall():
     assert dem.force[0, 2] == pytest.approx(2 * h * (2 * R + rho - 2 * h) ** 2 / eps)
 
 
-def test_packed_column_at_rest_carries_its_weight():
+@pytest.mark.parametrize("engine", ENGINES)
+def test_packed_column_at_rest_carries_its_weight(engine):
     lo, hi = (0, 0, 0), (0.01, 0.01, 0.04)
     x = random_in_box(120, R, lo, hi, seed=5)
     p = Particles.create(x, R, RHO)
     mat = Material(1e6, 0.3, restitution=0.1, friction=0.5)
-    dem = DEM(p, [mat], walls=box_walls(lo, hi), dt=5e-6)
+    dem = make(engine, p, [mat], walls=box_walls(lo, hi), dt=5e-6)
+    speed = np.linalg.norm(p.v, axis=1)
     for _ in range(100):
         dem.run(1000)
-        if np.max(np.abs(p.v)) < 1e-4:
+        speed = np.linalg.norm(p.v, axis=1)
+        if np.mean(speed) < 1e-5:
             break
     weight = np.sum(p.mass) * 9.81
     bottom = dem.walls.names.index("zmin")
-    assert np.max(np.abs(p.v)) < 1e-3
+    # still; without rolling resistance a sphere may roll on along the floor for ever
+    # (measured: one at 1.4 mm/s on LAMMPS, 0.5 mm/s on the built-in engine), which
+    # changes no load
+    assert np.mean(speed) < 1e-4 and np.count_nonzero(speed > 1e-4) <= 2
     # the side walls carry part of the weight through friction (Janssen); with the
     # friction, the vertical force on all walls together balances the weight
     assert np.sum(dem.wall_force[:, 2]) == pytest.approx(-weight, rel=1e-3)

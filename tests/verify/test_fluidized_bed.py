@@ -33,13 +33,15 @@ def test_the_quick_fluidised_bed_conserves_the_liquid_and_expands(capsys, shared
 @pytest.mark.mpi
 def test_one_and_two_ranks_give_the_same_bed():
     # the particles are replicated, the fluid is split: the ranks' sums round differently
-    # and the 2000 particles' paths part, but the bed's statistics must not (measured
-    # 2026-12-16: fluid fraction 0.83651 / 0.83640, from the particles 0.73461 / 0.73444,
-    # height 0.1216 m on both)
+    # and the 2000 particles' paths part, but the bed's statistics must not. The first
+    # 0.3 s of the quick level's 0.6 s (the bed still expanding) say so at half the cost
+    # (measured 2026-12-18: fluid fraction 0.822239 / 0.822238, from the particles
+    # 0.741243 / 0.741225, height 0.098301 m on both; at 0.6 s they differ by 4e-4)
     if MPI.COMM_WORLD.size < 2:
         pytest.skip("needs 2 ranks")
-    alone = bench_fluidized_bed(MPI.COMM_SELF).metrics  # every rank: the same serial run
-    together = bench_fluidized_bed(MPI.COMM_WORLD).metrics
+    # every rank: the same serial run
+    alone = bench_fluidized_bed(MPI.COMM_SELF, duration=0.3).metrics
+    together = bench_fluidized_bed(MPI.COMM_WORLD, duration=0.3).metrics
     for name in ("fluid_fraction", "fluid_fraction_particles", "bed_height",
                  "superficial_velocity"):
         assert together[name].value == pytest.approx(alone[name].value, rel=0.01), name

@@ -1,0 +1,29 @@
+# SPDX-License-Identifier: MIT
+"""Which program runs the DEM: the built-in engine (numba, every particle on every rank)
+or LAMMPS (:mod:`fdcoupling.dem.lammps_engine`, the particles spread over the ranks)."""
+
+from __future__ import annotations
+
+from fdcoupling.errors import InputError
+
+__all__ = ["DEFAULT_ENGINE", "ENGINES", "make_dem"]
+
+ENGINES = ("builtin", "lammps")
+DEFAULT_ENGINE = "builtin"
+
+
+def make_dem(comm, engine: str, particles, materials, **options):
+    """The DEM system of ``particles`` on ``engine``; ``options`` are
+    :class:`~fdcoupling.dem.system.DEM`'s keywords (``threads`` and ``free_flight`` are the
+    built-in engine's own)."""
+    if engine == "builtin":
+        from fdcoupling.dem.system import DEM
+
+        return DEM(particles, materials, **options)
+    if engine == "lammps":
+        from fdcoupling.dem.lammps_engine import LammpsDEM
+
+        for own in ("threads", "free_flight"):
+            options.pop(own, None)
+        return LammpsDEM(comm, particles, materials, **options)
+    raise InputError(f"dem: engine must be one of {', '.join(ENGINES)}; got {engine!r}")

@@ -1,0 +1,408 @@
+# SPDX-License-Identifier: MIT
+"""The DEM on LAMMPS, for particle counts that outgrow one process.
+
+:class:`LammpsDEM` takes the particles, materials, walls and laws of :class:`~fdcoupling.
+dem.system.DEM` and runs them in LAMMPS (the optional extra ``fdcoupling[lammps]``), whose
+spatial decomposition spreads the particles over the ranks of its communicator. The laws
+map one to one onto ``pair_style granular`` and ``fix wall/gran granular``:
+
+- Hertz normal force with the pair's Y* (``hertz/material``) and the restitution damping
+  of the built-in engine (``damping coeff_restitution``: sqrt(5) |beta| sqrt(m* k_n) with
+  k_n = 4/3 Y* sqrt(R* delta) is LIGGGHTS' 2 sqrt(5/6) |beta| sqrt(m* S_n));
+- Mindlin tangential stiffness k_t = 8 G* sqrt(R* delta) with the Coulomb cap, its
+  dashpot the normal one times sqrt(S_t / S_n) = 2 sqrt(G* / Y*) as in the built-in
+  engine, in LAMMPS' incremental form (``mindlin/force``). Its displacement form
+  (``mindlin``) keeps the dashpot's share in the spring when the contact slides; while
+  the dashpot exceeds the Coulomb limit, at the start of a damped impact, the growing
+  stiffness then turned the friction forward (measured: an oblique impact at e = 0.5
+  lost 10 % of its Coulomb impulse). The incremental form slides as the built-in engine
+  does, to round-off; a sticking contact whose overlap changes differs (the built-in
+  spring force scales with the contact radius, the increment does not);
+- rolling resistance as a spring–dashpot–slider (``rolling sds``) whose slider is the
+  built-in constant torque mu_r R* F_n; the spring (the Mindlin stiffness at an overlap of
+  :data:`ROLLING_OVERLAP` R*) and its critical dashpot only shape the first instants of a
+  roll;
+- ``limit_force`` as ``limit_damping``; planes with axis-aligned normals as ``xplane`` …
+  ``zplane``; cylinders along a coordinate axis as a ``region cylinder`` wall.
+
+LAMMPS mixes each pair's and each wall's coefficients as if both sides were one material,
+so every type pair is given the modulus and Poisson ratio of a material whose self-mixed
+Y* and G* are the pair's (:func:`equivalent_material`).
+
+Not available here (refused with a message): disks (2D), the linear normal law, the
+cohesion, repulsion and lubrication laws, triangulated and moving walls, external torques.
+The particles' arrays are gathered onto every rank after each advance (as the built-in
+engine holds them): the coupling reads them as it reads the built-in engine's.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from fdcoupling.dem.contact.kernels import Models
+from fdcoupling.dem.materials import Material, PairTable
+from fdcoupling.dem.particles import Particles
+from fdcoupling.dem.system import SKIN_FRACTION
+from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
+from fdcoupling.dem.walls import Walls
+from fdcoupling.errors import InputError
+
+__all__ = ["ROLLING_OVERLAP", "LammpsDEM", "equivalent_material", "lammps_available"]
+
+#: the rolling spring's stiffness is the Mindlin one at this overlap, relative to R*
+ROLLING_OVERLAP = 1e-3
+_AXES = "xyz"
+_INSTALL = 'the LAMMPS engine needs LAMMPS: pip install "fdcoupling[lammps]"'
+
+
+def lammps_available() -> bool:
+    """Whether the ``lammps`` module can be imported."""
+    try:
+        _import_lammps()
+    except ImportError:
+        return False
+    return True
+
+
+def _import_lammps():
+    try:  # the DOLFINx wheel's MPI first, so that LAMMPS shares it
+        import dolfinx_solver  # noqa: F401
+    except ModuleNotFoundError:
+        pass
+    import lammps
+
+    return lammps
+
+
+def equivalent_material(y_star: float, g_star: float) -> tuple[float, float]:
+    """Young's modulus and Poisson ratio of the material whose self-mixed effective moduli
+    are ``y_star`` = Y / (2 (1 - nu^2)) and ``g_star`` = Y / (4 (2 - nu)(1 + nu))."""
+    ratio = g_star / y_star
+    nu = (4.0 * ratio - 1.0) / (2.0 * ratio - 1.0)
+    return 2.0 * (1.0 - nu * nu) * y_star, nu
+
+
+def _num(value) -> str:
+    """A number as LAMMPS reads it back exactly."""
+    return repr(float(value))
+
+
+def _restitution(beta: float) -> float:
+    """The coefficient of restitution of ``beta`` = ln e / sqrt(ln^2 e + pi^2)."""
+    return math.exp(beta * math.pi / math.sqrt(1.0 - beta * beta)) if beta < 0 else 1.0
+
+
+class LammpsDEM:
+    """A DEM system of spheres run by LAMMPS on the ranks of ``comm``.
+
+    The arguments are :class:`~fdcoupling.dem.system.DEM`'s (``dt`` and ``skin`` default
+    the same way); the laws it cannot map are refused.
+
+    Args:
+        comm: the ranks LAMMPS spreads the particles over (an mpi4py communicator; None:
+            every rank of the world).
+        particles: the particle state; its arrays are updated after every run.
+        materials: material types, indexed by ``particles.material`` and the walls.
+    """
+
+    def __init__(self, comm, particles: Particles, materials: Sequence[Material], *,
+                 walls: Walls | None = None, gravity: Sequence[float] = (0.0, 0.0, -9.81),
+                 models: Models = Models(),  # noqa: B008 (an immutable NamedTuple)
+                 dt: float | None = None, allow_large_dt: bool = False,
+                 skin: float | None = None, fluid_density: float | None = None,
+                 restitution: np.ndarray | None = None,
+                 friction: np.ndarray | None = None) -> None:
+        p = self.particles = particles
+        self.walls = walls if walls is not None else Walls()
+        _refuse_unmapped(p, models, self.walls)
+        lammps = _import_lammps()
+        if comm is None:
+            from mpi4py import MPI  # after LAMMPS: the DOLFINx wheel's MPI comes first
+
+            comm = MPI.COMM_WORLD
+        self.comm = comm
+        self.materials = list(materials)
+        self.table = PairTable.from_materials(self.materials, restitution, friction)
+        self.models = models
+        for what, ids in (("particle", p.material), ("wall", self.walls.materials)):
+            bad = (ids < 0) | (ids >= len(self.materials))
+            if np.any(bad):
+                raise InputError(f"dem: {what} material id {int(ids[bad][0])} is unknown; "
+                                 f"material ids are 0 … {len(self.materials) - 1}")
+        self.gravity = np.zeros(3)
+        self.gravity[: len(gravity)] = gravity
+        self.fluid_density = fluid_density
+        self.m_eff = p.mass - (fluid_density * p.mass / p.density if fluid_density else 0.0)
+        shear = np.array([m.shear_modulus for m in self.materials])[p.material]
+        nu = np.array([m.poisson for m in self.materials])[p.material]
+        self.rayleigh_time = rayleigh_time(p.radius, p.density, shear, nu)
+        if dt is None:
+            dt = DEM_STEP_FRACTION * self.rayleigh_time
+        elif not (np.isfinite(dt) and dt > 0):
+            raise InputError(f"dem: dt must be positive, got {dt}")
+        elif dt > self.rayleigh_time and not allow_large_dt:
+            raise InputError(
+                f"dem: dt = {dt:.3g} s exceeds the Rayleigh time {self.rayleigh_time:.3g} s of "
+                f"the smallest particle; use dt <= {DEM_STEP_FRACTION * self.rayleigh_time:.3g} s "
+                f"({DEM_STEP_FRACTION:g} T_R) or set allow_large_dt")
+        self.dt = float(dt)
+        self.skin = float(skin if skin is not None else SKIN_FRACTION * p.radius.min())
+        self.threads = 1
+        self.time = 0.0
+        self.step_count = 0
+        self.contacts = 0
+        self.wall_force = np.zeros((len(self.walls), 3))
+        self.external_force = np.zeros((len(p), 3))
+        self._lmp = lammps.lammps(comm=comm, cmdargs=["-log", "none", "-screen", "none",
+                                                      "-nocite"])
+        self._timestep = None  # the step LAMMPS was last set up with
+        self._wall_fixes: list[tuple[int, str]] = []
+        self._build()
+
+    # -- set-up -------------------------------------------------------------------------
+    def _build(self) -> None:
+        p, lmp = self.particles, self._lmp
+        lower, upper = self._box()
+        # the ranks' slabs stand along gravity: a settled bed spreads over all of them
+        grid = ["*", "*", "*"]
+        if np.count_nonzero(self.gravity) == 1:
+            grid[int(np.flatnonzero(self.gravity)[0])] = "1"
+        lmp.commands_string("\n".join([
+            "units si", "atom_style sphere", "atom_modify map array", "boundary m m m",
+            "comm_modify vel yes", "newton off", "processors " + " ".join(grid),
+            "region box block " + " ".join(f"{_num(lo)} {_num(hi)}"
+                                           for lo, hi in zip(lower, upper, strict=True)),
+            f"create_box {len(self.materials)} box",
+        ]))
+        n = len(p)
+        lmp.create_atoms(n, list(range(1, n + 1)), (p.material + 1).tolist(),
+                         p.x.ravel().tolist(), v=p.v.ravel().tolist())
+        if lmp.get_natoms() != n:
+            raise InputError(f"dem: LAMMPS created {lmp.get_natoms()} of {n} particles")
+        rows = self._local_rows()
+        self._owned("radius")[:] = p.radius[rows]
+        self._owned("rmass")[:] = p.mass[rows]
+        self._owned("omega")[:] = p.omega[rows]
+        lmp.commands_string("\n".join([
+            "pair_style granular",
+            *(f"pair_coeff {i + 1} {j + 1} {self._law(i, j)}"
+              for i in range(len(self.materials)) for j in range(i, len(self.materials))),
+            f"neighbor {_num(self.skin)} bin", "neigh_modify delay 0 every 1 check yes",
+            "fix integrate all nve/sphere",
+            "fix external all external pf/array 1",
+            "compute contacts all contact/atom",
+        ]))
+        g = np.linalg.norm(self.gravity)
+        if g > 0:
+            lmp.command("fix gravity all gravity " + " ".join(
+                [_num(g), "vector", *map(_num, self.gravity / g)]))
+        self._wall_fixes = self._make_walls()
+        lmp.command(f"timestep {_num(self.dt)}")
+        lmp.command("run 0 post no")  # fix external's array exists from the first set-up on
+        lmp.numpy.fix_external_get_force("external")[:] = self._held_force(self.external_force)
+        lmp.command("run 0 post no")  # the forces, contacts and wall loads of the start
+        self._timestep = self.dt
+        self._gather()
+
+    def _box(self) -> tuple[np.ndarray, np.ndarray]:
+        """A box around the particles and the planes (LAMMPS shrink-wraps it as they move)."""
+        p = self.particles
+        margin = 2 * float(p.radius.max())
+        lower = p.x.min(axis=0) - margin
+        upper = p.x.max(axis=0) + margin
+        for row in self.walls.plane_array:
+            axis = int(np.argmax(np.abs(row[3:6])))
+            lower[axis] = min(lower[axis], row[axis] - margin)
+            upper[axis] = max(upper[axis], row[axis] + margin)
+        return lower, upper
+
+    def _pair_moduli(self, i: int, j: int) -> tuple[float, float, float, float]:
+        """E and nu of the equivalent material, e and mu of the pair of types i, j."""
+        t = self.table
+        young, nu = equivalent_material(t.y_star[i, j], t.g_star[i, j])
+        return young, nu, _restitution(float(t.beta[i, j])), float(t.friction[i, j])
+
+    def _law(self, i: int, j: int, wall: bool = False) -> str:
+        """The granular model of the pair of material types i, j (j a wall's material)."""
+        t, p = self.table, self.particles
+        young, nu, e, mu = self._pair_moduli(i, j)
+        law = f"hertz/material {_num(young)} {_num(e)} {_num(nu)} damping coeff_restitution"
+        if self.models.tangential:
+            dashpot = 2 * math.sqrt(t.g_star[i, j] / t.y_star[i, j])
+            law += f" tangential mindlin/force NULL {_num(dashpot)} {_num(mu)}"
+        else:
+            law += " tangential linear_nohistory 0.0 0.0"
+        if self.models.rolling:
+            # R* and m* of the smallest spheres of these types (of all, for a type without
+            # particles: such a pair never meets, LAMMPS wants finite numbers all the same)
+            small = [float(np.min(p.radius[p.material == k], initial=np.inf)) for k in (i, j)]
+            small = [r if np.isfinite(r) else float(p.radius.min()) for r in small]
+            r_star = small[0] if wall else small[0] * small[1] / (small[0] + small[1])
+            mass = [4.0 / 3.0 * math.pi * r**3 * p.density.min() for r in small]
+            m_star = mass[0] if wall else mass[0] * mass[1] / (mass[0] + mass[1])
+            k_roll = 8.0 * t.g_star[i, j] * r_star * math.sqrt(ROLLING_OVERLAP)
+            gamma_roll = 2.0 * math.sqrt(k_roll * m_star)
+            law += f" rolling sds {_num(k_roll)} {_num(gamma_roll)} {_num(float(t.rolling[i, j]))}"
+        if self.models.limit_force:
+            law += " limit_damping"
+        return law
+
+    def _make_walls(self) -> list[str]:
+        """One ``fix wall/gran`` per wall and particle material (the laws are per pair)."""
+        w, lmp = self.walls, self._lmp
+        present = np.unique(self.particles.material)
+        for k in present:
+            lmp.command(f"group material{k} type {k + 1}")
+        fixes = []
+        for index, row in enumerate(w.plane_array):
+            axis = int(np.argmax(np.abs(row[3:6])))
+            position = repr(float(row[axis]))
+            bounds = f"{position} NULL" if row[3 + axis] > 0 else f"NULL {position}"
+            style = f"wall/gran granular {{law}} {_AXES[axis]}plane {bounds} contacts"
+            fixes += self._wall_fix(index, int(row[9]), style, present)
+        for c, row in enumerate(w.cylinder_array):
+            index = len(w.planes) + c
+            axis = int(np.argmax(np.abs(row[3:6])))
+            across = [a for a in range(3) if a != axis]
+            lmp.command(f"region cylinder{c} cylinder {_AXES[axis]} {_num(row[across[0]])} "
+                        f"{_num(row[across[1]])} {_num(row[6])} INF INF side in")
+            style = f"wall/gran/region granular {{law}} region cylinder{c} contacts"
+            fixes += self._wall_fix(index, int(row[7]), style, present)
+        return fixes
+
+    def _wall_fix(self, index: int, material: int, style: str, present) -> list[str]:
+        out = []
+        for k in present:
+            fix = f"wall{index}_m{k}"
+            law = self._law(int(k), material, wall=True)
+            self._lmp.command(f"fix {fix} material{k} {style.format(law=law)}")
+            out.append((index, fix))
+        return out
+
+    # -- the particles' arrays ----------------------------------------------------------
+    def _local_rows(self) -> np.ndarray:
+        """The rows of the particles' arrays of the particles this rank owns."""
+        return self._owned("id").astype(np.int64) - 1
+
+    def _owned(self, name: str) -> np.ndarray:
+        """LAMMPS' per-atom array ``name`` of the particles this rank owns (a view)."""
+        return self._lmp.numpy.extract_atom(name)[: self._lmp.extract_setting("nlocal")]
+
+    def _gather(self) -> None:
+        """Every particle's x, v and omega from its owner, on every rank."""
+        p, lmp = self.particles, self._lmp
+        for name, target in (("x", p.x), ("v", p.v), ("omega", p.omega)):
+            data = lmp.gather_atoms(name, 1, 3)
+            target[...] = np.ctypeslib.as_array(data, shape=(len(p) * 3,)).reshape(-1, 3)
+        self._count_contacts()
+
+    def _count_contacts(self) -> None:
+        lmp = self._lmp
+        owned = lmp.extract_setting("nlocal")
+        pairs = float(np.sum(lmp.numpy.extract_compute("contacts", 1, 1)[:owned]))
+        force = np.zeros((len(self.walls), 3))
+        touching = 0.0
+        for index, fix in self._wall_fixes:
+            data = lmp.numpy.extract_fix(fix, 1, 2)
+            if data is None or not owned:
+                continue
+            data = data[:owned]
+            touching += float(np.sum(data[:, 0]))
+            force[index] -= data[:, 1:4].sum(axis=0)  # on the wall: minus that on particles
+        pairs, touching = self.comm.allreduce(np.array([pairs, touching]))  # sums
+        self.wall_force = self.comm.allreduce(force)
+        self.contacts = int(round(pairs / 2 + touching))
+
+    def _held_force(self, external: np.ndarray) -> np.ndarray:
+        """The force LAMMPS adds to each owned particle: the external one, and buoyancy
+        (gravity acts on the whole mass in LAMMPS)."""
+        rows = self._local_rows()
+        p = self.particles
+        buoyancy = (self.m_eff - p.mass)[rows, None] * self.gravity[None, :]
+        return external[rows] + buoyancy
+
+    # -- running ------------------------------------------------------------------------
+    def run(self, nsteps: int) -> None:
+        """``nsteps`` steps of ``dt`` (the external force held)."""
+        if nsteps <= 0:
+            return
+        lmp = self._lmp
+        fresh = self._timestep != self.dt
+        if fresh:
+            lmp.command(f"timestep {_num(self.dt)}")
+            lmp.numpy.fix_external_get_force("external")[:] = self._held_force(
+                self.external_force)
+            self._timestep = self.dt
+        lmp.command(f"run {int(nsteps)} pre {'yes' if fresh else 'no'} post no")
+        self.time += nsteps * self.dt
+        self.step_count += nsteps
+        self._gather()
+
+    def step(self) -> None:
+        """One velocity-Verlet step of length ``dt``."""
+        self.run(1)
+
+    def advance(self, dt_fluid: float, external_force: np.ndarray | None = None,
+                external_torque: np.ndarray | None = None) -> int:
+        """Sub-cycle over one fluid step with the external force held, as
+        :meth:`~fdcoupling.dem.system.DEM.advance` does (n = ceil(dt_fluid / dt) steps of
+        dt_fluid / n; the new force enters the first half kick). Returns n."""
+        if external_torque is not None and np.any(external_torque):
+            raise InputError("dem: the LAMMPS engine takes no external torques (fix external "
+                             "carries forces only); use the built-in engine")
+        n = max(1, math.ceil(dt_fluid / self.dt - 1e-9))
+        new = (np.zeros_like(self.external_force) if external_force is None
+               else np.broadcast_to(np.asarray(external_force, float), self.external_force.shape))
+        held = self._held_force(new)
+        lmp = self._lmp
+        if self._timestep is not None and math.isclose(self._timestep, dt_fluid / n,
+                                                       rel_tol=1e-12):
+            # the force of the last step holds the old external force: swap it, so that
+            # the first half kick feels the new one (no re-evaluation of the contacts)
+            self._owned("f")[:] += held - self._held_force(self.external_force)
+        self.external_force = new.copy()
+        lmp.numpy.fix_external_get_force("external")[:] = held
+        saved = self.dt
+        self.dt = dt_fluid / n
+        try:
+            self.run(n)
+        finally:
+            self.dt = saved
+        return n
+
+    def close(self) -> None:
+        """Free LAMMPS (the object is unusable afterwards)."""
+        if self._lmp is not None:
+            self._lmp.close()
+            self._lmp = None
+
+
+def _refuse_unmapped(p: Particles, models: Models, walls: Walls) -> None:
+    """What the LAMMPS engine cannot run, with the way out."""
+    if p.dim != 3:
+        raise InputError("dem: the LAMMPS engine runs spheres (3D); disks need the built-in "
+                         "engine")
+    if models.normal != "hertz":
+        raise InputError(f"dem: the LAMMPS engine maps the Hertz normal law only, not "
+                         f"{models.normal!r}; use the built-in engine")
+    other = [name for name in ("van_der_waals", "electrostatic", "capillary", "repulsion",
+                               "lubrication") if getattr(models, name)]
+    if other:
+        raise InputError(f"dem: the LAMMPS engine does not map {', '.join(other)}; use the "
+                         "built-in engine")
+    if len(walls.meshes):
+        raise InputError("dem: the LAMMPS engine takes planes and cylinders, not triangulated "
+                         "walls; use the built-in engine")
+    if walls.moving:
+        raise InputError("dem: the LAMMPS engine takes fixed walls only; use the built-in "
+                         "engine for moving ones")
+    for kind, normals in (("plane normal", walls.plane_array[:, 3:6]),
+                          ("cylinder axis", walls.cylinder_array[:, 3:6])):
+        off_axis = np.sum(np.abs(normals) > 1e-12, axis=1) != 1
+        if np.any(off_axis):
+            k = int(np.argmax(off_axis))
+            raise InputError(f"dem: the LAMMPS engine needs each {kind} along x, y or z "
+                             f"(got {normals[k].tolist()}); use the built-in engine")

@@ -1,0 +1,121 @@
+# SPDX-License-Identifier: MIT
+"""The LAMMPS engine: what it maps and what it refuses, the force held over a fluid step,
+and the particles spread over two ranks (the laws themselves: test_contacts.py and
+test_system.py run on both engines)."""
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from fdcoupling.dem import Material, Models, Particles, Plane, TriangleMesh, Walls
+from fdcoupling.dem.engine import make_dem
+from fdcoupling.dem.lammps_engine import equivalent_material
+from fdcoupling.dem.materials import PairTable
+from fdcoupling.errors import InputError
+
+from .engines import NEEDS_LAMMPS
+
+pytestmark = NEEDS_LAMMPS
+
+R, RHO = 1e-3, 2500.0
+MAT = Material(1e7, 0.3, restitution=0.5, friction=0.5)
+FLOOR = Walls([Plane((0, 0, 0), (0, 0, 1))])
+
+
+def _lammps(particles, materials=(MAT,), comm=None, **options):
+    return make_dem(comm, "lammps", particles, list(materials), **options)
+
+
+def test_a_pair_of_materials_is_given_as_one_material_with_the_pair_moduli():
+    table = PairTable.from_materials([MAT, Material(3e8, 0.2)])
+    young, nu = equivalent_material(table.y_star[0, 1], table.g_star[0, 1])
+    assert young / (2 * (1 - nu**2)) == pytest.approx(table.y_star[0, 1], rel=1e-12)
+    assert young / (4 * (2 - nu) * (1 + nu)) == pytest.approx(table.g_star[0, 1], rel=1e-12)
+    assert equivalent_material(*table.y_star[:1, 0], *table.g_star[:1, 0]) == pytest.approx(
+        (MAT.young, MAT.poisson), rel=1e-12)
+
+
+def test_two_materials_collide_as_on_the_builtin_engine():
+    """A soft and a stiff sphere of different restitution meet off-centre: the pair's Y*
+    and e (without friction: with it the two Mindlin forms part, see lammps_engine)."""
+    materials = [Material(1e7, 0.3, restitution=0.8, friction=0.0),
+                 Material(2e8, 0.2, restitution=0.5, friction=0.0)]
+    rebound = {}
+    for engine in ("builtin", "lammps"):
+        p = Particles.create([[-1.001 * R, 0, 0], [1.001 * R, 0.2 * R, 0]], R, RHO,
+                             velocities=[[0.5, 0, 0], [-0.5, 0, 0]], material=[0, 1])
+        dem = make_dem(None, engine, p, materials, gravity=(0, 0, 0), dt=1e-7)
+        dem.run(3000)
+        rebound[engine] = p.v.copy(), p.omega.copy()
+    assert np.abs(rebound["builtin"][0][0, 1]) > 0.01  # deflected: not a head-on test
+    assert rebound["lammps"][0] == pytest.approx(rebound["builtin"][0], abs=1e-9)
+
+
+def test_advance_subcycles_to_the_fluid_time_with_the_force_held():
+    p = Particles.create([[0, 0, 0.5]], R, RHO)
+    dem = _lammps(p, dt=1e-5)
+    weight = p.mass[0] * 9.81
+    n = dem.advance(1e-4, external_force=np.array([[0, 0, weight]]))
+    assert n == 10 and dem.time == pytest.approx(1e-4)
+    assert np.allclose(p.v, 0.0, atol=1e-15)  # the force balances gravity from the first kick
+    n = dem.advance(2.5e-5)
+    assert n == 3 and dem.dt == 1e-5
+    assert p.v[0, 2] == pytest.approx(-9.81 * 2.5e-5, rel=1e-12)
+
+
+def test_buoyancy_lightens_the_weight():
+    p = Particles.create([[0, 0, 0.5]], R, RHO)
+    dem = _lammps(p, dt=1e-5, fluid_density=1000.0)
+    dem.run(100)
+    assert p.v[0, 2] == pytest.approx(-9.81 * (1 - 1000.0 / RHO) * 1e-3, rel=1e-12)
+
+
+@pytest.mark.parametrize("make, match", [
+    (lambda: _lammps(Particles.create([[0, 0.01]], R, RHO, dim=2), gravity=(0, -9.81)),
+     "runs spheres"),
+    (lambda: _lammps(Particles.create([[0, 0, 0.01]], R, RHO), models=Models(normal="linear")),
+     "Hertz normal law only"),
+    (lambda: _lammps(Particles.create([[0, 0, 0.01]], R, RHO),
+                     models=Models(van_der_waals=True)), "does not map van_der_waals"),
+    (lambda: _lammps(Particles.create([[0, 0, 0.01]], R, RHO), walls=Walls(meshes=[
+        TriangleMesh([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]])])), "not triangulated"),
+    (lambda: _lammps(Particles.create([[0, 0, 0.01]], R, RHO), walls=Walls([
+        Plane((0, 0, 0), (0, 0, 1), velocity=(0, 0, 0.1))])), "fixed walls only"),
+    (lambda: _lammps(Particles.create([[0, 0, 0.01]], R, RHO), walls=Walls([
+        Plane((0, 0, 0), (0, 1, 1))])), "plane normal along x, y or z"),
+    (lambda: _lammps(Particles.create([[0, 0, 0.01]], R, RHO)).advance(
+        1e-4, external_torque=np.ones((1, 3))), "no external torques"),
+])
+def test_what_lammps_cannot_run_is_refused(make, match):
+    with pytest.raises(InputError, match=match):
+        make()
+
+
+@pytest.mark.mpi
+def test_the_force_of_each_particle_reaches_the_rank_that_owns_it():
+    """Spheres along x, split between the ranks: each gets its own external force (a
+    different acceleration each), and every rank sees every particle's velocity."""
+    n = 12
+    x = np.column_stack([np.linspace(0, 0.1, n), np.zeros(n), np.full(n, 0.05)])
+    p = Particles.create(x, R, RHO)
+    dem = _lammps(p, comm=MPI.COMM_WORLD, gravity=(0, 0, 0), dt=1e-5)
+    accel = np.column_stack([np.arange(n), -np.arange(n), np.ones(n)]).astype(float)
+    dem.advance(1e-4, external_force=p.mass[:, None] * accel)
+    assert p.v == pytest.approx(accel * 1e-4, rel=1e-12)
+    assert MPI.COMM_WORLD.allgather(p.v.tobytes()) == [p.v.tobytes()] * MPI.COMM_WORLD.size
+
+
+@pytest.mark.mpi
+def test_a_bed_settles_the_same_on_one_and_two_ranks():
+    # the ranks sum the contact forces in another order: the paths part by round-off, the
+    # bed's height must not (measured 2026-12-18, 1000 spheres, 2000 steps: mean height
+    # 0.10016 m on both, 1e-6 relative apart)
+    from fdcoupling.verify.dem_settle import RADIUS, settle_scene
+
+    heights = []
+    for comm in (MPI.COMM_SELF, MPI.COMM_WORLD):
+        dem = settle_scene(1000, engine="lammps", comm=comm)
+        for _ in range(20):  # as a coupling advances it, ghost particles and all
+            dem.advance(1e-3, external_force=np.zeros((1000, 3)))
+        heights.append(dem.particles.x[:, 2].mean())
+    assert heights[1] == pytest.approx(heights[0], abs=0.02 * RADIUS)
