@@ -38,7 +38,9 @@ engine holds them): the coupling reads them as it reads the built-in engine's.
 from __future__ import annotations
 
 import math
+import tempfile
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -50,7 +52,8 @@ from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
 from fdcoupling.dem.walls import Walls
 from fdcoupling.errors import InputError
 
-__all__ = ["ROLLING_OVERLAP", "LammpsDEM", "equivalent_material", "lammps_available"]
+__all__ = ["ROLLING_OVERLAP", "LammpsDEM", "check_mappable", "equivalent_material",
+           "lammps_available"]
 
 #: the rolling spring's stiffness is the Mindlin one at this overlap, relative to R*
 ROLLING_OVERLAP = 1e-3
@@ -117,7 +120,7 @@ class LammpsDEM:
                  friction: np.ndarray | None = None) -> None:
         p = self.particles = particles
         self.walls = walls if walls is not None else Walls()
-        _refuse_unmapped(p, models, self.walls)
+        check_mappable(p.dim, models, self.walls)
         lammps = _import_lammps()
         if comm is None:
             from mpi4py import MPI  # after LAMMPS: the DOLFINx wheel's MPI comes first
@@ -156,23 +159,58 @@ class LammpsDEM:
         self.contacts = 0
         self.wall_force = np.zeros((len(self.walls), 3))
         self.external_force = np.zeros((len(p), 3))
-        self._lmp = lammps.lammps(comm=comm, cmdargs=["-log", "none", "-screen", "none",
-                                                      "-nocite"])
+        self._lammps = lammps
+        self._lmp = None
         self._timestep = None  # the step LAMMPS was last set up with
         self._wall_fixes: list[tuple[int, str]] = []
-        self._build()
+        self._start()
 
     # -- set-up -------------------------------------------------------------------------
-    def _build(self) -> None:
-        p, lmp = self.particles, self._lmp
-        lower, upper = self._box()
+    def _start(self, restart: Path | None = None) -> None:
+        """Start LAMMPS with the particles (or the state of a ``restart`` file) and the
+        laws, and evaluate the forces of the start."""
+        if self._lmp is not None:
+            self._lmp.close()
+        self._lmp = lmp = self._lammps.lammps(comm=self.comm, cmdargs=[
+            "-log", "none", "-screen", "none", "-nocite"])
         # the ranks' slabs stand along gravity: a settled bed spreads over all of them
         grid = ["*", "*", "*"]
         if np.count_nonzero(self.gravity) == 1:
             grid[int(np.flatnonzero(self.gravity)[0])] = "1"
+        lmp.command("processors " + " ".join(grid))
+        if restart is None:
+            self._create()
+        else:  # atoms, pair coefficients, groups, regions and the contact history
+            lmp.command(f"read_restart {restart}")
+        # ghosts within two of the largest radii and the skin (a restart file does not
+        # keep the cut-off the pair style set)
+        ghost = 2 * float(self.particles.radius.max()) + self.skin
+        lmp.commands_string("\n".join([
+            f"comm_modify vel yes cutoff {_num(ghost)}",
+            f"neighbor {_num(self.skin)} bin", "neigh_modify delay 0 every 1 check yes",
+            "fix integrate all nve/sphere",
+            "fix external all external pf/array 1",
+            "compute contacts all contact/atom",
+        ]))
+        g = np.linalg.norm(self.gravity)
+        if g > 0:
+            lmp.command("fix gravity all gravity " + " ".join(
+                [_num(g), "vector", *map(_num, self.gravity / g)]))
+        self._wall_fixes = self._make_walls(regions=restart is None)
+        lmp.command(f"timestep {_num(self.dt)}")
+        lmp.command("run 0 post no")  # fix external's array exists from the first set-up on
+        self._owned_external()[:] = self._held_force(self.external_force)
+        lmp.command("run 0 post no")  # the forces, contacts and wall loads of the start
+        self._timestep = self.dt
+        self._gather()
+
+    def _create(self) -> None:
+        """The box, the particles and their pair laws."""
+        p, lmp = self.particles, self._lmp
+        lower, upper = self._box()
         lmp.commands_string("\n".join([
             "units si", "atom_style sphere", "atom_modify map array", "boundary m m m",
-            "comm_modify vel yes", "newton off", "processors " + " ".join(grid),
+            "newton off",
             "region box block " + " ".join(f"{_num(lo)} {_num(hi)}"
                                            for lo, hi in zip(lower, upper, strict=True)),
             f"create_box {len(self.materials)} box",
@@ -190,22 +228,8 @@ class LammpsDEM:
             "pair_style granular",
             *(f"pair_coeff {i + 1} {j + 1} {self._law(i, j)}"
               for i in range(len(self.materials)) for j in range(i, len(self.materials))),
-            f"neighbor {_num(self.skin)} bin", "neigh_modify delay 0 every 1 check yes",
-            "fix integrate all nve/sphere",
-            "fix external all external pf/array 1",
-            "compute contacts all contact/atom",
+            *(f"group material{k} type {k + 1}" for k in np.unique(p.material)),
         ]))
-        g = np.linalg.norm(self.gravity)
-        if g > 0:
-            lmp.command("fix gravity all gravity " + " ".join(
-                [_num(g), "vector", *map(_num, self.gravity / g)]))
-        self._wall_fixes = self._make_walls()
-        lmp.command(f"timestep {_num(self.dt)}")
-        lmp.command("run 0 post no")  # fix external's array exists from the first set-up on
-        lmp.numpy.fix_external_get_force("external")[:] = self._held_force(self.external_force)
-        lmp.command("run 0 post no")  # the forces, contacts and wall loads of the start
-        self._timestep = self.dt
-        self._gather()
 
     def _box(self) -> tuple[np.ndarray, np.ndarray]:
         """A box around the particles and the planes (LAMMPS shrink-wraps it as they move)."""
@@ -250,12 +274,11 @@ class LammpsDEM:
             law += " limit_damping"
         return law
 
-    def _make_walls(self) -> list[str]:
-        """One ``fix wall/gran`` per wall and particle material (the laws are per pair)."""
+    def _make_walls(self, regions: bool = True) -> list[tuple[int, str]]:
+        """One ``fix wall/gran`` per wall and particle material (the laws are per pair);
+        ``regions``: define the cylinders' regions (a restart file holds them)."""
         w, lmp = self.walls, self._lmp
         present = np.unique(self.particles.material)
-        for k in present:
-            lmp.command(f"group material{k} type {k + 1}")
         fixes = []
         for index, row in enumerate(w.plane_array):
             axis = int(np.argmax(np.abs(row[3:6])))
@@ -267,13 +290,16 @@ class LammpsDEM:
             index = len(w.planes) + c
             axis = int(np.argmax(np.abs(row[3:6])))
             across = [a for a in range(3) if a != axis]
-            lmp.command(f"region cylinder{c} cylinder {_AXES[axis]} {_num(row[across[0]])} "
-                        f"{_num(row[across[1]])} {_num(row[6])} INF INF side in")
+            if regions:
+                lmp.command(f"region cylinder{c} cylinder {_AXES[axis]} "
+                            f"{_num(row[across[0]])} {_num(row[across[1]])} {_num(row[6])} "
+                            "INF INF side in")
             style = f"wall/gran/region granular {{law}} region cylinder{c} contacts"
             fixes += self._wall_fix(index, int(row[7]), style, present)
         return fixes
 
-    def _wall_fix(self, index: int, material: int, style: str, present) -> list[str]:
+    def _wall_fix(self, index: int, material: int, style: str,
+                  present) -> list[tuple[int, str]]:
         out = []
         for k in present:
             fix = f"wall{index}_m{k}"
@@ -286,6 +312,10 @@ class LammpsDEM:
     def _local_rows(self) -> np.ndarray:
         """The rows of the particles' arrays of the particles this rank owns."""
         return self._owned("id").astype(np.int64) - 1
+
+    def _owned_external(self) -> np.ndarray:
+        """fix external's force array of the particles this rank owns (a view)."""
+        return self._lmp.numpy.fix_external_get_force("external")
 
     def _owned(self, name: str) -> np.ndarray:
         """LAMMPS' per-atom array ``name`` of the particles this rank owns (a view)."""
@@ -333,8 +363,7 @@ class LammpsDEM:
         fresh = self._timestep != self.dt
         if fresh:
             lmp.command(f"timestep {_num(self.dt)}")
-            lmp.numpy.fix_external_get_force("external")[:] = self._held_force(
-                self.external_force)
+            self._owned_external()[:] = self._held_force(self.external_force)
             self._timestep = self.dt
         lmp.command(f"run {int(nsteps)} pre {'yes' if fresh else 'no'} post no")
         self.time += nsteps * self.dt
@@ -357,14 +386,13 @@ class LammpsDEM:
         new = (np.zeros_like(self.external_force) if external_force is None
                else np.broadcast_to(np.asarray(external_force, float), self.external_force.shape))
         held = self._held_force(new)
-        lmp = self._lmp
         if self._timestep is not None and math.isclose(self._timestep, dt_fluid / n,
                                                        rel_tol=1e-12):
             # the force of the last step holds the old external force: swap it, so that
             # the first half kick feels the new one (no re-evaluation of the contacts)
             self._owned("f")[:] += held - self._held_force(self.external_force)
         self.external_force = new.copy()
-        lmp.numpy.fix_external_get_force("external")[:] = held
+        self._owned_external()[:] = held
         saved = self.dt
         self.dt = dt_fluid / n
         try:
@@ -373,6 +401,57 @@ class LammpsDEM:
             self.dt = saved
         return n
 
+    # -- state (checkpoints) ------------------------------------------------------------
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """The particles' registry, the time and held force, and LAMMPS' own restart file
+        (atoms, contact and wall histories) as bytes (collective; complete on rank 0)."""
+        folder = tempfile.mkdtemp(prefix="fdc-lammps-") if self.comm.rank == 0 else None
+        path = Path(self.comm.bcast(folder)) / "dem.restart"
+        self._lmp.command(f"write_restart {path}")  # one file, written by rank 0
+        if self.comm.rank == 0:
+            restart = np.frombuffer(path.read_bytes(), dtype=np.uint8)
+            path.unlink()
+            path.parent.rmdir()
+        else:
+            restart = np.zeros(0, np.uint8)
+        state = self.particles.state_dict()
+        # the forces of the last step: LAMMPS evaluated them with the half-step velocities,
+        # a set-up after the restart would take the whole-step ones (other damping)
+        for name in ("f", "torque"):
+            data = self._lmp.gather_atoms(name, 1, 3)
+            state[f"lammps.{name}"] = np.ctypeslib.as_array(
+                data, shape=(len(self.particles) * 3,)).reshape(-1, 3).copy()
+        state.update({"lammps.restart": restart, "dem.time": np.array(self.time),
+                      "dem.step_count": np.array(self.step_count),
+                      "dem.external_force": self.external_force.copy()})
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore :meth:`state_dict` (collective): LAMMPS starts again from its restart
+        file, on the ranks of this system (any number)."""
+        if len(state["particles.x"]) != len(self.particles):
+            raise InputError("dem: the LAMMPS engine restarts with the particles it saved "
+                             f"({len(state['particles.x'])}), not {len(self.particles)}")
+        self.particles.load_state_dict(state)
+        self.time = float(state["dem.time"])
+        self.step_count = int(state["dem.step_count"])
+        self.external_force = np.array(state["dem.external_force"], float)
+        folder = tempfile.mkdtemp(prefix="fdc-lammps-") if self.comm.rank == 0 else None
+        path = Path(self.comm.bcast(folder)) / "dem.restart"
+        if self.comm.rank == 0:
+            path.write_bytes(np.asarray(state["lammps.restart"], np.uint8).tobytes())
+        self.comm.barrier()
+        try:
+            self._start(restart=path)
+        finally:
+            self.comm.barrier()
+            if self.comm.rank == 0:
+                path.unlink()
+                path.parent.rmdir()
+        rows = self._local_rows()
+        for name in ("f", "torque"):
+            self._owned(name)[:] = np.asarray(state[f"lammps.{name}"])[rows]
+
     def close(self) -> None:
         """Free LAMMPS (the object is unusable afterwards)."""
         if self._lmp is not None:
@@ -380,9 +459,9 @@ class LammpsDEM:
             self._lmp = None
 
 
-def _refuse_unmapped(p: Particles, models: Models, walls: Walls) -> None:
-    """What the LAMMPS engine cannot run, with the way out."""
-    if p.dim != 3:
+def check_mappable(dim: int, models: Models, walls: Walls) -> None:
+    """Refuse what the LAMMPS engine cannot run, with the way out."""
+    if dim != 3:
         raise InputError("dem: the LAMMPS engine runs spheres (3D); disks need the built-in "
                          "engine")
     if models.normal != "hertz":

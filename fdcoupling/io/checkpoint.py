@@ -41,13 +41,13 @@ def write_checkpoint(comm, folder: str | Path, meta: dict, *, solver=None, dem=N
     comm.barrier()
     if solver is not None:
         np.savez(tmp / f"fluid_rank{comm.rank}.npz", **solver.state_dict())
-    # on every rank: a coupling's state may be gathered (the fluid fraction's field)
+    # on every rank: a coupling's state may be gathered (the fluid fraction's field), a
+    # distributed DEM writes its own restart collectively
     coupled = {} if coupling is None else coupling.state_dict()
+    dem_state = {} if dem is None else dem.state_dict()
     if comm.rank == 0:
-        state = {}
-        if dem is not None:
-            state.update(dem.state_dict())
-        elif particles is not None:
+        state = dict(dem_state)
+        if dem is None and particles is not None:
             state.update({f"particles.{k}": getattr(particles, k) for k in _PARTICLES})
         state.update({f"coupling.{k}": v for k, v in coupled.items()})
         np.savez(tmp / "state.npz", **state)

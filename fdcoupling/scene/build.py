@@ -185,16 +185,23 @@ def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float,
     return forcing, fields, solver
 
 
-def build_dem(scene, particles, dim: int, dt_dem: float):
-    """The DEM of the scene's free particles, walls, materials and laws."""
-    from fdcoupling.dem import DEM, Interactions, Models
+def build_dem(comm, scene, particles, dim: int, dt_dem: float):
+    """The DEM of the scene's free particles, walls, materials and laws, on the scene's
+    engine (LAMMPS spreads them over the ranks of ``comm``)."""
+    from fdcoupling.dem import Interactions, Models
+    from fdcoupling.dem.engine import make_dem
 
     data, numerics = scene.data, scene.data["numerics"]
-    return DEM(particles, scene.materials(), walls=scene.walls(dim), gravity=scene.gravity(dim),
-               models=Models(**data["models"]), interactions=Interactions(**data["interactions"]),
-               dt=dt_dem, allow_large_dt=numerics["force_dt"], skin=numerics["dem_skin"],
-               fluid_density=data["fluid"]["density"] if scene.has_fluid else None,
-               free_flight=numerics["free_flight"], threads=numerics["dem_threads"])
+    fluid_density = data["fluid"]["density"] if scene.has_fluid else None
+    common = dict(walls=scene.walls(dim), gravity=scene.gravity(dim),
+                  models=Models(**data["models"]), dt=dt_dem,
+                  allow_large_dt=numerics["force_dt"], skin=numerics["dem_skin"],
+                  fluid_density=fluid_density)
+    if numerics["dem_engine"] == "lammps":
+        return make_dem(comm, "lammps", particles, scene.materials(), **common)
+    return make_dem(comm, "builtin", particles, scene.materials(), **common,
+                    interactions=Interactions(**data["interactions"]),
+                    free_flight=numerics["free_flight"], threads=numerics["dem_threads"])
 
 
 def build_coupling(scene, solver, dem, forcing, fields, virtual_mass: float, *,

@@ -198,9 +198,10 @@ class RunOutput:
                                 "step_s": steps, "step_after_remesh_s": after,
                                 "dofs_now": sim.solver.num_dofs}
         if sim.dem is not None:
-            summary["dem"] = {"steps": sim.dem.step_count, "dt": sim.dem.dt,
-                              "free_flight_steps": sim.dem.free_flight_steps,
-                              "neighbour_builds": sim.dem.stats.builds}
+            summary["dem"] = {"steps": sim.dem.step_count, "dt": sim.dem.dt}
+            if hasattr(sim.dem, "stats"):  # the built-in engine's own counts
+                summary["dem"].update(free_flight_steps=sim.dem.free_flight_steps,
+                                      neighbour_builds=sim.dem.stats.builds)
         if sim.particles is not None:
             p = sim.particles
             summary["results"] = {"final_position": p.x[:PLOTTED].tolist(),

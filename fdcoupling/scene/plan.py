@@ -296,20 +296,45 @@ def _dem_lines(scene, n: int, dim: int) -> list[tuple[str, str]]:
     from fdcoupling.dem.threads import check_threads
 
     flight = numerics["free_flight"] and n <= DEM.FREE_FLIGHT_MAX_PARTICLES
+    law = (f"{n} {'disks' if dim == 2 else 'spheres'}, {m['normal']} normal"
+           + (" + Mindlin tangential" if m["tangential"] else "")
+           + (f" + {', '.join(on)}" if on else "; no cohesion, rolling or repulsion (not "
+              "asked for)"))
+    if numerics["dem_engine"] == "lammps":
+        return [("DEM", law), ("DEM engine", "LAMMPS (pair_style granular, fix wall/gran): "
+                 "the particles spread over the ranks (numerics.dem_engine)")]
     try:
         threads = check_threads(numerics["dem_threads"])
     except InputError as err:
         _fail(scene, "numerics.dem_threads", str(err).removeprefix("dem: "))
-    return [("DEM", f"{n} {'disks' if dim == 2 else 'spheres'}, {m['normal']} normal"
-             + (" + Mindlin tangential" if m["tangential"] else "")
-             + (f" + {', '.join(on)}" if on else "; no cohesion, rolling or repulsion (not "
-                "asked for)")),
+    return [("DEM", law),
             ("contacts", "free flight (no sub-steps, no search) while out of reach of walls "
              f"and particles ({n} particle(s))" if flight
              else "neighbour list with skin, every sub-step"),
             ("DEM threads", f"{threads} (bitwise the same trajectory on any number above one; "
              + ("numerics.dem_threads)" if numerics["dem_threads"] is not None
                 else "default: OMP_NUM_THREADS, else 1)"))]
+
+
+def _check_lammps(scene, plan, dim: int) -> None:
+    """Refuse a scene the LAMMPS engine cannot run, naming what stands in the way."""
+    from fdcoupling.dem.contact.kernels import Models
+    from fdcoupling.dem.lammps_engine import check_mappable, lammps_available
+
+    key = "numerics.dem_engine"
+    if not lammps_available():
+        _fail(scene, key, 'LAMMPS is not installed: pip install "fdcoupling[lammps]"')
+    if scene.has_fluid and plan.mode != "unresolved":
+        _fail(scene, key, f"'lammps' runs DEM-only and unresolved scenes; {plan.mode} "
+              "particles need the built-in engine (torques, held particles)")
+    if plan.pours:
+        _fail(scene, key, "'lammps' does not pour particles yet; use the built-in engine")
+    if plan.fixed.any():
+        _fail(scene, key, "'lammps' holds no particles in place; use the built-in engine")
+    try:
+        check_mappable(dim, Models(**scene.data["models"]), scene.walls(dim))
+    except InputError as err:
+        _fail(scene, key, str(err).removeprefix("dem: "))
 
 
 def _forcing_line(scene, virtual_mass: float | None, hybrid: bool = False) -> str:
@@ -405,6 +430,8 @@ def make_plan(scene, comm, out: Path) -> Plan:
                            f"{mode}: " + "; ".join(classes)))
         plan.mode = mode
         unresolved, hybrid = mode == "unresolved", mode == "hybrid"
+        if numerics["dem_engine"] == "lammps" and not plan.fixed.all():
+            _check_lammps(scene, plan, dim)
         # the unresolved particles' largest diameter (poured groups included)
         d_small = (2.0 * float(p.radius[~plan.resolved].max())
                    if hybrid and not plan.resolved.all() else scene.largest_diameter())

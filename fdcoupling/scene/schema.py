@@ -17,6 +17,7 @@ from fdcoupling.coupling.resolved import adapt
 from fdcoupling.coupling.unresolved.drag import CLOSURES
 from fdcoupling.coupling.unresolved.forces import FORCES
 from fdcoupling.dem.contact.kernels import Models
+from fdcoupling.dem.engine import DEFAULT_ENGINE, ENGINES
 from fdcoupling.dem.materials import Material
 from fdcoupling.dem.system import FREE_FLIGHT, SKIN_FRACTION, Interactions
 from fdcoupling.dem.timestep import DEM_STEP_FRACTION
@@ -307,6 +308,10 @@ SCHEMA = Section({
                            "OMP_NUM_THREADS, else 1); the "
                            "trajectory is the same, bit for bit, on any number above one",
                            low=1),
+        "dem_engine": Key("str", DEFAULT_ENGINE, doc="the DEM's program: the built-in engine "
+                          "(every particle on every rank) or LAMMPS (the particles spread "
+                          "over the ranks; DEM-only and unresolved scenes; pip install "
+                          "\"fdcoupling[lammps]\")", choices=ENGINES),
     }, "time steps and method choices", optional=False),
     "output": Section({
         "folder": Key("str", None, doc="output folder (default results/<name>; --out wins)"),

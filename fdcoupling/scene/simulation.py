@@ -117,7 +117,8 @@ class Simulation:
                     scene, self.comm, self.domain, self.dim, plan.steps.dt,
                     plan.steps.velocity_scale or 1.0, plan.mode, self._small_diameter())
             if scene.has_particles and not self.fixed.all():
-                self.dem = build_dem(scene, self.particles, self.dim, plan.steps.dt_dem)
+                self.dem = build_dem(self.comm, scene, self.particles, self.dim,
+                                     plan.steps.dt_dem)
             mode = {"mode": plan.mode, "resolved": plan.resolved}
             if self.solver is not None and self.dem is not None:
                 self.coupled = build_coupling(scene, self.solver, self.dem, self.forcing,

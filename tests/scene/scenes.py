@@ -3,6 +3,14 @@
 
 import copy
 
+import pytest
+
+from fdcoupling.dem.lammps_engine import lammps_available
+
+#: for the scenes on the LAMMPS engine (numerics.dem_engine = "lammps")
+NEEDS_LAMMPS = pytest.mark.skipif(not lammps_available(), reason="LAMMPS is not installed: "
+                                  'pip install "fdcoupling[lammps]"')
+
 #: a disk falling onto the floor of a small closed box: coupling, contact, free flight
 BOUNCING_DISK = {
     "gravity": [0.0, -10.0],

@@ -17,7 +17,7 @@ from mpi4py import MPI
 from fdcoupling.scene import Scene, Simulation
 from fdcoupling.scene.sizes import estimate_cells
 
-from .scenes import BOUNCING_DISK, FOLLOWED_DISK, scene
+from .scenes import BOUNCING_DISK, FOLLOWED_DISK, NEEDS_LAMMPS, scene
 
 SCENES = Path(__file__).parents[2] / "demos" / "scenes"
 serial_only = pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="launches its own processes")
@@ -117,6 +117,31 @@ def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-15)
         pvd = (first / "particles.pvd").read_text()
         assert pvd.count("<DataSet") == (whole / "particles.pvd").read_text().count("<DataSet")
+
+
+@pytest.mark.mpi
+@NEEDS_LAMMPS
+def test_a_dem_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
+    """LAMMPS' restart file carries the atoms and the contact and wall histories, the
+    checkpoint the forces of the last step (LAMMPS took them with half-step velocities);
+    LAMMPS rebuilds its neighbour lists on reading it (measured 2026-12-18, 1 and 2 ranks:
+    positions and velocities the same to the bit, spins within 3e-14 rad/s of 180). The
+    test allows round-off grown by the contacts."""
+    if MPI.COMM_WORLD.size < 2:  # the collective restart file is what needs testing
+        pytest.skip("needs 2 ranks")
+    doc = scene(PILE, numerics__dem_engine="lammps")
+    whole, first = shared_tmp / "whole", shared_tmp / "part"
+    Simulation(Scene.from_dict(doc), out=whole, quiet=True).run()
+    Simulation(Scene.from_dict(scene(doc, numerics__t_end=0.03)), out=first, quiet=True).run()
+    summary = Simulation(Scene.from_dict(doc), out=first, restart=first, quiet=True).run()
+    assert summary["status"] == "completed"
+    if MPI.COMM_WORLD.rank == 0:
+        a, b = tracks(whole), tracks(first)
+        assert a.shape == b.shape
+        np.testing.assert_allclose(b[:, 2:5], a[:, 2:5], atol=1e-10)
+        np.testing.assert_allclose(b[:, 5:8], a[:, 5:8], atol=1e-6)
+        np.testing.assert_allclose(b[:, 8:11], a[:, 8:11], atol=1e-3)
+        assert np.abs(a[:, 5:8]).max() > 0.1  # a pile in motion, not at rest
 
 
 def test_dynamic_refinement_follows_the_disk_and_matches_the_static_mesh(shared_tmp):

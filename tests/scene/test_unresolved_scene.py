@@ -6,11 +6,12 @@ import json
 
 import numpy as np
 import pytest
+from mpi4py import MPI
 
 from fdcoupling.errors import InputError
 from fdcoupling.scene import Scene, Simulation
 
-from .scenes import BOUNCING_DISK, UNRESOLVED_SETTLING, scene
+from .scenes import BOUNCING_DISK, NEEDS_LAMMPS, UNRESOLVED_SETTLING, scene
 
 
 @pytest.mark.mpi
@@ -123,3 +124,50 @@ def test_a_fixed_bed_carries_the_pressure_drop_of_its_closure(model, shared_tmp)
     # (measured 2.5 % below; the whole bed at the lattice's eps = 0.76 would give 17 % more:
     # the smoothed ends see 0.88)
     assert held == pytest.approx(closure, rel=0.05)
+
+
+LAMMPS_SETTLING = scene(UNRESOLVED_SETTLING, numerics__dem_engine="lammps",
+                        numerics__t_end=0.1, output__checkpoint_every=0.05)
+
+
+@NEEDS_LAMMPS
+@pytest.mark.mpi
+def test_the_lammps_engine_runs_the_unresolved_scene_as_the_builtin_one(shared_tmp):
+    # no contacts here: the held force over a fluid step is constant, so the built-in
+    # engine's one free-flight step and LAMMPS' sub-steps land on the same state
+    ends = []
+    for engine in ("builtin", "lammps"):
+        out = shared_tmp / engine
+        sim = Simulation(Scene.from_dict(scene(LAMMPS_SETTLING, numerics__dem_engine=engine)),
+                         out=out, quiet=True)
+        if engine == "lammps":
+            assert "DEM engine LAMMPS" in "\n".join(sim.plan().lines())
+        sim.run()
+        ends.append(np.loadtxt(out / "tracks.csv", delimiter=",", skiprows=1)[-27:])
+    assert np.allclose(ends[1], ends[0], rtol=1e-9, atol=1e-12)
+
+
+@NEEDS_LAMMPS
+@pytest.mark.mpi
+def test_an_unresolved_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
+    if MPI.COMM_WORLD.size < 2:  # the collective restart file is what needs testing
+        pytest.skip("needs 2 ranks")
+    whole, half = shared_tmp / "whole", shared_tmp / "half"
+    Simulation(Scene.from_dict(LAMMPS_SETTLING), out=whole, quiet=True).run()
+    Simulation(Scene.from_dict(scene(LAMMPS_SETTLING, numerics__t_end=0.05)), out=half,
+               quiet=True).run()
+    Simulation(Scene.from_dict(LAMMPS_SETTLING), out=half, restart=half, quiet=True).run()
+    ends = [np.loadtxt(folder / "tracks.csv", delimiter=",", skiprows=1)[-1]
+            for folder in (whole, half)]
+    assert np.allclose(ends[0], ends[1], rtol=1e-6, atol=1e-9)
+
+
+@NEEDS_LAMMPS
+@pytest.mark.parametrize(("changes", "message"), [
+    ({"coupling": {"mode": "resolved"}}, "runs DEM-only and unresolved scenes"),
+    ({"models": {"van_der_waals": True}}, "does not map van_der_waals"),
+])
+def test_what_the_lammps_engine_cannot_run_is_refused(changes, message, shared_tmp):
+    doc = {**LAMMPS_SETTLING, **changes}
+    with pytest.raises(InputError, match=f"numerics.dem_engine.*{message}"):
+        Simulation(Scene.from_dict(doc), out=shared_tmp / "bad", quiet=True).plan()
