@@ -152,6 +152,7 @@ class LammpsDEM:
                 f"the smallest particle; use dt <= {DEM_STEP_FRACTION * self.rayleigh_time:.3g} s "
                 f"({DEM_STEP_FRACTION:g} T_R) or set allow_large_dt")
         self.dt = float(dt)
+        self.allow_large_dt = allow_large_dt
         self.skin = float(skin if skin is not None else SKIN_FRACTION * p.radius.min())
         self.threads = 1
         self.time = 0.0
@@ -274,11 +275,13 @@ class LammpsDEM:
             law += " limit_damping"
         return law
 
-    def _make_walls(self, regions: bool = True) -> list[tuple[int, str]]:
+    def _make_walls(self, regions: bool = True,
+                    materials: Sequence[int] | None = None) -> list[tuple[int, str]]:
         """One ``fix wall/gran`` per wall and particle material (the laws are per pair);
-        ``regions``: define the cylinders' regions (a restart file holds them)."""
+        ``regions``: define the cylinders' regions (a restart file holds them);
+        ``materials``: those to make them for (default: the particles')."""
         w, lmp = self.walls, self._lmp
-        present = np.unique(self.particles.material)
+        present = np.unique(self.particles.material) if materials is None else materials
         fixes = []
         for index, row in enumerate(w.plane_array):
             axis = int(np.argmax(np.abs(row[3:6])))
@@ -401,6 +404,66 @@ class LammpsDEM:
             self.dt = saved
         return n
 
+    def add(self, new: Particles) -> None:
+        """Insert particles (pouring): they join with no contacts and no history, at their
+        places even above the box LAMMPS has shrink-wrapped around the others."""
+        p, lmp = self.particles, self._lmp
+        bad = (new.material < 0) | (new.material >= len(self.materials))
+        if np.any(bad):
+            raise InputError(f"dem: particle material id {int(new.material[bad][0])} is "
+                             f"unknown; material ids are 0 … {len(self.materials) - 1}")
+        self._check_rayleigh(new)
+        n_old = len(p)
+        p.append(new)
+        self._grow(n_old)
+        # the box shrink-wrapped around the others may not reach the new ones: widen it
+        # (the next set-up wraps it again)
+        low, high = (np.asarray(b, float) for b in lmp.extract_box()[:2])
+        margin = 2 * float(new.radius.max())
+        low = np.minimum(low, new.x.min(axis=0) - margin)
+        high = np.maximum(high, new.x.max(axis=0) + margin)
+        lmp.command("change_box all " + " ".join(
+            f"{a} final {_num(lo)} {_num(hi)}" for a, lo, hi in zip(_AXES, low, high,
+                                                                     strict=True))
+            + " units box")
+        # the input command, not the library's create_atoms: that one writes over the
+        # ghosts of a set-up system (measured: a crash on two ranks)
+        rows = []
+        for k in range(n_old, len(p)):
+            rows += [f"create_atoms {p.material[k] + 1} single "
+                     + " ".join(map(_num, p.x[k])) + " units box",
+                     f"set atom {k + 1} diameter {_num(2 * p.radius[k])} mass {_num(p.mass[k])}"
+                     " vx {} vy {} vz {} omega {} {} {}".format(*map(_num, p.v[k]),
+                                                                *map(_num, p.omega[k]))]
+        lmp.commands_string("\n".join(rows))
+        if lmp.get_natoms() != len(p):
+            raise InputError(f"dem: LAMMPS inserted {lmp.get_natoms() - n_old} of "
+                             f"{len(p) - n_old} particles")
+        present = set(np.unique(p.material[:n_old]).tolist())
+        lmp.commands_string("\n".join(
+            [f"group material{k} type {k + 1}" for k in np.unique(new.material)]
+            + [f"pair_coeff {i + 1} {j + 1} {self._law(i, j)}"  # the rolling spring's R*
+               for i in range(len(self.materials)) for j in range(i, len(self.materials))]))
+        for k in sorted(set(np.unique(new.material).tolist()) - present):
+            self._wall_fixes += self._make_walls(regions=False, materials=[k])
+        self._timestep = None  # set up again: the new particles' forces and neighbours
+
+    def _check_rayleigh(self, new: Particles) -> None:
+        shear = np.array([m.shear_modulus for m in self.materials])[new.material]
+        nu = np.array([m.poisson for m in self.materials])[new.material]
+        t_r = rayleigh_time(new.radius, new.density, shear, nu)
+        if self.dt > t_r and not self.allow_large_dt:
+            raise InputError(f"dem: the inserted particles' Rayleigh time {t_r:.3g} s is below "
+                             f"the DEM step {self.dt:.3g} s")
+
+    def _grow(self, n_old: int) -> None:
+        """The per-particle arrays of this engine for the particles added after ``n_old``."""
+        p = self.particles
+        self.m_eff = p.mass - (self.fluid_density * p.mass / p.density
+                               if self.fluid_density else 0.0)
+        self.external_force = np.vstack([self.external_force[:n_old],
+                                         np.zeros((len(p) - n_old, 3))])
+
     # -- state (checkpoints) ------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:
         """The particles' registry, the time and held force, and LAMMPS' own restart file
@@ -429,10 +492,15 @@ class LammpsDEM:
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
         """Restore :meth:`state_dict` (collective): LAMMPS starts again from its restart
         file, on the ranks of this system (any number)."""
-        if len(state["particles.x"]) != len(self.particles):
-            raise InputError("dem: the LAMMPS engine restarts with the particles it saved "
-                             f"({len(state['particles.x'])}), not {len(self.particles)}")
-        self.particles.load_state_dict(state)
+        p, n = self.particles, len(self.particles)
+        if len(state["particles.x"]) > n:  # poured after the start: LAMMPS' file has them
+            extra = slice(n, None)
+            p.append(Particles.create(state["particles.x"][extra],
+                                      state["particles.radius"][extra],
+                                      state["particles.density"][extra],
+                                      material=state["particles.material"][extra]))
+            self._grow(n)
+        p.load_state_dict(state)
         self.time = float(state["dem.time"])
         self.step_count = int(state["dem.step_count"])
         self.external_force = np.array(state["dem.external_force"], float)

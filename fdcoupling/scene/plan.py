@@ -327,8 +327,6 @@ def _check_lammps(scene, plan, dim: int) -> None:
     if scene.has_fluid and plan.mode != "unresolved":
         _fail(scene, key, f"'lammps' runs DEM-only and unresolved scenes; {plan.mode} "
               "particles need the built-in engine (torques, held particles)")
-    if plan.pours:
-        _fail(scene, key, "'lammps' does not pour particles yet; use the built-in engine")
     if plan.fixed.any():
         _fail(scene, key, "'lammps' holds no particles in place; use the built-in engine")
     try:

@@ -119,3 +119,22 @@ def test_a_bed_settles_the_same_on_one_and_two_ranks():
             dem.advance(1e-3, external_force=np.zeros((1000, 3)))
         heights.append(dem.particles.x[:, 2].mean())
     assert heights[1] == pytest.approx(heights[0], abs=0.02 * RADIUS)
+
+
+@pytest.mark.mpi
+def test_particles_poured_into_a_running_system_join_it():
+    """Inserted between runs on any rank count (LAMMPS' library insertion wrote over the
+    ghosts of a set-up system on two ranks and crashed), above the shrink-wrapped box."""
+    x = np.column_stack([np.linspace(0, 0.1, 12), np.zeros(12), np.full(12, R)])
+    p = Particles.create(x, R, RHO)
+    dem = _lammps(p, comm=MPI.COMM_WORLD, walls=FLOOR, dt=1e-6)
+    dem.run(100)
+    new = Particles.create([[0.02, 0, 0.01], [0.07, 0, 0.02]], 2 * R, RHO, material=1)
+    with pytest.raises(InputError, match="material id 1 is unknown"):
+        dem.add(new)
+    dem.add(Particles.create([[0.02, 0, 0.01], [0.07, 0, 0.02]], 2 * R, RHO))
+    dem.run(1000)
+    assert len(p) == 14 and dem._lmp.get_natoms() == 14
+    assert p.v[12:, 2] == pytest.approx(-9.81 * 1e-3, rel=1e-9)  # falling freely
+    assert p.x[12:, :2] == pytest.approx(np.array([[0.02, 0], [0.07, 0]]))
+    assert MPI.COMM_WORLD.allgather(p.x.tobytes()) == [p.x.tobytes()] * MPI.COMM_WORLD.size

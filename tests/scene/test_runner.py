@@ -121,18 +121,21 @@ def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
 
 @pytest.mark.mpi
 @NEEDS_LAMMPS
-def test_a_dem_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
+@pytest.mark.parametrize("doc", [PILE, POUR], ids=["dem", "poured"])
+def test_a_dem_scene_on_lammps_restarts_where_it_stopped(doc, shared_tmp):
     """LAMMPS' restart file carries the atoms and the contact and wall histories, the
     checkpoint the forces of the last step (LAMMPS took them with half-step velocities);
     LAMMPS rebuilds its neighbour lists on reading it (measured 2026-12-18, 1 and 2 ranks:
-    positions and velocities the same to the bit, spins within 3e-14 rad/s of 180). The
-    test allows round-off grown by the contacts."""
+    positions and velocities the same to the bit, spins within 3e-14 rad/s of 180; the
+    poured pile the same to the bit). The test allows round-off grown by the contacts."""
     if MPI.COMM_WORLD.size < 2:  # the collective restart file is what needs testing
         pytest.skip("needs 2 ranks")
-    doc = scene(PILE, numerics__dem_engine="lammps")
+    doc = scene(doc, numerics__dem_engine="lammps")
+    t_end = doc["numerics"]["t_end"]
     whole, first = shared_tmp / "whole", shared_tmp / "part"
     Simulation(Scene.from_dict(doc), out=whole, quiet=True).run()
-    Simulation(Scene.from_dict(scene(doc, numerics__t_end=0.03)), out=first, quiet=True).run()
+    Simulation(Scene.from_dict(scene(doc, numerics__t_end=t_end / 2)), out=first,
+               quiet=True).run()
     summary = Simulation(Scene.from_dict(doc), out=first, restart=first, quiet=True).run()
     assert summary["status"] == "completed"
     if MPI.COMM_WORLD.rank == 0:
