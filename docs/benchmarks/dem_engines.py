@@ -1,7 +1,7 @@
 """The dem-settle scene on both DEM engines and on LIGGGHTS, interleaved, for
 docs/performance.md ("DEM engines").
 
-Rounds of: the built-in engine on one thread, LAMMPS on 1 and 2 ranks, LIGGGHTS on one
+Rounds of: the built-in engine on 1 and 2 threads, LAMMPS on 1 and 2 ranks, LIGGGHTS on one
 core (Debian ``liggghts``, skipped when absent). Prints particle-steps per second and the
 final mean height of each run, and the medians.
 
@@ -49,6 +49,7 @@ def main() -> None:
     args = ap.parse_args()
     runs = {
         "built-in, 1 thread": lambda: _fdcoupling(args, 1, ["--threads", "1"]),
+        "built-in, 2 threads": lambda: _fdcoupling(args, 1, ["--threads", "2"]),
         "LAMMPS, 1 rank": lambda: _fdcoupling(args, 1, ["--engine", "lammps"]),
         "LAMMPS, 2 ranks": lambda: _fdcoupling(args, 2, ["--engine", "lammps"]),
     }

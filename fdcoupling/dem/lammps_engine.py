@@ -263,10 +263,13 @@ class LammpsDEM:
         if self.models.rolling:
             # R* and m* of the smallest spheres of these types (of all, for a type without
             # particles: such a pair never meets, LAMMPS wants finite numbers all the same)
-            small = [float(np.min(p.radius[p.material == k], initial=np.inf)) for k in (i, j)]
-            small = [r if np.isfinite(r) else float(p.radius.min()) for r in small]
+            of_type = [p.material == k if np.any(p.material == k) else slice(None)
+                       for k in (i, j)]
+            small = [float(p.radius[rows].min()) for rows in of_type]
+            light = [float(p.density[rows].min()) for rows in of_type]
             r_star = small[0] if wall else small[0] * small[1] / (small[0] + small[1])
-            mass = [4.0 / 3.0 * math.pi * r**3 * p.density.min() for r in small]
+            mass = [4.0 / 3.0 * math.pi * r**3 * rho for r, rho in zip(small, light,
+                                                                       strict=True)]
             m_star = mass[0] if wall else mass[0] * mass[1] / (mass[0] + mass[1])
             k_roll = 8.0 * t.g_star[i, j] * r_star * math.sqrt(ROLLING_OVERLAP)
             gamma_roll = 2.0 * math.sqrt(k_roll * m_star)

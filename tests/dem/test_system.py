@@ -211,12 +211,16 @@ def test_disks_in_2d_stay_in_plane_and_spin_about_z():
     assert p.mass[0] == pytest.approx(RHO * math.pi * R**2)
 
 
-def test_cylinder_wall_keeps_particles_inside():
-    p = Particles.create([[0.004 * 0.999 - R, 0, 0]], R, RHO, velocities=[[0.5, 0, 0]])
-    dem = DEM(p, [MAT], walls=Walls(cylinders=[Cylinder((0, 0, 0), (0, 0, 1), 0.004)]),
-              gravity=(0, 0, 0), dt=1e-7)
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("centre", [(0, 0, 0), (0.01, -0.02, 0)])
+def test_cylinder_wall_keeps_particles_inside(engine, centre):
+    c = np.asarray(centre, float)
+    p = Particles.create([c + [0.004 * 0.999 - R, 0, 0]], R, RHO, velocities=[[0.5, 0, 0]])
+    dem = make(engine, p, [MAT], walls=Walls(cylinders=[Cylinder(c, (0, 0, 1), 0.004)]),
+               gravity=(0, 0, 0), dt=1e-7)
     dem.run(20000)
-    assert p.v[0, 0] < 0 and np.hypot(p.x[0, 0], p.x[0, 1]) < 0.004
+    assert p.v[0, 0] < 0 and np.hypot(*(p.x[0, :2] - c[:2])) < 0.004
+    assert p.v[0, 0] == pytest.approx(-0.5 * MAT.restitution, rel=0.02)  # e of the wall
 
 
 @pytest.mark.parametrize("make, match", [

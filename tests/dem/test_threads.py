@@ -58,3 +58,19 @@ def test_thread_counts_out_of_range_are_refused(monkeypatch):
     assert default_threads() == max_threads()
     monkeypatch.delenv("OMP_NUM_THREADS")
     assert default_threads() == 1
+
+
+def test_the_threads_run_on_openmp_or_workqueue_not_tbb():
+    """numba prefers TBB wherever a TBB runtime is installed; the DEM's threaded kernels
+    ran 10-20x slower there (docs/performance.md), so fdcoupling asks for OpenMP first."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numba, fdcoupling.dem.threads as t\n"
+            "with t.using_threads(1): pass\n"
+            "print(numba.threading_layer())")
+    env = {k: v for k, v in os.environ.items() if not k.startswith("NUMBA_THREADING_LAYER")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True, env=env)
+    assert out.stdout.strip() in ("omp", "workqueue")

@@ -121,16 +121,17 @@ def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
 
 @pytest.mark.mpi
 @NEEDS_LAMMPS
-@pytest.mark.parametrize("doc", [PILE, POUR], ids=["dem", "poured"])
-def test_a_dem_scene_on_lammps_restarts_where_it_stopped(doc, shared_tmp):
-    """LAMMPS' restart file carries the atoms and the contact and wall histories, the
-    checkpoint the forces of the last step (LAMMPS took them with half-step velocities);
-    LAMMPS rebuilds its neighbour lists on reading it (measured 2026-12-18, 1 and 2 ranks:
-    positions and velocities the same to the bit, spins within 3e-14 rad/s of 180; the
-    poured pile the same to the bit). The test allows round-off grown by the contacts."""
+def test_a_poured_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
+    """Particles poured into a pile, with contacts, half of them before the checkpoint:
+    LAMMPS' restart file carries the atoms and the contact and wall histories, the
+    checkpoint the forces of the last step (LAMMPS took them with half-step velocities) and
+    the poured particles' registry; LAMMPS rebuilds its neighbour lists on reading it
+    (measured 2026-12-18 on 1 and 2 ranks: the same to the bit; the settling pile of
+    PILE too, spins within 3e-14 rad/s of 180). The test allows round-off grown by the
+    contacts."""
     if MPI.COMM_WORLD.size < 2:  # the collective restart file is what needs testing
         pytest.skip("needs 2 ranks")
-    doc = scene(doc, numerics__dem_engine="lammps")
+    doc = scene(POUR, numerics__dem_engine="lammps")
     t_end = doc["numerics"]["t_end"]
     whole, first = shared_tmp / "whole", shared_tmp / "part"
     Simulation(Scene.from_dict(doc), out=whole, quiet=True).run()

@@ -132,9 +132,13 @@ LAMMPS_SETTLING = scene(UNRESOLVED_SETTLING, numerics__dem_engine="lammps",
 
 @NEEDS_LAMMPS
 @pytest.mark.mpi
-def test_the_lammps_engine_runs_the_unresolved_scene_as_the_builtin_one(shared_tmp):
+def test_the_lammps_engine_runs_the_unresolved_scene_as_the_builtin_one_and_restarts(
+        shared_tmp):
     # no contacts here: the held force over a fluid step is constant, so the built-in
-    # engine's one free-flight step and LAMMPS' sub-steps land on the same state
+    # engine's one free-flight step and LAMMPS' sub-steps land on the same state; the
+    # restart is what the two ranks are for (LAMMPS writes and reads its file collectively)
+    if MPI.COMM_WORLD.size < 2:
+        pytest.skip("needs 2 ranks")
     ends = []
     for engine in ("builtin", "lammps"):
         out = shared_tmp / engine
@@ -143,23 +147,14 @@ def test_the_lammps_engine_runs_the_unresolved_scene_as_the_builtin_one(shared_t
         if engine == "lammps":
             assert "DEM engine LAMMPS" in "\n".join(sim.plan().lines())
         sim.run()
-        ends.append(np.loadtxt(out / "tracks.csv", delimiter=",", skiprows=1)[-27:])
-    assert np.allclose(ends[1], ends[0], rtol=1e-9, atol=1e-12)
-
-
-@NEEDS_LAMMPS
-@pytest.mark.mpi
-def test_an_unresolved_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
-    if MPI.COMM_WORLD.size < 2:  # the collective restart file is what needs testing
-        pytest.skip("needs 2 ranks")
-    whole, half = shared_tmp / "whole", shared_tmp / "half"
-    Simulation(Scene.from_dict(LAMMPS_SETTLING), out=whole, quiet=True).run()
+        ends.append(np.loadtxt(out / "tracks.csv", delimiter=",", skiprows=1))
+    assert np.allclose(ends[1][-27:], ends[0][-27:], rtol=1e-9, atol=1e-12)
+    half = shared_tmp / "half"
     Simulation(Scene.from_dict(scene(LAMMPS_SETTLING, numerics__t_end=0.05)), out=half,
                quiet=True).run()
     Simulation(Scene.from_dict(LAMMPS_SETTLING), out=half, restart=half, quiet=True).run()
-    ends = [np.loadtxt(folder / "tracks.csv", delimiter=",", skiprows=1)[-1]
-            for folder in (whole, half)]
-    assert np.allclose(ends[0], ends[1], rtol=1e-6, atol=1e-9)
+    restarted = np.loadtxt(half / "tracks.csv", delimiter=",", skiprows=1)
+    assert np.allclose(restarted, ends[1], rtol=1e-6, atol=1e-9)
 
 
 @NEEDS_LAMMPS
