@@ -23,7 +23,9 @@ def make_dem(comm, engine: str, particles, materials, **options):
     if engine == "lammps":
         from fdcoupling.dem.lammps_engine import LammpsDEM
 
-        for own in ("threads", "free_flight"):
-            options.pop(own, None)
+        if options.pop("threads", None) not in (None, 1):
+            raise InputError("dem: threads are the built-in engine's; LAMMPS runs one thread "
+                             "per rank (start more ranks)")
+        options.pop("free_flight", None)  # the built-in engine's shortcut for few particles
         return LammpsDEM(comm, particles, materials, **options)
     raise InputError(f"dem: engine must be one of {', '.join(ENGINES)}; got {engine!r}")

@@ -45,10 +45,10 @@ from pathlib import Path
 import numpy as np
 
 from fdcoupling.dem.contact.kernels import Models
-from fdcoupling.dem.materials import Material, PairTable
+from fdcoupling.dem.materials import Material, PairTable, check_material_ids
 from fdcoupling.dem.particles import Particles
 from fdcoupling.dem.system import SKIN_FRACTION
-from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
+from fdcoupling.dem.timestep import check_inserted, choose_step, particle_rayleigh_time
 from fdcoupling.dem.walls import Walls
 from fdcoupling.errors import InputError
 
@@ -130,28 +130,13 @@ class LammpsDEM:
         self.materials = list(materials)
         self.table = PairTable.from_materials(self.materials, restitution, friction)
         self.models = models
-        for what, ids in (("particle", p.material), ("wall", self.walls.materials)):
-            bad = (ids < 0) | (ids >= len(self.materials))
-            if np.any(bad):
-                raise InputError(f"dem: {what} material id {int(ids[bad][0])} is unknown; "
-                                 f"material ids are 0 … {len(self.materials) - 1}")
+        check_material_ids(len(self.materials), particle=p.material, wall=self.walls.materials)
         self.gravity = np.zeros(3)
         self.gravity[: len(gravity)] = gravity
         self.fluid_density = fluid_density
         self.m_eff = p.mass - (fluid_density * p.mass / p.density if fluid_density else 0.0)
-        shear = np.array([m.shear_modulus for m in self.materials])[p.material]
-        nu = np.array([m.poisson for m in self.materials])[p.material]
-        self.rayleigh_time = rayleigh_time(p.radius, p.density, shear, nu)
-        if dt is None:
-            dt = DEM_STEP_FRACTION * self.rayleigh_time
-        elif not (np.isfinite(dt) and dt > 0):
-            raise InputError(f"dem: dt must be positive, got {dt}")
-        elif dt > self.rayleigh_time and not allow_large_dt:
-            raise InputError(
-                f"dem: dt = {dt:.3g} s exceeds the Rayleigh time {self.rayleigh_time:.3g} s of "
-                f"the smallest particle; use dt <= {DEM_STEP_FRACTION * self.rayleigh_time:.3g} s "
-                f"({DEM_STEP_FRACTION:g} T_R) or set allow_large_dt")
-        self.dt = float(dt)
+        self.rayleigh_time = particle_rayleigh_time(p, self.materials)
+        self.dt = choose_step(dt, self.rayleigh_time, allow_large_dt)
         self.allow_large_dt = allow_large_dt
         self.skin = float(skin if skin is not None else SKIN_FRACTION * p.radius.min())
         self.threads = 1
@@ -411,11 +396,8 @@ class LammpsDEM:
         """Insert particles (pouring): they join with no contacts and no history, at their
         places even above the box LAMMPS has shrink-wrapped around the others."""
         p, lmp = self.particles, self._lmp
-        bad = (new.material < 0) | (new.material >= len(self.materials))
-        if np.any(bad):
-            raise InputError(f"dem: particle material id {int(new.material[bad][0])} is "
-                             f"unknown; material ids are 0 … {len(self.materials) - 1}")
-        self._check_rayleigh(new)
+        check_material_ids(len(self.materials), particle=new.material)
+        check_inserted(self.dt, new, self.materials, self.allow_large_dt)
         n_old = len(p)
         p.append(new)
         self._grow(n_old)
@@ -450,14 +432,6 @@ class LammpsDEM:
         for k in sorted(set(np.unique(new.material).tolist()) - present):
             self._wall_fixes += self._make_walls(regions=False, materials=[k])
         self._timestep = None  # set up again: the new particles' forces and neighbours
-
-    def _check_rayleigh(self, new: Particles) -> None:
-        shear = np.array([m.shear_modulus for m in self.materials])[new.material]
-        nu = np.array([m.poisson for m in self.materials])[new.material]
-        t_r = rayleigh_time(new.radius, new.density, shear, nu)
-        if self.dt > t_r and not self.allow_large_dt:
-            raise InputError(f"dem: the inserted particles' Rayleigh time {t_r:.3g} s is below "
-                             f"the DEM step {self.dt:.3g} s")
 
     def _grow(self, n_old: int) -> None:
         """The per-particle arrays of this engine for the particles added after ``n_old``."""

@@ -15,7 +15,7 @@ import numpy as np
 
 from fdcoupling.errors import InputError
 
-__all__ = ["Material", "PairTable"]
+__all__ = ["Material", "PairTable", "check_material_ids"]
 
 
 class Material(typing.NamedTuple):
@@ -86,3 +86,12 @@ class PairTable(typing.NamedTuple):
         beta = log_e / np.sqrt(log_e**2 + np.pi**2)
         return cls(y_star, g_star, beta, mu_pair.astype(float),
                    np.minimum(mur[:, None], mur[None, :]))
+
+
+def check_material_ids(count: int, **ids: np.ndarray) -> None:
+    """Refuse material ids outside 0 … count - 1 (keyword: what holds them)."""
+    for what, values in ids.items():
+        bad = (values < 0) | (values >= count)
+        if np.any(bad):
+            raise InputError(f"dem: {what} material id {int(values[bad][0])} is unknown; "
+                             f"material ids are 0 … {count - 1}")

@@ -14,11 +14,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from fdcoupling.dem.contact.kernels import PARAM, Bodies, Loads, Models, PairList, make_kernels
-from fdcoupling.dem.materials import Material, PairTable
+from fdcoupling.dem.materials import Material, PairTable, check_material_ids
 from fdcoupling.dem.neighbours import build_pairs, incidence, pair_keys, transfer_history
 from fdcoupling.dem.particles import Particles, registered
 from fdcoupling.dem.threads import check_threads, using_threads
-from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
+from fdcoupling.dem.timestep import check_inserted, choose_step, particle_rayleigh_time
 from fdcoupling.dem.walls import Walls
 from fdcoupling.errors import InputError
 
@@ -159,12 +159,7 @@ class DEM:
         self.interactions = interactions or Interactions()
         if models.normal == "linear" and not self.interactions.k_n > 0:
             raise InputError("dem: the linear normal model needs interactions.k_n > 0")
-        n_types = len(self.materials)
-        for what, ids in (("particle", p.material), ("wall", self.walls.materials)):
-            bad = (ids < 0) | (ids >= n_types)
-            if np.any(bad):
-                raise InputError(f"dem: {what} material id {int(ids[bad][0])} is unknown; "
-                                 f"material ids are 0 … {n_types - 1}")
+        check_material_ids(len(self.materials), particle=p.material, wall=self.walls.materials)
         g = np.zeros(3)
         g[: len(gravity)] = gravity
         self.gravity = g
@@ -174,19 +169,8 @@ class DEM:
         self.fluid_density = fluid_density
         self.m_eff = p.mass - (fluid_density * volume if fluid_density else 0.0)
 
-        shear = np.array([m.shear_modulus for m in self.materials])[p.material]
-        nu = np.array([m.poisson for m in self.materials])[p.material]
-        self.rayleigh_time = rayleigh_time(p.radius, p.density, shear, nu)
-        if dt is None:
-            dt = DEM_STEP_FRACTION * self.rayleigh_time
-        elif not (np.isfinite(dt) and dt > 0):
-            raise InputError(f"dem: dt must be positive, got {dt}")
-        elif dt > self.rayleigh_time and not allow_large_dt:
-            raise InputError(
-                f"dem: dt = {dt:.3g} s exceeds the Rayleigh time {self.rayleigh_time:.3g} s of "
-                f"the smallest particle; use dt <= {DEM_STEP_FRACTION * self.rayleigh_time:.3g} s "
-                f"({DEM_STEP_FRACTION:g} T_R) or set allow_large_dt")
-        self.dt = float(dt)
+        self.rayleigh_time = particle_rayleigh_time(p, self.materials)
+        self.dt = choose_step(dt, self.rayleigh_time, allow_large_dt)
         self.allow_large_dt = allow_large_dt
         self.overlap_tolerance = overlap_tolerance
         self.skin = float(skin if skin is not None else SKIN_FRACTION * p.radius.min())
@@ -262,12 +246,7 @@ class DEM:
         n_old = len(p)
         p.append(new)
         n = len(p)
-        shear = np.array([m.shear_modulus for m in self.materials])[p.material]
-        nu = np.array([m.poisson for m in self.materials])[p.material]
-        t_r = rayleigh_time(p.radius, p.density, shear, nu)
-        if self.dt > t_r and not self.allow_large_dt:
-            raise InputError(f"dem: the inserted particles' Rayleigh time {t_r:.3g} s is below "
-                             f"the DEM step {self.dt:.3g} s")
+        check_inserted(self.dt, p, self.materials, self.allow_large_dt)
         volume = p.mass / p.density
         self.m_eff = p.mass - (self.fluid_density * volume if self.fluid_density else 0.0)
         self.charge = p.charge if p.charge is not None else np.zeros(n)

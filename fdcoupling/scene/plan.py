@@ -329,6 +329,10 @@ def _check_lammps(scene, plan, dim: int) -> None:
               "particles need the built-in engine (torques, held particles)")
     if plan.fixed.any():
         _fail(scene, key, "'lammps' holds no particles in place; use the built-in engine")
+    if scene.data["numerics"]["dem_threads"] not in (None, 1):
+        _fail(scene, "numerics.dem_threads", "threads are the built-in engine's; LAMMPS "
+              "runs one thread per rank (start more ranks, or numerics.dem_engine = "
+              "\"builtin\")")
     try:
         check_mappable(dim, Models(**scene.data["models"]), scene.walls(dim))
     except InputError as err:

@@ -161,8 +161,10 @@ def test_the_lammps_engine_runs_the_unresolved_scene_as_the_builtin_one_and_rest
 @pytest.mark.parametrize(("changes", "message"), [
     ({"coupling": {"mode": "resolved"}}, "runs DEM-only and unresolved scenes"),
     ({"models": {"van_der_waals": True}}, "does not map van_der_waals"),
+    ({"numerics": {**LAMMPS_SETTLING["numerics"], "dem_threads": 2}},
+     "one thread per rank"),
 ])
 def test_what_the_lammps_engine_cannot_run_is_refused(changes, message, shared_tmp):
     doc = {**LAMMPS_SETTLING, **changes}
-    with pytest.raises(InputError, match=f"numerics.dem_engine.*{message}"):
+    with pytest.raises(InputError, match=f"numerics.dem_.*{message}"):
         Simulation(Scene.from_dict(doc), out=shared_tmp / "bad", quiet=True).plan()
