@@ -351,7 +351,12 @@ def test_two_ranks_give_the_serial_trajectory(tmp_path):
 @pytest.mark.mpi
 @pytest.mark.parametrize("path", sorted(SCENES.glob("*.toml")), ids=lambda p: p.stem)
 def test_every_demo_scene_runs_a_few_steps(path, shared_tmp):
-    """Each scene of demos/scenes/ runs (two steps; on 2 ranks in the MPI session)."""
+    """Each scene of demos/scenes/ runs two steps on 2 ranks (the MPI session). On one
+    rank every scene is planned (test_every_demo_has_a_scene_and_every_scene_plans), the
+    demo scripts run the same cases built inline (test_demos.py), and the runner's serial
+    path is what the other scene tests run; running them here too cost 45 s."""
+    if MPI.COMM_WORLD.size < 2:
+        pytest.skip("needs 2 ranks")
     doc = tomllib.loads(path.read_text())
     sim = Simulation(Scene.from_dict(doc, str(path), path.parent), out=shared_tmp / "x",
                      quiet=True)
