@@ -159,7 +159,7 @@ class LammpsDEM:
             self._lmp.close()
         self._lmp = lmp = self._lammps.lammps(comm=self.comm, cmdargs=[
             "-log", "none", "-screen", "none", "-nocite"])
-        # the ranks' slabs stand along gravity: a settled bed spreads over all of them
+        # the ranks' parts are columns along gravity: a settled bed spreads over all of them
         grid = ["*", "*", "*"]
         if np.count_nonzero(self.gravity) == 1:
             grid[int(np.flatnonzero(self.gravity)[0])] = "1"
