@@ -11,13 +11,11 @@ map one to one onto ``pair_style granular`` and ``fix wall/gran granular``:
   k_n = 4/3 Y* sqrt(R* delta) is LIGGGHTS' 2 sqrt(5/6) |beta| sqrt(m* S_n));
 - Mindlin tangential stiffness k_t = 8 G* sqrt(R* delta) with the Coulomb cap, its
   dashpot the normal one times sqrt(S_t / S_n) = 2 sqrt(G* / Y*) as in the built-in
-  engine, in LAMMPS' incremental form (``mindlin/force``). Its displacement form
-  (``mindlin``) keeps the dashpot's share in the spring when the contact slides; while
-  the dashpot exceeds the Coulomb limit, at the start of a damped impact, the growing
-  stiffness then turned the friction forward (measured: an oblique impact at e = 0.5
-  lost 10 % of its Coulomb impulse). The incremental form slides as the built-in engine
-  does, to round-off; a sticking contact whose overlap changes differs (the built-in
-  spring force scales with the contact radius, the increment does not);
+  engine, in LAMMPS' incremental form (``mindlin/force``): it slides as the built-in
+  engine does, where the displacement form keeps the dashpot's share in the spring and
+  turns the friction of a damped impact forward at first (docs/method.md); a sticking
+  contact whose overlap changes differs (the built-in spring force scales with the
+  contact radius, the increment does not);
 - rolling resistance as a spring–dashpot–slider (``rolling sds``) whose slider is the
   built-in constant torque mu_r R* F_n; the spring (the Mindlin stiffness at an overlap of
   :data:`ROLLING_OVERLAP` R*) and its critical dashpot only shape the first instants of a
