@@ -6,10 +6,12 @@ from __future__ import annotations
 
 from fdcoupling.errors import InputError
 
-__all__ = ["DEFAULT_ENGINE", "ENGINES", "make_dem"]
+__all__ = ["DEFAULT_ENGINE", "ENGINES", "LAMMPS_THREADS", "make_dem"]
 
 ENGINES = ("builtin", "lammps")
 DEFAULT_ENGINE = "builtin"
+#: why the LAMMPS engine takes no thread count
+LAMMPS_THREADS = "threads are the built-in engine's; LAMMPS runs one thread per rank"
 
 
 def make_dem(comm, engine: str, particles, materials, **options):
@@ -24,8 +26,7 @@ def make_dem(comm, engine: str, particles, materials, **options):
         from fdcoupling.dem.lammps_engine import LammpsDEM
 
         if options.pop("threads", None) not in (None, 1):
-            raise InputError("dem: threads are the built-in engine's; LAMMPS runs one thread "
-                             "per rank (start more ranks)")
+            raise InputError(f"dem: {LAMMPS_THREADS} (start more ranks)")
         options.pop("free_flight", None)  # the built-in engine's shortcut for few particles
         return LammpsDEM(comm, particles, materials, **options)
     raise InputError(f"dem: engine must be one of {', '.join(ENGINES)}; got {engine!r}")

@@ -153,8 +153,7 @@ class LammpsDEM:
     def _start(self, restart: Path | None = None) -> None:
         """Start LAMMPS with the particles (or the state of a ``restart`` file) and the
         laws, and evaluate the forces of the start."""
-        if self._lmp is not None:
-            self._lmp.close()
+        self.close()
         self._lmp = lmp = self._lammps.lammps(comm=self.comm, cmdargs=[
             "-log", "none", "-screen", "none", "-nocite"])
         # the ranks' parts are columns along gravity: a settled bed spreads over all of them
@@ -310,12 +309,15 @@ class LammpsDEM:
         """LAMMPS' per-atom array ``name`` of the particles this rank owns (a view)."""
         return self._lmp.numpy.extract_atom(name)[: self._lmp.extract_setting("nlocal")]
 
+    def _gathered(self, name: str) -> np.ndarray:
+        """LAMMPS' per-atom vector ``name`` of every particle in id order, on every rank."""
+        data = self._lmp.gather_atoms(name, 1, 3)
+        return np.ctypeslib.as_array(data, shape=(len(self.particles) * 3,)).reshape(-1, 3)
+
     def _gather(self) -> None:
         """Every particle's x, v and omega from its owner, on every rank."""
-        p, lmp = self.particles, self._lmp
-        for name, target in (("x", p.x), ("v", p.v), ("omega", p.omega)):
-            data = lmp.gather_atoms(name, 1, 3)
-            target[...] = np.ctypeslib.as_array(data, shape=(len(p) * 3,)).reshape(-1, 3)
+        p = self.particles
+        p.x[...], p.v[...], p.omega[...] = (self._gathered(k) for k in ("x", "v", "omega"))
         self._count_contacts()
 
     def _count_contacts(self) -> None:
@@ -375,15 +377,16 @@ class LammpsDEM:
         new = (np.zeros_like(self.external_force) if external_force is None
                else np.broadcast_to(np.asarray(external_force, float), self.external_force.shape))
         held = self._held_force(new)
-        if self._timestep is not None and math.isclose(self._timestep, dt_fluid / n,
-                                                       rel_tol=1e-12):
+        sub = dt_fluid / n
+        if self._timestep is not None and math.isclose(self._timestep, sub, rel_tol=1e-12):
+            sub = self._timestep  # LAMMPS' step as it is set up: run() sets nothing up again
             # the force of the last step holds the old external force: swap it, so that
             # the first half kick feels the new one (no re-evaluation of the contacts)
             self._owned("f")[:] += held - self._held_force(self.external_force)
         self.external_force = new.copy()
         self._owned_external()[:] = held
         saved = self.dt
-        self.dt = dt_fluid / n
+        self.dt = sub
         try:
             self.run(n)
         finally:
@@ -456,9 +459,7 @@ class LammpsDEM:
         # the forces of the last step: LAMMPS evaluated them with the half-step velocities,
         # a set-up after the restart would take the whole-step ones (other damping)
         for name in ("f", "torque"):
-            data = self._lmp.gather_atoms(name, 1, 3)
-            state[f"lammps.{name}"] = np.ctypeslib.as_array(
-                data, shape=(len(self.particles) * 3,)).reshape(-1, 3).copy()
+            state[f"lammps.{name}"] = self._gathered(name).copy()
         state.update({"lammps.restart": restart, "dem.time": np.array(self.time),
                       "dem.step_count": np.array(self.step_count),
                       "dem.external_force": self.external_force.copy()})

@@ -319,6 +319,7 @@ def _dem_lines(scene, n: int, dim: int) -> list[tuple[str, str]]:
 def _check_lammps(scene, plan, dim: int) -> None:
     """Refuse a scene the LAMMPS engine cannot run, naming what stands in the way."""
     from fdcoupling.dem.contact.kernels import Models
+    from fdcoupling.dem.engine import LAMMPS_THREADS
     from fdcoupling.dem.lammps_engine import check_mappable, lammps_available
 
     key = "numerics.dem_engine"
@@ -330,9 +331,8 @@ def _check_lammps(scene, plan, dim: int) -> None:
     if plan.fixed.any():
         _fail(scene, key, "'lammps' holds no particles in place; use the built-in engine")
     if scene.data["numerics"]["dem_threads"] not in (None, 1):
-        _fail(scene, "numerics.dem_threads", "threads are the built-in engine's; LAMMPS "
-              "runs one thread per rank (start more ranks, or numerics.dem_engine = "
-              "\"builtin\")")
+        _fail(scene, "numerics.dem_threads", f"{LAMMPS_THREADS} (start more ranks, or "
+              "numerics.dem_engine = \"builtin\")")
     try:
         check_mappable(dim, Models(**scene.data["models"]), scene.walls(dim))
     except InputError as err:

@@ -107,9 +107,9 @@ def test_the_force_of_each_particle_reaches_the_rank_that_owns_it():
 
 @pytest.mark.mpi
 def test_a_bed_settles_the_same_on_one_and_two_ranks():
-    # the ranks sum the contact forces in another order: the paths part by round-off, the
-    # bed's height must not (measured 2026-12-18, 1000 spheres, 2000 steps: mean height
-    # 0.10016 m on both, 1e-6 relative apart)
+    # the ranks may sum the contact forces in another order: the paths may part by
+    # round-off, the bed's height must not (measured 2026-12-18, 1000 spheres, 20 advances
+    # of 100 steps: mean height 0.098971 m on both, the same to the bit)
     from fdcoupling.verify.dem_settle import RADIUS, settle_scene
 
     heights = []

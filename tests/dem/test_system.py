@@ -183,7 +183,12 @@ def test_packed_column_at_rest_carries_its_weight(engine):
     # still; without rolling resistance a sphere may roll on along the floor for ever
     # (measured: one at 1.4 mm/s on LAMMPS, 0.5 mm/s on the built-in engine), which
     # changes no load
-    assert np.mean(speed) < 1e-4 and np.count_nonzero(speed > 1e-4) <= 2
+    movers = speed > 1e-4
+    assert np.mean(speed) < 1e-4 and np.count_nonzero(movers) <= 2
+    assert np.all(np.abs(p.v[movers, 2]) < 1e-4)  # rolling on the floor, not bouncing:
+    assert np.all(p.x[movers, 2] < 1.01 * R)  # v = w x (R n) at the contact
+    roll = p.v[movers, :2] - R * np.column_stack([p.omega[movers, 1], -p.omega[movers, 0]])
+    assert np.all(np.linalg.norm(roll, axis=1) < 0.01 * speed[movers])
     # the side walls carry part of the weight through friction (Janssen); with the
     # friction, the vertical force on all walls together balances the weight
     assert np.sum(dem.wall_force[:, 2]) == pytest.approx(-weight, rel=1e-3)
