@@ -2,8 +2,8 @@
 """Velocity Verlet in two halves, so that external (hydrodynamic) forces and torques can be
 applied between them (as LIGGGHTS' ``fix nve/sphere``).
 
-Each particle is updated on its own (:func:`_kick_drift`, :func:`_kick`), so the threaded
-loops give the same numbers as the serial ones. The loops are written twice (serial,
+Each particle is updated on its own (:func:`kick_drift_particle`, :func:`kick_particle`),
+so the threaded loops give the same numbers as the serial ones. The loops are written twice (serial,
 threaded) around the same per-particle update: numba's disk cache does not tell one
 function compiled with and without ``parallel`` apart.
 """
@@ -11,11 +11,11 @@ function compiled with and without ``parallel`` apart.
 import numba
 
 __all__ = ["final_integrate", "final_integrate_threaded", "initial_integrate",
-           "initial_integrate_threaded"]
+           "initial_integrate_threaded", "kick_drift_particle", "kick_particle"]
 
 
 @numba.njit(cache=True)
-def _kick_drift(i, x, v, w, F, T, m, inertia, dt, x_build):
+def kick_drift_particle(i, x, v, w, F, T, m, inertia, dt, x_build):
     """Particle i: v += dt/2 F/m, w += dt/2 T/I, x += dt v; its squared displacement since
     the last neighbour-list build."""
     a = 0.5 * dt / m[i]
@@ -31,7 +31,7 @@ def _kick_drift(i, x, v, w, F, T, m, inertia, dt, x_build):
 
 
 @numba.njit(cache=True)
-def _kick(i, v, w, F, T, m, inertia, dt):
+def kick_particle(i, v, w, F, T, m, inertia, dt):
     """Particle i: v += dt/2 F/m, w += dt/2 T/I."""
     a = 0.5 * dt / m[i]
     b = 0.5 * dt / inertia[i]
@@ -46,7 +46,7 @@ def initial_integrate(x, v, w, F, T, m, inertia, dt, x_build):
     the last neighbour-list build (positions ``x_build``)."""
     dmax = 0.0
     for i in range(x.shape[0]):
-        dmax = max(dmax, _kick_drift(i, x, v, w, F, T, m, inertia, dt, x_build))
+        dmax = max(dmax, kick_drift_particle(i, x, v, w, F, T, m, inertia, dt, x_build))
     return dmax
 
 
@@ -54,7 +54,7 @@ def initial_integrate(x, v, w, F, T, m, inertia, dt, x_build):
 def final_integrate(v, w, F, T, m, inertia, dt):
     """The second half kick."""
     for i in range(v.shape[0]):
-        _kick(i, v, w, F, T, m, inertia, dt)
+        kick_particle(i, v, w, F, T, m, inertia, dt)
 
 
 @numba.njit(cache=True, parallel=True)
@@ -62,7 +62,7 @@ def initial_integrate_threaded(x, v, w, F, T, m, inertia, dt, x_build):
     """:func:`initial_integrate` on numba's threads."""
     dmax = 0.0
     for i in numba.prange(x.shape[0]):
-        dmax = max(dmax, _kick_drift(i, x, v, w, F, T, m, inertia, dt, x_build))
+        dmax = max(dmax, kick_drift_particle(i, x, v, w, F, T, m, inertia, dt, x_build))
     return dmax
 
 
@@ -70,4 +70,4 @@ def initial_integrate_threaded(x, v, w, F, T, m, inertia, dt, x_build):
 def final_integrate_threaded(v, w, F, T, m, inertia, dt):
     """:func:`final_integrate` on numba's threads."""
     for i in numba.prange(v.shape[0]):
-        _kick(i, v, w, F, T, m, inertia, dt)
+        kick_particle(i, v, w, F, T, m, inertia, dt)

@@ -43,34 +43,43 @@ def bin_points(x, cell, lo, n):
 
 
 @numba.njit(cache=True)
-def _neighbours_of(i, x, r, xs, rs, reach, idx, start, order, n, slots):
+def _neighbours_of(i, x, r, xs, rs, reach, idx, start, order, n, out, base, room):
     """The particles j > i within reach of particle i, in the order of the cells around
-    it, into ``slots[i]`` (as many as fit); returns how many there are. ``xs``, ``rs``:
-    positions and radii in cell order (a cell's candidates are read from consecutive
-    memory)."""
+    it, into ``out[base:base + room]`` (as many as fit); returns how many there are.
+    ``xs``, ``rs``: positions and radii in cell order (a cell's candidates are read from
+    consecutive memory; the three cells of a column of the stencil are one run)."""
     c = idx[i]
     cz = c % n[2]
     cy = (c // n[2]) % n[1]
     cx = c // (n[1] * n[2])
-    cap = slots.shape[1]
+    xi, yi, zi, ri = x[i, 0], x[i, 1], x[i, 2], r[i] + reach
     found = 0
     for ax in range(max(cx - 1, 0), min(cx + 2, n[0])):
         for ay in range(max(cy - 1, 0), min(cy + 2, n[1])):
-            for az in range(max(cz - 1, 0), min(cz + 2, n[2])):
-                cc = (ax * n[1] + ay) * n[2] + az
-                for s in range(start[cc], start[cc + 1]):
-                    j = order[s]
-                    if j <= i:
-                        continue
-                    dx = x[i, 0] - xs[s, 0]
-                    dy = x[i, 1] - xs[s, 1]
-                    dz = x[i, 2] - xs[s, 2]
-                    lim = r[i] + rs[s] + reach
-                    if dx * dx + dy * dy + dz * dz < lim * lim:
-                        if found < cap:
-                            slots[i, found] = j
-                        found += 1
+            column = (ax * n[1] + ay) * n[2]
+            for s in range(start[column + max(cz - 1, 0)], start[column + min(cz + 2, n[2])]):
+                j = order[s]
+                dx = xi - xs[s, 0]
+                dy = yi - xs[s, 1]
+                dz = zi - xs[s, 2]
+                lim = ri + rs[s]
+                # one branch, taken rarely: "j > i" alone would be a coin toss per candidate
+                if (j > i) & (dx * dx + dy * dy + dz * dz < lim * lim):
+                    if found < room:
+                        out[base + found] = j
+                    found += 1
     return found
+
+
+@numba.njit(cache=True)
+def _in_cell_order(x, r, order):
+    """Positions and radii in the order of the bins."""
+    xs = np.empty((x.shape[0], 3))
+    rs = np.empty(x.shape[0])
+    for s in range(x.shape[0]):
+        xs[s, 0], xs[s, 1], xs[s, 2] = x[order[s], 0], x[order[s], 1], x[order[s], 2]
+        rs[s] = r[order[s]]
+    return xs, rs
 
 
 @numba.njit(cache=True, parallel=True)
@@ -79,16 +88,13 @@ def _pairs(x, r, reach, cell, lo, n, cap):
     particle order: the same list, in the same order, on any number of threads. Returns
     (i, j, the most partners of a particle); empty lists when that exceeds ``cap``."""
     idx, start, order = bin_points(x, np.full(3, cell), lo, n)
+    xs, rs = _in_cell_order(x, r, order)
     m = x.shape[0]
-    xs = np.empty((m, 3))
-    rs = np.empty(m)
-    for s in numba.prange(m):
-        xs[s, 0], xs[s, 1], xs[s, 2] = x[order[s], 0], x[order[s], 1], x[order[s], 2]
-        rs[s] = r[order[s]]
-    slots = np.empty((m, cap), dtype=np.int64)
+    slots = np.empty(m * cap, dtype=np.int64)
     offset = np.zeros(m + 1, dtype=np.int64)
     for i in numba.prange(m):
-        offset[i + 1] = _neighbours_of(i, x, r, xs, rs, reach, idx, start, order, n, slots)
+        offset[i + 1] = _neighbours_of(i, x, r, xs, rs, reach, idx, start, order, n, slots,
+                                       i * cap, cap)
     most = 0
     for i in range(m):
         most = max(most, offset[i + 1])
@@ -100,8 +106,21 @@ def _pairs(x, r, reach, cell, lo, n, cap):
     for i in numba.prange(m):
         for k in range(offset[i + 1] - offset[i]):
             pi[offset[i] + k] = i
-            pj[offset[i] + k] = slots[i, k]
+            pj[offset[i] + k] = slots[i * cap + k]
     return pi, pj, most
+
+
+@numba.njit(cache=True)
+def _extent(x):
+    """The lower and upper corner of the points' bounding box (numpy's reductions along the
+    first axis of an (n, 3) array took 0.2 ms for 5000 points, a compiled loop 10 us)."""
+    lo = x[0].copy()
+    hi = x[0].copy()
+    for i in range(1, x.shape[0]):
+        for d in range(x.shape[1]):
+            lo[d] = min(lo[d], x[i, d])
+            hi[d] = max(hi[d], x[i, d])
+    return lo, hi
 
 
 def bin_grid(x: np.ndarray, r: np.ndarray, reach: float) -> tuple[np.ndarray, float, np.ndarray]:
@@ -109,8 +128,9 @@ def bin_grid(x: np.ndarray, r: np.ndarray, reach: float) -> tuple[np.ndarray, fl
     bins per direction, at most about 32 per particle (tiny particles far apart would
     otherwise ask for 1024^3 bins, 8 GB of bin starts; larger bins only cost more distance
     tests)."""
-    lo = x.min(axis=0) - 1e-12
-    span = x.max(axis=0) - lo
+    lo, hi = _extent(x)
+    lo -= 1e-12
+    span = hi - lo
     cell = max(2.0 * float(r.max()) + reach, 1e-300)
     bins = 32 * len(x) + 1000
     with np.errstate(all="ignore"):
@@ -156,29 +176,14 @@ def _pairs_flat(x, r, reach, cell, lo, n, pi, pj):
     """The pairs in the order of :func:`_pairs`, serial, into flat buffers (as many as fit);
     returns how many there are."""
     idx, start, order = bin_points(x, np.full(3, cell), lo, n)
+    xs, rs = _in_cell_order(x, r, order)
     total = 0
     for i in range(x.shape[0]):
-        c = idx[i]
-        cz = c % n[2]
-        cy = (c // n[2]) % n[1]
-        cx = c // (n[1] * n[2])
-        for ax in range(max(cx - 1, 0), min(cx + 2, n[0])):
-            for ay in range(max(cy - 1, 0), min(cy + 2, n[1])):
-                for az in range(max(cz - 1, 0), min(cz + 2, n[2])):
-                    cc = (ax * n[1] + ay) * n[2] + az
-                    for s in range(start[cc], start[cc + 1]):
-                        j = order[s]
-                        if j <= i:
-                            continue
-                        dx = x[i, 0] - x[j, 0]
-                        dy = x[i, 1] - x[j, 1]
-                        dz = x[i, 2] - x[j, 2]
-                        lim = r[i] + r[j] + reach
-                        if dx * dx + dy * dy + dz * dz < lim * lim:
-                            if total < pi.shape[0]:
-                                pi[total] = i
-                                pj[total] = j
-                            total += 1
+        found = _neighbours_of(i, x, r, xs, rs, reach, idx, start, order, n, pj, total,
+                               max(pj.shape[0] - total, 0))
+        for k in range(total, min(total + found, pi.shape[0])):
+            pi[k] = i
+        total += found
     return total
 
 
@@ -214,17 +219,30 @@ def brute_force_pairs(x: np.ndarray, r: np.ndarray, reach: float) -> set[tuple[i
     return set(zip(i.tolist(), j.tolist(), strict=True))
 
 
-def transfer_history(old_keys: np.ndarray, old_hist: np.ndarray,
-                     new_keys: np.ndarray) -> np.ndarray:
-    """Carry the per-pair history to a new list, matching pairs by their permanent key."""
-    new_hist = np.zeros((len(new_keys), old_hist.shape[1]))
-    if len(old_keys) and len(new_keys):
-        order = np.argsort(old_keys)
-        sorted_keys = old_keys[order]
-        pos = np.searchsorted(sorted_keys, new_keys)
-        pos = np.minimum(pos, len(sorted_keys) - 1)
-        found = sorted_keys[pos] == new_keys
-        new_hist[found] = old_hist[order[pos[found]]]
+def transfer_history(old_rows: np.ndarray, old_keys: np.ndarray, old_hist: np.ndarray,
+                     new_rows: np.ndarray, new_keys: np.ndarray, n: int) -> np.ndarray:
+    """Carry the per-pair history to a new list, matching pairs by their permanent key.
+
+    A pair is looked for among the old pairs of its first particle (``rows``: its row, of
+    ``n``): particles keep their rows for the life of a system (new ones are appended), so
+    no sort of the keys is needed (sorting them took 0.5 ms of a 3 ms rebuild at 5000
+    spheres).
+    """
+    start, order = _by_particle(old_rows, n)
+    return _transfer(start, order, old_keys, old_hist, new_rows, new_keys)
+
+
+@numba.njit(cache=True)
+def _transfer(start, order, old_keys, old_hist, new_rows, new_keys):
+    new_hist = np.zeros((new_keys.shape[0], old_hist.shape[1]))
+    for k in range(new_keys.shape[0]):
+        row = new_rows[k]
+        for e in range(start[row], start[row + 1]):
+            old = order[e]
+            if old_keys[old] == new_keys[k]:
+                for c in range(old_hist.shape[1]):
+                    new_hist[k, c] = old_hist[old, c]
+                break
     return new_hist
 
 

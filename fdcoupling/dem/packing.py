@@ -8,7 +8,7 @@ import numpy as np
 
 from fdcoupling.errors import InputError
 
-__all__ = ["lattice", "lattice_at_fraction", "random_in_box", "random_positions"]
+__all__ = ["lattice", "lattice_at_fraction", "random_in_box", "random_positions", "space_order"]
 
 
 def random_positions(n: int, radius: float, lower, upper, rng: np.random.Generator, *,
@@ -23,6 +23,11 @@ def random_positions(n: int, radius: float, lower, upper, rng: np.random.Generat
     batch that overlap the later is dropped. At most ``max_tries`` x n candidates are drawn;
     fewer than n come back when the box cannot take more (random addition jams near a solid
     fraction of 0.38 in 3D).
+
+    The centres come back in the order of a grid of cells of 2 radius + gap (first axis
+    slowest), not in the order drawn: neighbours in space are then near in memory, which
+    the DEM's loops read pair by pair (on two threads the random order cost up to 2x per
+    step, docs/performance.md).
     """
     from scipy.spatial import cKDTree
 
@@ -57,7 +62,16 @@ def random_positions(n: int, radius: float, lower, upper, rng: np.random.Generat
         keep = np.ones(len(c), dtype=bool)
         keep[clash[:, 1]] = False  # i < j: the later of each overlapping pair goes
         placed = np.vstack([placed, c[keep][: n - len(placed)]])
-    return placed
+    return placed[space_order(placed, max(dmin, 1e-300))]
+
+
+def space_order(x: np.ndarray, cell: float) -> np.ndarray:
+    """The permutation that orders points by the cells of size ``cell`` they are in (first
+    axis slowest, then the next; within a cell as given)."""
+    if len(x) < 2:
+        return np.arange(len(x))
+    cells = np.floor((x - x.min(axis=0)) / cell).astype(np.int64)
+    return np.lexsort(cells.T[::-1])
 
 
 def random_in_box(n: int, radius: float, lower, upper, *, seed: int = 0, gap: float = 0.0,

@@ -361,12 +361,14 @@ class DEM:
         p = self.particles
         pi, pj = build_pairs(p.x, p.radius, self.reach)
         keys = pair_keys(p.ids, pi, pj)
-        self.pair_history = transfer_history(self._keys, self.pair_history, keys)
+        self.pair_history = transfer_history(self.pairs[0], self._keys, self.pair_history,
+                                             pi, keys, len(p))
         self.pairs, self._keys = (pi, pj), keys
         if len(self.walls.triangles):
             mp, mt = self.walls.mesh_distances(p.x, p.radius, self.reach)[:2]
             mkeys = p.ids[mp] * np.int64(2**31) + mt
-            self.mesh_history = transfer_history(self._mesh_keys, self.mesh_history, mkeys)
+            self.mesh_history = transfer_history(self.mesh_pairs[0], self._mesh_keys,
+                                                 self.mesh_history, mp, mkeys, len(p))
             self.mesh_pairs, self._mesh_keys = (mp, mt), mkeys
         self._x_build = p.x.copy()
         self._time_build = self.time

@@ -145,8 +145,8 @@ for name, models in (("plain", Models()), ("cohesive", Models(van_der_waals=True
     p = Particles.create([[0, 0, 0], [2.1e-3, 0, 0]], 1e-3, 1000.0)
     DEM(p, [Material(1e7)], walls=box_walls((-0.01,) * 3, (0.01,) * 3), gravity=(0, 0, 0),
         models=models, interactions=interactions, dt=1e-8, free_flight=False).run(2)
-    wall, run = make_kernels(models).wall, make_kernels(models).run
-    walls = wall.py_func.__globals__["block_walls"]  # the wall loop (serial code)
+    force, run = make_kernels(models).force, make_kernels(models).run
+    walls = force.py_func.__globals__["block_walls"]  # the wall loop (serial code)
     hits = sum(run.stats.cache_hits.values())
     out[name] = {"hits": hits, "ir": 0 if hits else len("".join(walls.inspect_llvm().values()))}
 print(json.dumps(out))

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from fdcoupling.dem.packing import lattice_at_fraction
+from fdcoupling.dem.packing import lattice_at_fraction, random_in_box
 from fdcoupling.errors import InputError
 
 
@@ -44,3 +44,18 @@ def test_the_lattice_fills_the_box_at_the_fraction(lower, upper, d, fraction):
 def test_what_no_lattice_holds_is_refused(fraction, upper, match):
     with pytest.raises(InputError, match=match):
         lattice_at_fraction((0.0, 0.0, 0.0), upper, 1e-3, fraction)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_random_positions_come_back_in_space_order(dim):
+    """Neighbours in space are neighbours in memory (what the DEM's threads need): the
+    cells of 2 radius walk the box first axis slowest, and no two spheres overlap."""
+    lower, upper, radius = (0.0,) * dim, (0.03,) * (dim - 1) + (0.06,), 1e-3
+    x = random_in_box(800 if dim == 3 else 200, radius, lower, upper, seed=7)
+    cells = np.floor((x - x.min(axis=0)) / (2 * radius)).astype(int)
+    keys = [tuple(c) for c in cells]
+    assert keys == sorted(keys)
+    assert len(cKDTree(x).query_pairs(2 * radius * (1 - 1e-12))) == 0
+    # the same seed, the same placement in the same order
+    again = random_in_box(len(x), radius, lower, upper, seed=7)
+    np.testing.assert_array_equal(x, again)

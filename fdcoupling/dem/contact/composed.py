@@ -27,6 +27,8 @@ from fdcoupling.dem.integrator import (
     final_integrate_threaded,
     initial_integrate,
     initial_integrate_threaded,
+    kick_drift_particle,
+    kick_particle,
 )
 from fdcoupling.dem.trimesh import closest_points, select_contacts
 
@@ -71,25 +73,24 @@ def normal_law(y_star, g_star, beta, k_n, r_star, m_star, delta):
 
 @numba.njit(inline="always")
 def contact(nx, ny, nz, delta, vrx, vry, vrz, wcx, wcy, wcz, wr_x, wr_y, wr_z,
-            y_star, g_star, beta, mu, mu_r, r_star, m_star, params, hist, k):
-    """Force on i (vector), the tangential force (for torques) and the rolling torque of
-    one contact. (wcx, wcy, wcz) = r_i w_i + r_j w_j; (wr_*) = w_i - w_j; hist[k] is
-    the tangential spring."""
-    f_el, g_n, k_t, g_t = normal_law(y_star, g_star, beta, params[i_kn], r_star, m_star,
-                                     delta)
+            y_star, g_star, beta, mu, mu_r, r_star, m_star, k_n, dt, hx, hy, hz):
+    """Force on i (vector), the tangential force (for torques), the rolling torque and the
+    new tangential spring (from the old one, h*) of one contact. (wcx, wcy, wcz) = r_i w_i
+    + r_j w_j; (wr_*) = w_i - w_j."""
+    f_el, g_n, k_t, g_t = normal_law(y_star, g_star, beta, k_n, r_star, m_star, delta)
     vn = vrx * nx + vry * ny + vrz * nz
     fn = f_el - g_n * vn
     if limit and fn < 0.0:
         fn = 0.0
     fx, fy, fz = fn * nx, fn * ny, fn * nz
-    ftx, fty, ftz = tangential_law(nx, ny, nz, vrx, vry, vrz, wcx, wcy, wcz, k_t, g_t, mu,
-                                   fn, params[i_dt], hist, k)
+    ftx, fty, ftz, hx, hy, hz = tangential_law(nx, ny, nz, vrx, vry, vrz, wcx, wcy, wcz,
+                                               k_t, g_t, mu, fn, dt, hx, hy, hz)
     if tangential:
         fx += ftx
         fy += fty
         fz += ftz
     trx, try_, trz = rolling_law(wr_x, wr_y, wr_z, mu_r, r_star, fn)
-    return fx, fy, fz, ftx, fty, ftz, trx, try_, trz
+    return fx, fy, fz, ftx, fty, ftz, trx, try_, trz, hx, hy, hz
 
 
 @numba.njit(inline="always")
@@ -130,6 +131,7 @@ def scatter_pairs(bodies, pi, pj, hist, table, params, F, T):
     y_tab, g_tab, b_tab, mu_tab, mur_tab = (table.y_star, table.g_star, table.beta,
                                             table.friction, table.rolling)
     ncontact = 0
+    k_n, dt = params[i_kn], params[i_dt]
     for k in range(len(pi)):
         i, j = pi[k], pj[k]
         dx = x[i, 0] - x[j, 0]
@@ -154,14 +156,16 @@ def scatter_pairs(bodies, pi, pj, hist, table, params, F, T):
                 ncontact += 1
                 a, b = mat[i], mat[j]
                 m_star = m[i] * m[j] / (m[i] + m[j])
-                fx, fy, fz, ftx, fty, ftz, trx, try_, trz = contact(
+                fx, fy, fz, ftx, fty, ftz, trx, try_, trz, hx, hy, hz = contact(
                     nx, ny, nz, rsum - dist,
                     v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
                     r[i] * w[i, 0] + r[j] * w[j, 0], r[i] * w[i, 1] + r[j] * w[j, 1],
                     r[i] * w[i, 2] + r[j] * w[j, 2],
                     w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
                     y_tab[a, b], g_tab[a, b], b_tab[a, b], mu_tab[a, b], mur_tab[a, b],
-                    r_star, m_star, params, hist, k)
+                    r_star, m_star, k_n, dt, hist[k, 0], hist[k, 1], hist[k, 2])
+                if tangential:
+                    hist[k, 0], hist[k, 1], hist[k, 2] = hx, hy, hz
                 if tangential:
                     # torque of F_t at the contact points: -r (n x F_t) on both
                     cx = ny * ftz - nz * fty
@@ -220,17 +224,14 @@ def scatter_pairs(bodies, pi, pj, hist, table, params, F, T):
 
 
 @numba.njit(cache=True, fastmath=_FAST, error_model="numpy", parallel=parallel)
-def pair_kernel(bodies, pairs, hist, table, params, F, T):
-    """Add the forces and torques of every listed pair; returns the number in contact.
-
-    Serial kernels scatter (:func:`scatter_pairs`). Threaded ones take two passes, each
-    free of write conflicts: every pair's load into its own row of ``pairs.load`` (the
-    force on i, the torques on i and on j), then every particle sums the rows of its
-    pairs in ascending pair order; the sums are the same for any thread count (bitwise),
-    and differ from the serial kernel's in the last bits (another order).
+def pair_loads(bodies, pairs, hist, table, params):
+    """The threaded kernels' first pass over the pairs: every pair's load into its own row
+    of ``pairs.load`` (the force on i, the torques on i and on j), free of write conflicts;
+    returns the number in contact. The particles sum the rows of their pairs in ascending
+    pair order (:func:`particle_block`), so the sums are the same for any thread count
+    (bitwise), and differ from the serial kernel's (:func:`scatter_pairs`) in the last
+    bits (another order).
     """
-    if not parallel:
-        return scatter_pairs(bodies, pairs.i, pairs.j, hist, table, params, F, T)
     # the arrays are taken out of their tuples here, once: inside the loop each would
     # cost a reference count update per pair
     x, v, w, r, m, mat, q = (bodies.x, bodies.v, bodies.w, bodies.r, bodies.m, bodies.mat,
@@ -239,6 +240,7 @@ def pair_kernel(bodies, pairs, hist, table, params, F, T):
                                             table.friction, table.rolling)
     pi, pj, load = pairs.i, pairs.j, pairs.load
     ncontact = 0
+    k_n, dt = params[i_kn], params[i_dt]
     for k in numba.prange(len(pi)):
         i, j = pi[k], pj[k]
         dx = x[i, 0] - x[j, 0]
@@ -258,14 +260,16 @@ def pair_kernel(bodies, pairs, hist, table, params, F, T):
                 ncontact += 1
                 a, b = mat[i], mat[j]
                 m_star = m[i] * m[j] / (m[i] + m[j])
-                fx, fy, fz, ftx, fty, ftz, trx, try_, trz = contact(
+                fx, fy, fz, ftx, fty, ftz, trx, try_, trz, hx, hy, hz = contact(
                     nx, ny, nz, rsum - dist,
                     v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
                     r[i] * w[i, 0] + r[j] * w[j, 0], r[i] * w[i, 1] + r[j] * w[j, 1],
                     r[i] * w[i, 2] + r[j] * w[j, 2],
                     w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
                     y_tab[a, b], g_tab[a, b], b_tab[a, b], mu_tab[a, b], mur_tab[a, b],
-                    r_star, m_star, params, hist, k)
+                    r_star, m_star, k_n, dt, hist[k, 0], hist[k, 1], hist[k, 2])
+                if tangential:
+                    hist[k, 0], hist[k, 1], hist[k, 2] = hx, hy, hz
                 if tangential:
                     # torque of F_t at the contact points: -r (n x F_t) on both
                     cx = ny * ftz - nz * fty
@@ -317,11 +321,68 @@ def pair_kernel(bodies, pairs, hist, table, params, F, T):
         load[k, 6] = tj0
         load[k, 7] = tj1
         load[k, 8] = tj2
-    first_start, first, second_start, second = (pairs.first_start, pairs.first,
-                                                pairs.second_start, pairs.second)
-    for i in numba.prange(F.shape[0]):
-        fx, fy, fz = F[i, 0], F[i, 1], F[i, 2]
-        tx, ty, tz = T[i, 0], T[i, 1], T[i, 2]
+    return ncontact
+
+
+#: particles per block of the threaded per-particle loop: each block sums its own wall
+#: forces, the blocks' sums are added in block order, so the totals do not depend on the
+#: thread count
+BLOCK = 512
+
+
+@numba.njit(cache=True, fastmath=_FAST, error_model="numpy", parallel=parallel)
+def particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params, loads,
+                    planar, dt, kick, drift, x_build):
+    """The threaded kernels' pass over the particles, in blocks of :data:`BLOCK`: each
+    particle's force and torque (body and external, its pairs' loads from
+    :func:`pair_loads`, its walls), then with ``kick`` the second half kick of this step
+    and with ``drift`` the first half kick and drift of the next. One parallel region per
+    step instead of five, and one pass over the particles' arrays.
+
+    Returns (wall contacts, largest squared displacement since ``x_build``).
+    """
+    x, v, w, r, m, mat = bodies.x, bodies.v, bodies.w, bodies.r, bodies.m, bodies.mat
+    inertia = bodies.inertia
+    y_tab, g_tab, b_tab, mu_tab, mur_tab = (table.y_star, table.g_star, table.beta,
+                                            table.friction, table.rolling)
+    F, T, wall_force = loads.F, loads.T, loads.wall_force
+    m_eff, g, F_ext, T_ext = loads.m_eff, loads.g, loads.F_ext, loads.T_ext
+    load, first_start, first, second_start, second = (pairs.load, pairs.first_start,
+                                                      pairs.first, pairs.second_start,
+                                                      pairs.second)
+    nwalls = planes.shape[0] + cylinders.shape[0]
+    n = x.shape[0]
+    nblocks = (n + BLOCK - 1) // BLOCK
+    block_force = np.zeros((nblocks, nwalls, 3))
+    block_d2 = np.zeros(nblocks)
+    block_contacts = np.zeros(nblocks, dtype=np.int64)
+    for blk in numba.prange(nblocks):
+        lo, hi = blk * BLOCK, min(n, (blk + 1) * BLOCK)
+        block_contacts[blk], block_d2[blk] = particle_block(
+            lo, hi, x, v, w, r, m, mat, inertia, y_tab, g_tab, b_tab, mu_tab, mur_tab,
+            planes, cylinders, wall_hist, params, F, T, block_force[blk], m_eff, g, F_ext,
+            T_ext, load, first_start, first, second_start, second, planar, dt, kick, drift,
+            x_build)
+    wall_force[:] = 0.0
+    for blk in range(nblocks):
+        for k in range(nwalls):
+            for c in range(3):
+                wall_force[k, c] += block_force[blk, k, c]
+    return block_contacts.sum(), block_d2.max() if nblocks else 0.0
+
+
+@numba.njit(fastmath=_FAST, error_model="numpy")
+def particle_block(lo, hi, x, v, w, r, m, mat, inertia, y_tab, g_tab, b_tab, mu_tab,
+                   mur_tab, planes, cylinders, wall_hist, params, F, T, wall_force, m_eff, g,
+                   F_ext, T_ext, load, first_start, first, second_start, second, planar, dt,
+                   kick, drift, x_build):
+    """Particles lo … hi - 1 of :func:`particle_blocks`; returns (wall contacts, largest
+    squared displacement)."""
+    for i in range(lo, hi):
+        fx = m_eff[i] * g[0] + F_ext[i, 0]
+        fy = m_eff[i] * g[1] + F_ext[i, 1]
+        fz = m_eff[i] * g[2] + F_ext[i, 2]
+        tx, ty, tz = T_ext[i, 0], T_ext[i, 1], T_ext[i, 2]
         for e in range(first_start[i], first_start[i + 1]):
             k = first[e]
             fx += load[k, 0]
@@ -340,40 +401,22 @@ def pair_kernel(bodies, pairs, hist, table, params, F, T):
             tz += load[k, 8]
         F[i, 0], F[i, 1], F[i, 2] = fx, fy, fz
         T[i, 0], T[i, 1], T[i, 2] = tx, ty, tz
-    return ncontact
-
-
-#: particles per block of the wall loop: each block sums its own wall forces, the blocks'
-#: sums are added in block order, so the totals do not depend on the thread count
-WALL_BLOCK = 512
-
-
-@numba.njit(cache=True, fastmath=_FAST, error_model="numpy", parallel=parallel)
-def wall_kernel(bodies, planes, cylinders, hist, table, params, F, T, wall_force):
-    """Forces of planes and inner cylinder surfaces on every particle.
-
-    planes: rows (px, py, pz, nx, ny, nz, vx, vy, vz, material); n points into the domain.
-    cylinders: rows (ax, ay, az, ex, ey, ez, radius, material); particles inside.
-    wall_force: (n_walls, 3) force of the particles on each wall (accumulated).
-    """
-    x, v, w, r, m, mat = bodies.x, bodies.v, bodies.w, bodies.r, bodies.m, bodies.mat
-    y_tab, g_tab, b_tab, mu_tab, mur_tab = (table.y_star, table.g_star, table.beta,
-                                            table.friction, table.rolling)
-    nplanes = planes.shape[0]
-    nwalls = nplanes + cylinders.shape[0]
-    n = x.shape[0]
-    nblocks = (n + WALL_BLOCK - 1) // WALL_BLOCK
-    block_force = np.zeros((nblocks, nwalls, 3))
     ncontact = 0
-    for blk in numba.prange(nblocks):
-        ncontact += block_walls(blk * WALL_BLOCK, min(n, (blk + 1) * WALL_BLOCK), x, v, w, r,
-                                m, mat, y_tab, g_tab, b_tab, mu_tab, mur_tab, planes,
-                                cylinders, hist, params, F, T, block_force[blk])
-    for blk in range(nblocks):
-        for k in range(nwalls):
-            for c in range(3):
-                wall_force[k, c] += block_force[blk, k, c]
-    return ncontact
+    if planes.shape[0] + cylinders.shape[0] > 0:
+        ncontact = block_walls(lo, hi, x, v, w, r, m, mat, y_tab, g_tab, b_tab, mu_tab,
+                               mur_tab, planes, cylinders, wall_hist, params, F, T,
+                               wall_force)
+    d2 = 0.0
+    for i in range(lo, hi):
+        if planar:  # 2D disks: in-plane forces, torque about z
+            F[i, 2] = 0.0
+            T[i, 0] = 0.0
+            T[i, 1] = 0.0
+        if kick:
+            kick_particle(i, v, w, F, T, m, inertia, dt)
+        if drift:
+            d2 = max(d2, kick_drift_particle(i, x, v, w, F, T, m, inertia, dt, x_build))
+    return ncontact, d2
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy")
@@ -383,6 +426,7 @@ def block_walls(first, last, x, v, w, r, m, mat, y_tab, g_tab, b_tab, mu_tab, mu
     nplanes = planes.shape[0]
     nwalls = nplanes + cylinders.shape[0]
     ncontact = 0
+    k_n, dt = params[i_kn], params[i_dt]
     for i in range(first, last):
         for k in range(nwalls):
             if k < nplanes:
@@ -425,12 +469,14 @@ def block_walls(first, last, x, v, w, r, m, mat, y_tab, g_tab, b_tab, mu_tab, mu
             if sep < 0.0:
                 ncontact += 1
                 a = mat[i]
-                fx, fy, fz, ftx, fty, ftz, trx, try_, trz = contact(
+                fx, fy, fz, ftx, fty, ftz, trx, try_, trz, hx, hy, hz = contact(
                     nx, ny, nz, -sep, v[i, 0] - vwx, v[i, 1] - vwy, v[i, 2] - vwz,
                     r[i] * w[i, 0], r[i] * w[i, 1], r[i] * w[i, 2],
                     w[i, 0], w[i, 1], w[i, 2],
                     y_tab[a, b], g_tab[a, b], b_tab[a, b], mu_tab[a, b], mur_tab[a, b],
-                    r[i], m[i], params, hist[i], k)
+                    r[i], m[i], k_n, dt, hist[i, k, 0], hist[i, k, 1], hist[i, k, 2])
+                if tangential:
+                    hist[i, k, 0], hist[i, k, 1], hist[i, k, 2] = hx, hy, hz
                 wall_torque(T, i, r[i], nx, ny, nz, ftx, fty, ftz, trx, try_, trz)
             elif tangential:
                 hist[i, k, 0] = hist[i, k, 1] = hist[i, k, 2] = 0.0
@@ -464,23 +510,32 @@ def block_walls(first, last, x, v, w, r, m, mat, y_tab, g_tab, b_tab, mu_tab, mu
     return ncontact
 
 
-@numba.njit(cache=True, error_model="numpy", parallel=parallel)
+@numba.njit(cache=True, error_model="numpy")
 def force_kernel(bodies, pairs, hist, planes, cylinders, wall_hist, table, params, loads,
                  planar):
-    """All forces and torques: body and external forces, pairs, walls."""
+    """All forces and torques: body and external forces, pairs, walls (planes: rows (px,
+    py, pz, nx, ny, nz, vx, vy, vz, material), n into the domain; cylinders: rows (ax, ay,
+    az, ex, ey, ez, radius, material), particles inside; ``loads.wall_force``: the force
+    of the particles on each wall). Returns the number of contacts."""
+    if parallel:
+        n = pair_loads(bodies, pairs, hist, table, params)
+        return n + particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params,
+                                   loads, planar, 0.0, False, False, bodies.x)[0]
     F, T, wall_force = loads.F, loads.T, loads.wall_force
     m_eff, g, F_ext, T_ext = loads.m_eff, loads.g, loads.F_ext, loads.T_ext
-    for i in numba.prange(F.shape[0]):
+    for i in range(F.shape[0]):
         for c in range(3):
             F[i, c] = m_eff[i] * g[c] + F_ext[i, c]
             T[i, c] = T_ext[i, c]
-    n = pair_kernel(bodies, pairs, hist, table, params, F, T)
+    n = scatter_pairs(bodies, pairs.i, pairs.j, hist, table, params, F, T)
     wall_force[:] = 0.0
     if planes.shape[0] + cylinders.shape[0] > 0:
-        n += wall_kernel(bodies, planes, cylinders, wall_hist, table, params, F, T,
+        n += block_walls(0, F.shape[0], bodies.x, bodies.v, bodies.w, bodies.r, bodies.m,
+                         bodies.mat, table.y_star, table.g_star, table.beta, table.friction,
+                         table.rolling, planes, cylinders, wall_hist, params, F, T,
                          wall_force)
     if planar:  # 2D disks: in-plane forces, torque about z
-        for i in numba.prange(F.shape[0]):
+        for i in range(F.shape[0]):
             F[i, 2] = 0.0
             T[i, 0] = 0.0
             T[i, 1] = 0.0
@@ -525,11 +580,14 @@ def mesh_kernel(bodies, cand_p, cand_t, verts, tris, tri_info, hist, table, para
             nx, ny, nz = nx / nn, ny / nn, nz / nn
         ncontact += 1
         a, b = mat[i], int(tri_info[t, 1])
-        fx, fy, fz, ftx, fty, ftz, trx, try_, trz = contact(
+        fx, fy, fz, ftx, fty, ftz, trx, try_, trz, hx, hy, hz = contact(
             nx, ny, nz, -sep, v[i, 0] - tri_info[t, 2], v[i, 1] - tri_info[t, 3],
             v[i, 2] - tri_info[t, 4], r[i] * w[i, 0], r[i] * w[i, 1], r[i] * w[i, 2],
             w[i, 0], w[i, 1], w[i, 2], y_tab[a, b], g_tab[a, b], b_tab[a, b],
-            mu_tab[a, b], mur_tab[a, b], r[i], m[i], params, hist, k)
+            mu_tab[a, b], mur_tab[a, b], r[i], m[i], params[i_kn], params[i_dt],
+            hist[k, 0], hist[k, 1], hist[k, 2])
+        if tangential:
+            hist[k, 0], hist[k, 1], hist[k, 2] = hx, hy, hz
         wall_torque(T, i, r[i], nx, ny, nz, ftx, fty, ftz, trx, try_, trz)
         F[i, 0] += fx
         F[i, 1] += fy
@@ -580,6 +638,17 @@ def run_kernel(nsteps, dt, skin_half2, bodies, pairs, hist, planes, cylinders, w
     x, v, w, m, inertia = bodies.x, bodies.v, bodies.w, bodies.m, bodies.inertia
     F, T = loads.F, loads.T
     n = 0
+    if parallel:  # a step's second half kick and the next one's drift in one pass
+        dmax = initial_integrate(x, v, w, F, T, m, inertia, dt, x_build)
+        for s in range(nsteps):
+            if dmax > skin_half2:
+                return s, n, True
+            n = pair_loads(bodies, pairs, hist, table, params)
+            walls, dmax = particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table,
+                                          params, loads, planar, dt, True, s + 1 < nsteps,
+                                          x_build)
+            n += walls
+        return nsteps, n, False
     for s in range(nsteps):
         dmax = initial_integrate(x, v, w, F, T, m, inertia, dt, x_build)
         if dmax > skin_half2:

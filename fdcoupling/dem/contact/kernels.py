@@ -1,12 +1,12 @@
 # SPDX-License-Identifier: MIT
 """Compose the contact laws a scene switches on into compiled kernels.
 
-``make_kernels(models, threaded)`` returns the pair, wall (planes, cylinders), force (all
-of those with body forces), triangle-mesh, multi-step and integration kernels of
-:mod:`.composed` for that combination of laws: the switches are compile-time constants, so
-the branches of laws that are off are removed by the compiler (an unused law costs
-nothing), and the compiled code is cached on disk. The kernels take their arrays as named structures
-(:class:`Bodies`, :class:`Loads`, :class:`PairList`, the materials' ``PairTable``).
+``make_kernels(models, threaded)`` returns the force (body forces, pairs, planes and
+cylinders), triangle-mesh, multi-step and integration kernels of :mod:`.composed` for that
+combination of laws: the switches are compile-time constants, so the branches of laws that
+are off are removed by the compiler (an unused law costs nothing), and the compiled code is
+cached on disk. The kernels take their arrays as named structures (:class:`Bodies`,
+:class:`Loads`, :class:`PairList`, the materials' ``PairTable``).
 """
 
 from __future__ import annotations
@@ -117,8 +117,6 @@ def _cache_folder() -> Path:
 class Kernels(typing.NamedTuple):
     """The compiled kernels of one combination of laws (:mod:`.composed`)."""
 
-    pair: typing.Callable
-    wall: typing.Callable
     force: typing.Callable
     mesh: typing.Callable
     run: typing.Callable
@@ -159,6 +157,5 @@ def make_kernels(models: Models, threaded: bool = False) -> Kernels:
         spec = importlib.util.spec_from_file_location(name, path)
         module = sys.modules[name] = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
-    return Kernels(module.pair_kernel, module.wall_kernel, module.force_kernel,
-                   module.mesh_kernel, module.run_kernel, module.initial_integrate,
-                   module.final_integrate, threaded)
+    return Kernels(module.force_kernel, module.mesh_kernel, module.run_kernel,
+                   module.initial_integrate, module.final_integrate, threaded)

@@ -2,9 +2,10 @@
 """Tangential contact force: a Mindlin spring with history and a Coulomb cap, as
 LIGGGHTS' ``tangential history`` (Di Renzo & Di Maio 2004), or none.
 
-The spring xi (``hist[k]``) is carried in the current tangent plane at its length, grown
-by the tangential velocity of the contact point v_t dt; F_t = -k_t xi - gamma_t v_t,
-capped at mu F_n (Coulomb sliding, the spring then set consistent with the capped force).
+The spring xi (a pair's history, passed in and returned as three numbers) is carried in the
+current tangent plane at its length, grown by the tangential velocity of the contact point
+v_t dt; F_t = -k_t xi - gamma_t v_t, capped at mu F_n (Coulomb sliding, the spring then set
+consistent with the capped force).
 """
 
 import math
@@ -15,16 +16,17 @@ __all__ = ["mindlin", "no_tangential"]
 
 
 @numba.njit(cache=True, inline="always")
-def mindlin(nx, ny, nz, vrx, vry, vrz, wcx, wcy, wcz, k_t, g_t, mu, fn, dt, hist, k):
-    """The tangential force on i; (v_r*) the velocity of i relative to j, (wc*) = r_i w_i
-    + r_j w_j, F_n the normal force (no friction while damping makes it attractive)."""
+def mindlin(nx, ny, nz, vrx, vry, vrz, wcx, wcy, wcz, k_t, g_t, mu, fn, dt, hx, hy, hz):
+    """The tangential force on i and the new spring from the old one (h*); (v_r*) the
+    velocity of i relative to j, (wc*) = r_i w_i + r_j w_j, F_n the normal force (no
+    friction while damping makes it attractive). Numbers in and out, no array: an array
+    handed to a function in a parallel loop costs a shared reference count per call."""
     # velocity of the contact point of i relative to j: v_r - (r_i w_i + r_j w_j) x n
     vcx = vrx - (wcy * nz - wcz * ny)
     vcy = vry - (wcz * nx - wcx * nz)
     vcz = vrz - (wcx * ny - wcy * nx)
     vcn = vcx * nx + vcy * ny + vcz * nz
     vtx, vty, vtz = vcx - vcn * nx, vcy - vcn * ny, vcz - vcn * nz
-    hx, hy, hz = hist[k, 0], hist[k, 1], hist[k, 2]
     # keep the spring in the current tangent plane, with its length
     old = math.sqrt(hx * hx + hy * hy + hz * hz)
     hn = hx * nx + hy * ny + hz * nz
@@ -45,11 +47,10 @@ def mindlin(nx, ny, nz, vrx, vry, vrz, wcx, wcy, wcz, k_t, g_t, mu, fn, dt, hist
         s = cap_ / ft
         ftx, fty, ftz = ftx * s, fty * s, ftz * s
         hx, hy, hz = -ftx / k_t, -fty / k_t, -ftz / k_t
-    hist[k, 0], hist[k, 1], hist[k, 2] = hx, hy, hz
-    return ftx, fty, ftz
+    return ftx, fty, ftz, hx, hy, hz
 
 
 @numba.njit(cache=True, inline="always")
-def no_tangential(nx, ny, nz, vrx, vry, vrz, wcx, wcy, wcz, k_t, g_t, mu, fn, dt, hist, k):
+def no_tangential(nx, ny, nz, vrx, vry, vrz, wcx, wcy, wcz, k_t, g_t, mu, fn, dt, hx, hy, hz):
     """Frictionless contacts: no tangential force, no history."""
-    return 0.0, 0.0, 0.0
+    return 0.0, 0.0, 0.0, hx, hy, hz
