@@ -1,10 +1,12 @@
-"""Run the dem-settle scene in LIGGGHTS 3.8 (Debian package `liggghts`) for docs/performance.md.
+"""Run the dem-settle scene in LIGGGHTS 3.8 (Debian package `liggghts`) for
+docs/performance.md.
 
-Same initial positions as `fdcoupling bench dem-settle` (fdcoupling.verify.dem_settle.settle_scene),
-written as a LIGGGHTS data file; prints the wall time, particle-steps per second and the
-final mean height. LIGGGHTS is a reference to measure against, never a dependency.
+Same initial positions and box as `fdcoupling bench dem-settle`
+(fdcoupling.verify.dem_settle.settle_scene), written as a LIGGGHTS data file; prints the
+wall time, particle-steps per second and the final mean height. LIGGGHTS is a reference to
+measure against, never a dependency.
 
-    .venv/bin/python docs/benchmarks/liggghts_dem_settle.py [--steps 20000]
+    .venv/bin/python docs/benchmarks/liggghts_dem_settle.py [--steps 20000] [--n 5000]
 """
 
 import argparse
@@ -14,8 +16,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from fdcoupling.verify.dem_settle import DENSITY, LOWER, MATERIAL, RADIUS, UPPER
 from fdcoupling.dem.packing import random_in_box
+from fdcoupling.verify.dem_settle import DENSITY, MATERIAL, RADIUS, box
 
 SCRIPT = """
 atom_style granular
@@ -55,20 +57,21 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--n", type=int, default=5000)
     args = ap.parse_args()
-    x = random_in_box(args.n, RADIUS, LOWER, UPPER, seed=1)
+    lower, upper = box(args.n)  # more than 5000 widen the box, as the bench does
+    x = random_in_box(args.n, RADIUS, lower, upper, seed=1)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         lines = ["LIGGGHTS data file (fdcoupling dem-settle)", "", f"{args.n} atoms",
                  "1 atom types", "",
-                 f"{LOWER[0]} {UPPER[0]} xlo xhi", f"{LOWER[1]} {UPPER[1]} ylo yhi",
-                 f"{LOWER[2]} {UPPER[2]} zlo zhi", "", "Atoms", ""]
+                 f"{lower[0]} {upper[0]} xlo xhi", f"{lower[1]} {upper[1]} ylo yhi",
+                 f"{lower[2]} {upper[2]} zlo zhi", "", "Atoms", ""]
         lines += [f"{i + 1} 1 {2 * RADIUS} {DENSITY} {p[0]:.17g} {p[1]:.17g} {p[2]:.17g}"
                   for i, p in enumerate(x)]
         (tmp / "data.lmp").write_text("\n".join(lines) + "\n")
         (tmp / "in.settle").write_text(SCRIPT.format(
             skin=1e-3, young=MATERIAL.young, poisson=MATERIAL.poisson, e=MATERIAL.restitution,
-            mu=MATERIAL.friction, x0=LOWER[0], x1=UPPER[0], y0=LOWER[1], y1=UPPER[1],
-            z0=LOWER[2], z1=UPPER[2], steps=args.steps, thermo=args.steps // 10))
+            mu=MATERIAL.friction, x0=lower[0], x1=upper[0], y0=lower[1], y1=upper[1],
+            z0=lower[2], z1=upper[2], steps=args.steps, thermo=args.steps // 10))
         start = time.perf_counter()
         run = subprocess.run(["liggghts", "-in", "in.settle"], cwd=tmp, capture_output=True,
                              text=True, check=True)
