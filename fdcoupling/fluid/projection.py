@@ -291,6 +291,7 @@ class ProjectionSolver:
         extra_a, extra_L = extra_terms(u, v) if extra_terms is not None else (None, None)
         ue = self.u_ext
         self.volume_averaging = va = volume_averaging
+        self._componentwise = None  # the scalar form of a componentwise velocity matrix
         if va is None:
             a_const = (a0 * rho / dt_ * ufl.inner(u, v) * dx
                        + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx)
@@ -304,15 +305,28 @@ class ProjectionSolver:
             eps = va.fraction
             # model A: eps grad p and div(eps tau) in the fluid; model B: grad p and div tau
             weight = eps if va.model == "A" else 1.0
-            a_const = (a0 * rho / dt_ * eps * ufl.inner(u, v) * dx
-                       + weight * mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx)
-            # skew-symmetric: rho eps (u_e . grad) u + rho/2 div(eps u_e) u
-            a_conv = (rho * eps * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx
-                      + 0.5 * rho * ufl.div(eps * ue) * ufl.inner(u, v) * dx)
+
+            def vans_momentum(u, v):
+                """The momentum operator (u, v vector or scalar: it acts on each velocity
+                component alike): time derivative, viscous term, the skew-symmetric
+                convection rho eps (u_e . grad) u + rho/2 div(eps u_e) u, the drag."""
+                a = (a0 * rho / dt_ * eps * ufl.inner(u, v) * dx
+                     + weight * mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx
+                     + rho * eps * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx
+                     + 0.5 * rho * ufl.div(eps * ue) * ufl.inner(u, v) * dx)
+                if va.exchange is not None:  # the drag, implicit in u, assembled every step
+                    a += va.exchange * ufl.inner(u, v) * dx
+                return a
+
+            a_const, a_conv = vans_momentum(u, v), None
+            if grad_div == 0.0 and extra_a is None:
+                # the velocity matrix is this scalar matrix on each component (x the
+                # identity): assembled as such every step, 1/9 of the entries in 3D
+                scalar = _fem.functionspace(mesh, ("Lagrange", k_u))
+                self._componentwise = _fem.form(vans_momentum(ufl.TrialFunction(scalar),
+                                                              ufl.TestFunction(scalar)))
             L_mom = (rho / dt_ * eps * ufl.inner(-a1 * self.u_n - a2 * self.u_nm1, v) * dx
                      + self.p * ufl.div(weight * v) * dx + ufl.inner(f, v) * dx)
-            if va.exchange is not None:  # the drag, implicit in u, assembled every step
-                a_conv += va.exchange * ufl.inner(u, v) * dx
             if va.exchange_momentum is not None:
                 L_mom += ufl.inner(va.exchange_momentum, v) * dx
             source = ufl.div(eps * self.u_star) + (va.rate if va.rate is not None else 0)
@@ -336,12 +350,12 @@ class ProjectionSolver:
             if va is not None and va.rate is not None:
                 L_mom -= gamma * va.rate * ufl.div(eps * v) * dx
         if extra_a is not None:  # assembled with the convection, every step
-            a_conv += extra_a
+            a_conv = extra_a if a_conv is None else a_conv + extra_a
         if extra_L is not None:
             L_mom += extra_L
         self._a_const = _fem.form(a_const)
-        self._a_conv = _fem.form(a_conv)
-        self._a_full = _fem.form(a_const + a_conv)
+        self._a_conv = None if a_conv is None else _fem.form(a_conv)
+        self._a_full = _fem.form(a_const if a_conv is None else a_const + a_conv)
         self._L_mom = _fem.form(L_mom)
         self._a_p = _fem.form(a_p)
         self._L_p = _fem.form(L_p)
@@ -358,6 +372,14 @@ class ProjectionSolver:
         self.A = _petsc.create_matrix(self._a_full, _BLOCKED)
         self.A_const = _petsc.create_matrix(self._a_const, _BLOCKED)
         self._assemble_constant_part()
+        if self._componentwise is not None:
+            self._S = _petsc.create_matrix(self._componentwise)
+            index_map, bs = V.dofmap.index_map, V.dofmap.index_map_bs
+            owned = np.concatenate([bc.dof_indices()[0][: bc.dof_indices()[1]]
+                                    for bc in bcu] + [np.empty(0, np.int32)])
+            self._bc_rows = (index_map.local_to_global(owned // bs) * bs
+                             + owned % bs).astype(PETSc.IntType)
+            self._identity_block = np.eye(bs).ravel()
         self.b_mom = _petsc.create_vector(V)
         self.b_p = _petsc.create_vector(Q)
         self.b_c = _petsc.create_vector(V)
@@ -527,6 +549,8 @@ class ProjectionSolver:
             _petsc.assemble_matrix(A, self._a_conv, bcs=bcu, diag=0.0)
             A.assemble()
             A.axpy(1.0, self.A_const, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        elif self._componentwise is not None:  # nothing is constant, each component alike
+            self._assemble_componentwise()
         else:  # the fluid fraction changes every coupled step: nothing is constant
             _petsc.assemble_matrix(A, self._a_full, bcs=bcu, diag=1.0)
             A.assemble()
@@ -539,6 +563,21 @@ class ProjectionSolver:
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         _petsc.set_bc(b, bcu)
         self._solve(self.ksp_momentum, b, self.u_star, "momentum")
+
+    def _assemble_componentwise(self) -> None:
+        """The velocity matrix as the scalar matrix times the identity on each node pair,
+        the rows and columns of the conditions' dofs zeroed, 1 on their diagonal: what
+        assembling the vector form with the conditions gives, to the bit (tested), for a
+        ninth of the entries in 3D."""
+        S, A = self._S, self.A
+        S.zeroEntries()
+        _petsc.assemble_matrix(S, self._componentwise)
+        S.assemble()
+        rows, cols, values = S.getValuesCSR()
+        A.zeroEntries()
+        A.setValuesBlockedCSR(rows, cols, np.outer(values, self._identity_block).ravel())
+        A.assemble()
+        A.zeroRowsColumns(self._bc_rows, diag=1.0)
 
     def _update_profiles(self) -> None:
         """The time-dependent boundary values at t."""
