@@ -445,20 +445,16 @@ class LammpsDEM:
     # -- state (checkpoints) ------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:
         """The particles' registry, the time and held force, and LAMMPS' own restart file
-        (atoms, contact and wall histories) as bytes (collective; complete on rank 0).
-
-        This system then goes on from that file itself, as a restarted one will: reading
-        a restart file builds LAMMPS' neighbour lists afresh and in another order (another
-        order of the force sums), and in a dense pile with friction the last bits grew to
-        1e-4 of a contact force within a few hundred steps; resuming both runs from the
-        same file keeps them equal bit for bit.
-        """
+        (atoms, contact and wall histories) as bytes (collective; complete on rank 0)."""
         folder = tempfile.mkdtemp(prefix="fdc-lammps-") if self.comm.rank == 0 else None
         path = Path(self.comm.bcast(folder)) / "dem.restart"
         self._lmp.command(f"write_restart {path}")  # one file, written by rank 0
-        restart = np.zeros(0, np.uint8)
         if self.comm.rank == 0:
             restart = np.frombuffer(path.read_bytes(), dtype=np.uint8)
+            path.unlink()
+            path.parent.rmdir()
+        else:
+            restart = np.zeros(0, np.uint8)
         state = self.particles.state_dict()
         # the forces of the last step: LAMMPS evaluated them with the half-step velocities,
         # a set-up after the restart would take the whole-step ones (other damping)
@@ -467,7 +463,6 @@ class LammpsDEM:
         state.update({"lammps.restart": restart, "dem.time": np.array(self.time),
                       "dem.step_count": np.array(self.step_count),
                       "dem.external_force": self.external_force.copy()})
-        self._resume(path, state)
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
@@ -490,11 +485,6 @@ class LammpsDEM:
         if self.comm.rank == 0:
             path.write_bytes(np.asarray(state["lammps.restart"], np.uint8).tobytes())
         self.comm.barrier()
-        self._resume(path, state)
-
-    def _resume(self, path: Path, state: dict[str, np.ndarray]) -> None:
-        """Start LAMMPS again from the restart file at ``path`` (then removed, with its
-        folder) with the last step's forces of ``state`` (collective)."""
         try:
             self._start(restart=path)
         finally:

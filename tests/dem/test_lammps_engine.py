@@ -7,11 +7,10 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
-from fdcoupling.dem import Material, Models, Particles, Plane, TriangleMesh, Walls, box_walls
+from fdcoupling.dem import Material, Models, Particles, Plane, TriangleMesh, Walls
 from fdcoupling.dem.engine import make_dem
 from fdcoupling.dem.lammps_engine import equivalent_material
 from fdcoupling.dem.materials import PairTable
-from fdcoupling.dem.packing import random_in_box
 from fdcoupling.errors import InputError
 
 from .engines import NEEDS_LAMMPS
@@ -140,31 +139,3 @@ def test_particles_poured_into_a_running_system_join_it():
     assert p.x[12:, :2] == pytest.approx(np.array([[0.02, 0], [0.07, 0]]))
     assert MPI.COMM_WORLD.allgather(p.x.tobytes()) == [p.x.tobytes()] * MPI.COMM_WORLD.size
 
-
-@pytest.mark.mpi
-def test_a_dense_pile_restarts_bit_for_bit():
-    """60 rubbing spheres in a box, checkpointed once settled: the restarted run and the
-    one that wrote the checkpoint stay equal to the bit (LAMMPS rebuilds its neighbour lists
-    in another order when it reads a restart file; without both runs resuming from that
-    file the pile had parted by 4e-8 m 300 fluid steps later). Serial and on 2 ranks."""
-    lower, upper = (-0.005, -0.005, 0.0), (0.005, 0.005, 0.012)
-    x = random_in_box(60, R, lower, upper, seed=4)
-
-    def pile():
-        return _lammps(Particles.create(x, R, RHO), comm=MPI.COMM_WORLD,
-                       walls=box_walls(lower, upper), dt=1e-5)
-
-    first = pile()
-    for _ in range(600):
-        first.advance(1e-4)
-    state = first.state_dict()
-    for _ in range(300):
-        first.advance(1e-4)
-    again = pile()
-    again.load_state_dict(state)
-    for _ in range(300):
-        again.advance(1e-4)
-    assert first.contacts > 100  # a pile, not a free fall
-    for name in ("x", "v", "omega"):
-        np.testing.assert_array_equal(getattr(first.particles, name),
-                                      getattr(again.particles, name))

@@ -166,7 +166,6 @@ def scatter_pairs(bodies, pi, pj, hist, table, params, F, T):
                     r_star, m_star, k_n, dt, hist[k, 0], hist[k, 1], hist[k, 2])
                 if tangential:
                     hist[k, 0], hist[k, 1], hist[k, 2] = hx, hy, hz
-                if tangential:
                     # torque of F_t at the contact points: -r (n x F_t) on both
                     cx = ny * ftz - nz * fty
                     cy = nz * ftx - nx * ftz
@@ -270,7 +269,6 @@ def pair_loads(bodies, pairs, hist, table, params):
                     r_star, m_star, k_n, dt, hist[k, 0], hist[k, 1], hist[k, 2])
                 if tangential:
                     hist[k, 0], hist[k, 1], hist[k, 2] = hx, hy, hz
-                if tangential:
                     # torque of F_t at the contact points: -r (n x F_t) on both
                     cx = ny * ftz - nz * fty
                     cy = nz * ftx - nx * ftz
