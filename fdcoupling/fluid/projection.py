@@ -370,13 +370,16 @@ class ProjectionSolver:
         # the velocity matrices in blocks of gdim x gdim (BAIJ): the assembly inserts a block
         # per node pair instead of gdim^2 values (4x faster for P2 in 3D)
         self.A = _petsc.create_matrix(self._a_full, _BLOCKED)
-        self.A_const = _petsc.create_matrix(self._a_const, _BLOCKED)
+        # the constant part only without volume averaging (with it nothing is constant)
+        self.A_const = (_petsc.create_matrix(self._a_const, _BLOCKED) if va is None
+                        else None)
         self._assemble_constant_part()
         if self._componentwise is not None:
             self._S = _petsc.create_matrix(self._componentwise)
             index_map, bs = V.dofmap.index_map, V.dofmap.index_map_bs
-            owned = np.concatenate([bc.dof_indices()[0][: bc.dof_indices()[1]]
-                                    for bc in bcu] + [np.empty(0, np.int32)])
+            owned = np.concatenate([dofs[:first_ghost] for dofs, first_ghost in
+                                    (bc.dof_indices() for bc in bcu)]
+                                   + [np.empty(0, np.int32)])
             self._bc_rows = (index_map.local_to_global(owned // bs) * bs
                              + owned % bs).astype(PETSc.IntType)
             self._identity_block = np.eye(bs).ravel()
