@@ -17,6 +17,7 @@ __getattr__, __all__ = lazy_exports(__name__, {
     "Velocity": "fdcoupling.fluid.boundary",
     "Probe": "fdcoupling.fluid.probes",
     "ProjectionSolver": "fdcoupling.fluid.projection",
+    "componentwise": "fdcoupling.fluid.components",
     "VolumeAveraging": "fdcoupling.fluid.projection",
     "ELEMENT_PAIRS": "fdcoupling.fluid.options",
     "SolverOptions": "fdcoupling.fluid.options",

@@ -43,6 +43,7 @@ from fdcoupling.fluid.boundary import (
     Slip,
     Velocity,
 )
+from fdcoupling.fluid.components import ComponentSystems
 from fdcoupling.fluid.options import (
     ELEMENT_PAIRS,
     ELEMENTS,
@@ -291,12 +292,18 @@ class ProjectionSolver:
         extra_a, extra_L = extra_terms(u, v) if extra_terms is not None else (None, None)
         ue = self.u_ext
         self.volume_averaging = va = volume_averaging
-        self._componentwise = None  # the scalar form of a componentwise velocity matrix
         if va is None:
-            a_const = (a0 * rho / dt_ * ufl.inner(u, v) * dx
-                       + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx)
-            a_conv = (rho * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx
-                      + 0.5 * rho * ufl.div(ue) * ufl.inner(u, v) * dx)
+            def constant_operator(u, v):
+                """The momentum operator's constant part: time derivative, viscous term."""
+                return (a0 * rho / dt_ * ufl.inner(u, v) * dx
+                        + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx)
+
+            def step_operator(u, v):
+                """The skew-symmetric convection rho (u_e . grad) u + rho/2 div(u_e) u."""
+                return (rho * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx
+                        + 0.5 * rho * ufl.div(ue) * ufl.inner(u, v) * dx)
+
+            a_const, a_conv = constant_operator(u, v), step_operator(u, v)
             L_mom = (rho / dt_ * ufl.inner(-a1 * self.u_n - a2 * self.u_nm1, v) * dx
                      + self.p * ufl.div(v) * dx + ufl.inner(f, v) * dx)
             a_p = ufl.inner(ufl.grad(phi), ufl.grad(q)) * dx
@@ -305,11 +312,12 @@ class ProjectionSolver:
             eps = va.fraction
             # model A: eps grad p and div(eps tau) in the fluid; model B: grad p and div tau
             weight = eps if va.model == "A" else 1.0
+            constant_operator = None
 
-            def vans_momentum(u, v):
-                """The momentum operator (u, v vector or scalar: it acts on each velocity
-                component alike): time derivative, viscous term, the skew-symmetric
-                convection rho eps (u_e . grad) u + rho/2 div(eps u_e) u, the drag."""
+            def step_operator(u, v):
+                """The whole momentum operator: time derivative, viscous term, the
+                skew-symmetric convection rho eps (u_e . grad) u + rho/2 div(eps u_e) u,
+                the drag."""
                 a = (a0 * rho / dt_ * eps * ufl.inner(u, v) * dx
                      + weight * mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx
                      + rho * eps * ufl.inner(ufl.dot(ufl.grad(u), ue), v) * dx
@@ -318,13 +326,7 @@ class ProjectionSolver:
                     a += va.exchange * ufl.inner(u, v) * dx
                 return a
 
-            a_const, a_conv = vans_momentum(u, v), None
-            if grad_div == 0.0 and extra_a is None:
-                # the velocity matrix is this scalar matrix on each component (x the
-                # identity): assembled as such every step, 1/9 of the entries in 3D
-                scalar = _fem.functionspace(mesh, ("Lagrange", k_u))
-                self._componentwise = _fem.form(vans_momentum(ufl.TrialFunction(scalar),
-                                                              ufl.TestFunction(scalar)))
+            a_const, a_conv = step_operator(u, v), None
             L_mom = (rho / dt_ * eps * ufl.inner(-a1 * self.u_n - a2 * self.u_nm1, v) * dx
                      + self.p * ufl.div(weight * v) * dx + ufl.inner(f, v) * dx)
             if va.exchange_momentum is not None:
@@ -353,8 +355,6 @@ class ProjectionSolver:
             a_conv = extra_a if a_conv is None else a_conv + extra_a
         if extra_L is not None:
             L_mom += extra_L
-        self._a_const = _fem.form(a_const)
-        self._a_conv = None if a_conv is None else _fem.form(a_conv)
         self._a_full = _fem.form(a_const if a_conv is None else a_const + a_conv)
         self._L_mom = _fem.form(L_mom)
         self._a_p = _fem.form(a_p)
@@ -365,24 +365,45 @@ class ProjectionSolver:
         self._L_c = _fem.form(ufl.inner(self.u_star, v) * dx
                               - correction * ufl.inner(ufl.grad(self.phi), v) * dx)
 
-        # Matrices and solvers (constant ones assembled once)
+        # Matrices and solvers (constant ones assembled once). The velocity systems are
+        # solved one component at a time where their operator acts on each alike
+        # (fluid.components; always the mass matrix, the momentum matrix without grad-div
+        # and with extra terms only if marked componentwise); else whole, in blocks of
+        # gdim x gdim (BAIJ: the assembly inserts a block per node pair instead of gdim^2
+        # values, 4x faster for P2 in 3D)
         bcu = self._velocity_bcs
-        # the velocity matrices in blocks of gdim x gdim (BAIJ): the assembly inserts a block
-        # per node pair instead of gdim^2 values (4x faster for P2 in 3D)
-        self.A = _petsc.create_matrix(self._a_full, _BLOCKED)
-        # the constant part only without volume averaging (with it nothing is constant)
-        self.A_const = (_petsc.create_matrix(self._a_const, _BLOCKED) if va is None
-                        else None)
+        prefix = petsc_options_prefix
+        options = options or SolverOptions.default(gdim, parallel=self.comm.size > 1)
+        scalar = _fem.functionspace(mesh, ("Lagrange", k_u))
+        fixed = self._fixed_rows(scalar)
+        us, vs = ufl.TrialFunction(scalar), ufl.TestFunction(scalar)
+
+        def velocity_ksp(name):
+            return lambda A: _ksp(self.comm, A, f"{prefix}{name}_", getattr(options, name))
+
+        self._components = fixed is not None and grad_div == 0.0 and (
+            extra_a is None or getattr(extra_terms, "componentwise", False))
+        if self._components:
+            step = step_operator(us, vs)
+            if extra_a is not None:  # its scalar form: the terms on the first component
+                e0 = ufl.unit_vector(0, gdim)
+                step += extra_terms(us * e0, vs * e0)[0]
+            self._a_step = _fem.form(step)
+            self._a_const = (None if constant_operator is None
+                             else _fem.form(constant_operator(us, vs)))
+            self.A = _petsc.create_matrix(self._a_step)
+            self.A_const = (None if self._a_const is None
+                            else _petsc.create_matrix(self._a_const))
+            self._momentum = ComponentSystems(self.comm, self.A, fixed, velocity_ksp("momentum"))
+        else:
+            self._a_step = None if a_conv is None else _fem.form(a_conv)
+            self.A = _petsc.create_matrix(self._a_full, _BLOCKED)
+            # the constant part only without volume averaging (with it nothing is constant)
+            self._a_const = _fem.form(a_const) if va is None else None
+            self.A_const = (None if self._a_const is None
+                            else _petsc.create_matrix(self._a_const, _BLOCKED))
+            self._momentum = velocity_ksp("momentum")(self.A)
         self._assemble_constant_part()
-        if self._componentwise is not None:
-            self._S = _petsc.create_matrix(self._componentwise)
-            index_map, bs = V.dofmap.index_map, V.dofmap.index_map_bs
-            owned = np.concatenate([dofs[:first_ghost] for dofs, first_ghost in
-                                    (bc.dof_indices() for bc in bcu)]
-                                   + [np.empty(0, np.int32)])
-            self._bc_rows = (index_map.local_to_global(owned // bs) * bs
-                             + owned % bs).astype(PETSc.IntType)
-            self._identity_block = np.eye(bs).ravel()
         self.b_mom = _petsc.create_vector(V)
         self.b_p = _petsc.create_vector(Q)
         self.b_c = _petsc.create_vector(V)
@@ -392,13 +413,16 @@ class ProjectionSolver:
         if not pressure_bcs:
             self._nullspace = PETSc.NullSpace().create(constant=True, comm=self.comm)
             A_p.setNullSpace(self._nullspace)
-        M = self.M = _petsc.assemble_matrix(self._a_m, bcs=bcu)  # once (AIJ: Cholesky)
-        M.assemble()
-        prefix = petsc_options_prefix
-        options = options or SolverOptions.default(gdim, parallel=self.comm.size > 1)
-        self.ksp_momentum = _ksp(self.comm, self.A, f"{prefix}momentum_", options.momentum)
+        if fixed is not None:  # the mass matrix: once
+            M = self.M = _petsc.assemble_matrix(_fem.form(ufl.inner(us, vs) * dx))
+            M.assemble()
+            self._correction = ComponentSystems(self.comm, M, fixed, velocity_ksp("correction"))
+            self._correction.set_values()
+        else:
+            M = self.M = _petsc.assemble_matrix(self._a_m, bcs=bcu)  # once (AIJ: Cholesky)
+            M.assemble()
+            self._correction = velocity_ksp("correction")(M)
         self.ksp_pressure = _ksp(self.comm, A_p, f"{prefix}pressure_", options.pressure)
-        self.ksp_correction = _ksp(self.comm, M, f"{prefix}correction_", options.correction)
         self._pending_options = {name: (f"{prefix}{name}_", getattr(options, name))
                                  for name in ("momentum", "pressure", "correction")}
         self.iterations = {"momentum": 0, "pressure": 0, "correction": 0}
@@ -449,11 +473,32 @@ class ProjectionSolver:
         self.A_p.assemble()
         self.ksp_pressure.setOperators(self.A_p)
 
+    def _fixed_rows(self, scalar: _fem.FunctionSpace) -> list[np.ndarray] | None:
+        """Per velocity component, this rank's owned rows (global, in the numbering of the
+        scalar space ``scalar``) that the velocity conditions fix; None where the velocity
+        space does not number its nodes as ``scalar`` does (all ranks)."""
+        V = self.V
+        index_map, bs = V.dofmap.index_map, V.dofmap.index_map_bs
+        same = (np.array_equal(V.dofmap.list, scalar.dofmap.list)
+                and index_map.size_local == scalar.dofmap.index_map.size_local
+                and np.array_equal(index_map.ghosts, scalar.dofmap.index_map.ghosts))
+        if not self.comm.allreduce(same, op=MPI.LAND):
+            return None
+        owned = np.concatenate([dofs[:first_ghost] for dofs, first_ghost in
+                                (bc.dof_indices() for bc in self._velocity_bcs)]
+                               + [np.empty(0, np.int32)])
+        return [index_map.local_to_global(np.unique(owned[owned % bs == k] // bs))
+                for k in range(bs)]
+
     def _assemble_constant_part(self) -> None:
-        if self.volume_averaging is not None:  # assembled with the rest, every step
+        if self.A_const is None:  # volume averaging: assembled with the rest, every step
             return
         self.A_const.zeroEntries()
-        _petsc.assemble_matrix(self.A_const, self._a_const, bcs=self._velocity_bcs, diag=1.0)
+        if self._components:  # conditions applied to the sum, per component
+            _petsc.assemble_matrix(self.A_const, self._a_const)
+        else:
+            _petsc.assemble_matrix(self.A_const, self._a_const, bcs=self._velocity_bcs,
+                                   diag=1.0)
         self.A_const.assemble()
 
     def set_initial(self, u0=None, p0=None, u_prev=None) -> None:
@@ -484,34 +529,49 @@ class ProjectionSolver:
             if va is not None and (va.exchange is not None or va.model != "A"):
                 self.update_fluid_fraction()  # the mobility holds a0
 
-    def _solve(self, ksp: PETSc.KSP, b: PETSc.Vec, x: _fem.Function, name: str) -> None:
-        ksp.solve(b, x.x.petsc_vec)
-        if name in self._pending_options:
+    def _solve(self, name: str, b: PETSc.Vec, x: _fem.Function) -> None:
+        """Solve the system ``name`` (whole or per component) into ``x``."""
+        system = {"momentum": self._momentum, "pressure": self.ksp_pressure,
+                  "correction": self._correction}[name]
+        direct = []  # per scalar solve: done by LU
+        if isinstance(system, ComponentSystems):
+            system.solve(b, x.x.petsc_vec,
+                         lambda ksp, bk, xk: direct.append(self._solve_one(ksp, bk, xk, name)))
+        else:
+            direct.append(self._solve_one(system, b, x.x.petsc_vec, name))
+        self.direct_solves[name] += any(direct)
+        if name in self._pending_options:  # every preconditioner of the system is set up
             _forget_options(*self._pending_options.pop(name))
+        x.x.scatter_forward()
+
+    def _solve_one(self, ksp: PETSc.KSP, b: PETSc.Vec, x: PETSc.Vec, name: str) -> bool:
+        """One linear solve (its iterations counted); True where LU had to do it."""
+        ksp.solve(b, x)
         reason = ksp.getConvergedReason()
-        if reason == PETSc.KSP.ConvergedReason.DIVERGED_MAX_IT and ksp.getType() != "preonly":
+        direct = (reason == PETSc.KSP.ConvergedReason.DIVERGED_MAX_IT
+                  and ksp.getType() != "preonly")
+        if direct:
             # a restarted Krylov method can stall on a system it solves in a few dozen
             # iterations a step before or after (a moving resolved particle in a dense bed:
             # 50-500 iterations, once 10 000): that one solve is done by LU instead
             self.iterations[name] += ksp.getIterationNumber()
             reason = self._solve_directly(ksp, b, x)
-            self.direct_solves[name] += 1
         if reason < 0:
             raise SimulationError(
                 f"fluid: the {name} solve diverged (PETSc reason {reason}) at step "
                 f"{self.step_count}, t = {self.t:.6g}; reduce dt or refine the mesh"
             )
         self.iterations[name] += ksp.getIterationNumber()
-        x.x.scatter_forward()
+        return direct
 
-    def _solve_directly(self, ksp: PETSc.KSP, b: PETSc.Vec, x: _fem.Function) -> int:
+    def _solve_directly(self, ksp: PETSc.KSP, b: PETSc.Vec, x: PETSc.Vec) -> int:
         """Solve ``ksp``'s system by MUMPS' LU (from scratch); PETSc's converged reason."""
         direct = PETSc.KSP().create(self.comm)
         direct.setOperators(*ksp.getOperators())
         direct.setType("preonly")
         direct.getPC().setType("lu")
         direct.getPC().setFactorSolverType("mumps")
-        direct.solve(b, x.x.petsc_vec)
+        direct.solve(b, x)
         reason = direct.getConvergedReason()
         direct.destroy()
         return reason
@@ -546,18 +606,8 @@ class ProjectionSolver:
         else:
             self.u_ext.x.array[:] = self.u_n.x.array
         self._set_lift_values()
-        A, bcu = self.A, self._velocity_bcs
-        A.zeroEntries()
-        if self.volume_averaging is None:
-            _petsc.assemble_matrix(A, self._a_conv, bcs=bcu, diag=0.0)
-            A.assemble()
-            A.axpy(1.0, self.A_const, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
-        elif self._componentwise is not None:  # nothing is constant, each component alike
-            self._assemble_componentwise()
-        else:  # the fluid fraction changes every coupled step: nothing is constant
-            _petsc.assemble_matrix(A, self._a_full, bcs=bcu, diag=1.0)
-            A.assemble()
-        b = self.b_mom
+        self._assemble_momentum()
+        b, bcu = self.b_mom, self._velocity_bcs
         with b.localForm() as loc:
             loc.set(0.0)
         _petsc.assemble_vector(b, self._L_mom)
@@ -565,22 +615,27 @@ class ProjectionSolver:
             _petsc.apply_lifting(b, [self._a_full], [self._lifting])
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         _petsc.set_bc(b, bcu)
-        self._solve(self.ksp_momentum, b, self.u_star, "momentum")
+        self._solve("momentum", b, self.u_star)
 
-    def _assemble_componentwise(self) -> None:
-        """The velocity matrix as the scalar matrix times the identity on each node pair,
-        the rows and columns of the conditions' dofs zeroed, 1 on their diagonal: what
-        assembling the vector form with the conditions gives, to the bit (tested), for a
-        ninth of the entries in 3D."""
-        S, A = self._S, self.A
-        S.zeroEntries()
-        _petsc.assemble_matrix(S, self._componentwise)
-        S.assemble()
-        rows, cols, values = S.getValuesCSR()
+    def _assemble_momentum(self) -> None:
+        """The momentum matrix of this step: the step part (all of it with volume
+        averaging) assembled, the constant part added, the conditions' rows and columns
+        zeroed with 1 on their diagonal."""
+        A = self.A
         A.zeroEntries()
-        A.setValuesBlockedCSR(rows, cols, np.outer(values, self._identity_block).ravel())
-        A.assemble()
-        A.zeroRowsColumns(self._bc_rows, diag=1.0)
+        if self._components:
+            _petsc.assemble_matrix(A, self._a_step)
+            A.assemble()
+            if self.A_const is not None:
+                A.axpy(1.0, self.A_const, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+            self._momentum.set_values()
+        elif self.A_const is not None:
+            _petsc.assemble_matrix(A, self._a_step, bcs=self._velocity_bcs, diag=0.0)
+            A.assemble()
+            A.axpy(1.0, self.A_const, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        else:  # the fluid fraction changes every coupled step: nothing is constant
+            _petsc.assemble_matrix(A, self._a_full, bcs=self._velocity_bcs, diag=1.0)
+            A.assemble()
 
     def _update_profiles(self) -> None:
         """The time-dependent boundary values at t."""
@@ -606,7 +661,7 @@ class ProjectionSolver:
             _petsc.set_bc(b, self._pressure_bcs)
         else:
             self._nullspace.remove(b)
-        self._solve(self.ksp_pressure, b, self.phi, "pressure")
+        self._solve("pressure", b, self.phi)
 
     def _correct(self, target: _fem.Function) -> None:
         """``target`` = u* corrected by grad phi (step 4, a mass-matrix solve)."""
@@ -618,7 +673,7 @@ class ProjectionSolver:
             _petsc.apply_lifting(b, [self._a_m], [self._lifting])
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         _petsc.set_bc(b, self._velocity_bcs)
-        self._solve(self.ksp_correction, b, target, "correction")
+        self._solve("correction", b, target)
 
     def project(self) -> None:
         """Steps 3 and 4: the pressure increment from div ``u_star`` (as it is now: a

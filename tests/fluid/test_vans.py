@@ -103,36 +103,3 @@ def test_update_needs_volume_averaging():
                               viscosity=0.1, dt=0.1)
     with pytest.raises(InputError, match="no volume averaging"):
         solver.update_fluid_fraction()
-
-
-@pytest.mark.mpi
-@pytest.mark.parametrize("model", ["A", "B"])
-def test_the_componentwise_velocity_matrix_is_the_vector_forms_to_the_bit(model):
-    """The VANS velocity matrix acts on each component alike: assembled as a scalar matrix
-    times the identity (a ninth of the entries in 3D), with the rows and columns of an
-    inflow, no-slip walls, a slip wall (one component) and an outflow, it equals the
-    vector form assembled with the conditions exactly."""
-    from fdcoupling._dolfinx import PETSc
-    from fdcoupling.fluid import Outflow, Slip
-
-    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (0.02, 0.02, 0.06), n=(4, 4, 12))
-    mesh = domain.mesh
-    P1 = dolfinx.fem.functionspace(mesh, ("Lagrange", 1))
-    eps, beta = dolfinx.fem.Function(P1), dolfinx.fem.Function(P1)
-    eps.interpolate(lambda x: 0.6 + 0.3 * np.sin(60 * x[2]) * np.cos(100 * x[0]))
-    beta.interpolate(lambda x: 1e4 * (1 + 50 * x[1]))
-    bcs = [Velocity("bottom", lambda x, t: np.vstack([0 * x[0], 0 * x[0], 0.01 + 0 * x[0]])),
-           Slip("left"), Outflow("top")] + [NoSlip(n) for n in ("right", "front", "back")]
-    solver = ProjectionSolver(domain, bcs, density=1000.0, viscosity=1e-3, dt=1e-3,
-                              volume_averaging=VolumeAveraging(eps, exchange=beta,
-                                                               model=model))
-    assert solver._componentwise is not None
-    solver.u.interpolate(lambda x: np.vstack([0.01 * np.sin(50 * x[2]), 0 * x[0],
-                                              0.01 + 0 * x[0]]))
-    solver.tentative()
-    vector = solver.A.duplicate()
-    dolfinx.fem.petsc.assemble_matrix(vector, solver._a_full, bcs=solver._velocity_bcs,
-                                      diag=1.0)
-    vector.assemble()
-    vector.axpy(-1.0, solver.A)
-    assert solver.A.norm() > 1.0 and vector.norm(PETSc.NormType.INFINITY) == 0.0

@@ -41,6 +41,7 @@ from fdcoupling.coupling.base import (
 from fdcoupling.coupling.resolved.indicator import refuse_under_resolved, solid_fraction
 from fdcoupling.coupling.resolved.locate import ball_members, smallest_cell_inside
 from fdcoupling.errors import InputError
+from fdcoupling.fluid.components import componentwise
 from fdcoupling.meshing import cell_sizes, finest_cell_size
 
 __all__ = ["RETRACTION", "PenaltyForcing"]
@@ -132,8 +133,10 @@ class PenaltyForcing:
         """The integration measure carrying the indicator (its quadrature degree)."""
         return ufl.dx(domain=self.mesh, metadata={"quadrature_degree": self.degree})
 
+    @componentwise
     def terms(self, u, v):
-        """The solver's ``extra_terms``: kappa chi u.v on the left, kappa chi U.v on the right."""
+        """The solver's ``extra_terms``: kappa chi u.v on the left, kappa chi U.v on the right
+        (the left acts on each velocity component alike)."""
         dx = self.dx()
         return self.chi * ufl.inner(u, v) * dx, ufl.inner(self.chi_u, v) * dx
 
