@@ -145,7 +145,9 @@ def _forget_options(prefix: str, options: dict) -> None:
 
 #: A pre-projection hook: called with the solver after u* is computed, may change u*.
 Hook = Callable[["ProjectionSolver"], None]
-#: Extra momentum terms: ``extra(u, v) -> (a, L)`` with UFL forms (either may be None).
+#: Extra momentum terms: ``extra(u, v) -> (a, L)`` with UFL forms (either may be None);
+#: marked with :func:`~fdcoupling.fluid.components.componentwise` when ``a`` acts on each
+#: velocity component alike (then solved per component).
 ExtraTerms = Callable[[ufl.Argument, ufl.Argument], tuple[typing.Any, typing.Any]]
 
 
@@ -162,7 +164,8 @@ class ProjectionSolver:
         body_force: a constant force density (per volume) or a UFL expression.
         extra_terms: optional additional momentum terms ``extra(u, v) -> (a, L)``, e.g. an
             implicit penalty; ``a`` is re-assembled every step with the convection, so its
-            coefficients may change between steps.
+            coefficients may change between steps (:data:`ExtraTerms`: mark them
+            componentwise where they are, else the momentum system is solved whole).
         options: PETSc options of the three solves (default: :meth:`SolverOptions.default`).
         petsc_options_prefix: unique prefix of this solver's PETSc objects.
         max_velocity: stop with an error when max ``|u|`` exceeds this (blow-up detection).
@@ -396,9 +399,9 @@ class ProjectionSolver:
                             else _petsc.create_matrix(self._a_const))
             self._momentum = ComponentSystems(self.comm, self.A, fixed, velocity_ksp("momentum"))
         else:
-            self._a_step = None if a_conv is None else _fem.form(a_conv)
             self.A = _petsc.create_matrix(self._a_full, _BLOCKED)
-            # the constant part only without volume averaging (with it nothing is constant)
+            # the parts only without volume averaging (with it nothing is constant)
+            self._a_step = _fem.form(a_conv) if va is None else None
             self._a_const = _fem.form(a_const) if va is None else None
             self.A_const = (None if self._a_const is None
                             else _petsc.create_matrix(self._a_const, _BLOCKED))
@@ -554,7 +557,6 @@ class ProjectionSolver:
             # a restarted Krylov method can stall on a system it solves in a few dozen
             # iterations a step before or after (a moving resolved particle in a dense bed:
             # 50-500 iterations, once 10 000): that one solve is done by LU instead
-            self.iterations[name] += ksp.getIterationNumber()
             reason = self._solve_directly(ksp, b, x)
         if reason < 0:
             raise SimulationError(

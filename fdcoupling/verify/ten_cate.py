@@ -113,9 +113,13 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
 
 #: level -> (d/h, far cells per d, dt, t_end, bottom of the refined path). Following the
 #: sphere to the bottom (t = 4 s, the whole gap curve of Fig. 5a) is
-#: docs/benchmarks/ten_cate_bottom.py, not yet a level. The full level's dt = 0.005 s keeps
-#: the coupling step's share of the error small (docs/verification.md, time-step study)
-_LEVELS = {"quick": (5.0, 1.0, 0.02, 0.6, 0.05), "full": (8.0, 1.5, 0.005, 1.5, 0.05)}
+#: docs/benchmarks/ten_cate_bottom.py, not yet a level. The full level's dt = 0.0025 s: the
+#: coupling step is most of the error (E2 at d/h = 8: +3.8 % at dt = 0.005 s, +2.5 % at
+#: 0.0025 s; at d/h = 10 and 0.005 s +3.7 %; docs/verification.md)
+_LEVELS = {"quick": (5.0, 1.0, 0.02, 0.6, 0.05), "full": (8.0, 1.5, 0.0025, 1.5, 0.05)}
+#: u_max's tolerance per level: the full level's 3 % is the accuracy goal; the quick one about
+#: 1.4 times the +2.66 % it gives (docs/verification.md)
+_TOLERANCE = {"quick": 0.037, "full": 0.03}
 #: E3 (Re 11.6) falls fastest: at t = 1.23 s it leaves the refined path (the runner stops
 #: it), so its full level ends at 1 s, after its u_max
 _T_END_FULL = {"E3": 1.0}
@@ -123,7 +127,7 @@ _T_END_FULL = {"E3": 1.0}
 
 def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
              case: str = "E1") -> CaseResult:
-    """u_max within 5 % of the experiment (full level); the quick level reports it."""
+    """u_max within 3 % of the experiment (full level; the quick level within 3.7 %)."""
     if case not in cases():
         from fdcoupling.errors import InputError
 
@@ -138,8 +142,7 @@ def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
     ref = cases()[case]["u_max_exp_m_s"]
     u_max = float(vel.max())
     metrics = {
-        # quick: about 1.4 times the +2.66 % it gives (docs/verification.md)
-        "u_max": Metric(u_max, ref, 0.05 if level == "full" else 0.037, unit="m/s"),
+        "u_max": Metric(u_max, ref, _TOLERANCE[level], unit="m/s"),
         "d_over_h": Metric(d_over_h, mode="info"),
         "core_seconds": Metric(wall * comm.size, mode="info", unit="s"),
     }

@@ -119,3 +119,18 @@ def test_a_coupling_operator_keeps_the_vector_system(option):
     assert split and not whole
     if option == "unmarked extra terms":
         assert np.abs(u_whole - u_split).max() <= 1e-7 * np.abs(u_whole).max()
+
+
+def test_the_penalty_forcing_is_solved_per_component():
+    """The resolved coupling's penalty chi u.v acts on each component alike: marked so, its
+    solver splits the momentum system (with volume averaging too: the hybrid mode)."""
+    from fdcoupling.coupling import PenaltyForcing
+
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (1, 1, 1), n=(3, 3, 3))
+    one = dolfinx.fem.Constant(domain.mesh, 1.0)
+    for averaging in (None, VolumeAveraging(one)):
+        forcing = PenaltyForcing(domain.mesh)
+        solver = ProjectionSolver(domain, [NoSlip(n) for n in domain.boundary_names],
+                                  density=1.0, viscosity=0.1, dt=0.1,
+                                  extra_terms=forcing.terms, volume_averaging=averaging)
+        assert solver._components and len(solver._momentum.matrices) == 1
