@@ -24,8 +24,9 @@ VANS_MODEL = "A"
 #: fill levels of the momentum step's ILU per dimension. In 2D ILU(1): with the penalty of
 #: many resolved particles ILU(0) of the P2 matrix stalls (100 disks at d/h = 4: 4 080
 #: GMRES iterations in one step against 22, 158 s against 5 s) and one disk's step is
-#: faster too (1.22 s against 1.46 s); in 3D ILU(1)'s fill makes ten Cate's step 4x slower
-#: (14 s against 3.4 s at d/h = 8) for 35 iterations instead of 89 (docs/performance.md)
+#: faster too (1.22 s against 1.46 s); in 3D ILU(1)'s fill makes ten Cate's step 1.66x
+#: slower (0.97 s against 0.585 s at d/h = 8), so 3D starts with ILU(0) and a stalling
+#: solve switches the run to ILU(1) (fluid.projection.STALL_ITERATIONS; docs/performance.md)
 MOMENTUM_ILU_LEVELS = {2: 1, 3: 0}
 
 

@@ -62,6 +62,9 @@ _fem = dolfinx.fem
 _petsc = dolfinx.fem.petsc
 #: the PETSc type of the velocity matrices
 _BLOCKED = "baij"
+#: iterations of one momentum solve (per component where split) above which ILU(0) is
+#: taken to stall and the run goes on with ILU(1) (ten Cate's sphere: about 22)
+STALL_ITERATIONS = 100
 #: the fields of the state (checkpoints)
 _STATE = ("u", "u_n", "u_nm1", "p")
 
@@ -381,8 +384,12 @@ class ProjectionSolver:
         fixed = self._fixed_rows(scalar)
         us, vs = ufl.TrialFunction(scalar), ufl.TestFunction(scalar)
 
+        self._options, self._prefix = options, prefix
+        self._momentum_fill = False  # True once a stalled momentum solve raised ILU(0)'s fill
+
         def velocity_ksp(name):
-            return lambda A: _ksp(self.comm, A, f"{prefix}{name}_", getattr(options, name))
+            return lambda A: _ksp(self.comm, A, f"{prefix}{name}_",
+                                  getattr(self._options, name))
 
         self._components = fixed is not None and grad_div == 0.0 and (
             extra_a is None or getattr(extra_terms, "componentwise", False))
@@ -537,6 +544,7 @@ class ProjectionSolver:
         system = {"momentum": self._momentum, "pressure": self.ksp_pressure,
                   "correction": self._correction}[name]
         direct = []  # per scalar solve: done by LU
+        before = self.iterations[name]
         if isinstance(system, ComponentSystems):
             system.solve(b, x.x.petsc_vec,
                          lambda ksp, bk, xk: direct.append(self._solve_one(ksp, bk, xk, name)))
@@ -546,6 +554,31 @@ class ProjectionSolver:
         if name in self._pending_options:  # every preconditioner of the system is set up
             _forget_options(*self._pending_options.pop(name))
         x.x.scatter_forward()
+        per_solve = (self.iterations[name] - before) / len(direct)
+        if name == "momentum" and per_solve > STALL_ITERATIONS:
+            self._raise_momentum_fill()
+
+    def _raise_momentum_fill(self) -> None:
+        """ILU(1) instead of ILU(0) for the momentum solves from the next one on (with the
+        default block-Jacobi/ILU only): many resolved particles at a few cells per
+        diameter make ILU(0) stall (18 spheres at d/h = 4.2: 196 iterations per component,
+        65 with ILU(1) and 1.8x faster), while one well resolved sphere solves faster with
+        ILU(0) (docs/performance.md)."""
+        options = self._options.momentum
+        if (self._momentum_fill or options.get("pc_type") != "bjacobi"
+                or options.get("sub_pc_type") != "ilu"
+                or options.get("sub_pc_factor_levels", 0) != 0):
+            return
+        options = {**options, "sub_pc_factor_levels": 1}
+        self._options = self._options._replace(momentum=options)
+        self._momentum_fill = True
+        prefix = f"{self._prefix}momentum_"
+        system = self._momentum
+        if isinstance(system, ComponentSystems):
+            system.ksps = [_ksp(self.comm, M, prefix, options) for M in system.matrices]
+        else:
+            self._momentum = _ksp(self.comm, self.A, prefix, options)
+        self._pending_options["momentum"] = (prefix, options)
 
     def _solve_one(self, ksp: PETSc.KSP, b: PETSc.Vec, x: PETSc.Vec, name: str) -> bool:
         """One linear solve (its iterations counted); True where LU had to do it."""
@@ -695,7 +728,8 @@ class ProjectionSolver:
         state = {k: getattr(self, k).x.array.copy() for k in _STATE}
         state["V_coords"] = self.V.tabulate_dof_coordinates()
         state["Q_coords"] = self.Q.tabulate_dof_coordinates()
-        state["scalars"] = np.array([self.t, self.step_count, self._history], float)
+        state["scalars"] = np.array([self.t, self.step_count, self._history,
+                                     self._momentum_fill], float)
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
@@ -708,7 +742,9 @@ class ProjectionSolver:
                              "settings or ranks)")
         for k in _STATE:
             getattr(self, k).x.array[:] = state[k]
-        t, steps, history = state["scalars"]
+        t, steps, history, *fill = state["scalars"]  # fill: absent in older checkpoints
+        if fill and fill[0]:
+            self._raise_momentum_fill()
         self.t, self.step_count, self._history = float(t), int(steps), bool(history)
 
     def take_state(self, source: ProjectionSolver) -> None:
@@ -730,6 +766,8 @@ class ProjectionSolver:
                 target.x.scatter_forward()
         self.t, self.step_count, self._history = source.t, source.step_count, source._history
         self.iterations = dict(source.iterations)
+        if source._momentum_fill:
+            self._raise_momentum_fill()
         self.direct_solves = dict(source.direct_solves)
         t = self.t
         if self._history or self.step_count > 0:  # u^n at the boundary values of t - dt

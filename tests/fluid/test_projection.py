@@ -153,3 +153,44 @@ def test_state_moves_to_a_refined_mesh_exactly_where_the_space_holds_it():
     assert np.allclose(u[:, 0], 4 * U_MAX * pts[:, 1] * (H - pts[:, 1]), atol=1e-7)
     p = Probe(moved.mesh, np.array([[0.5, 0.5], [2.5, 0.5]]))(moved.p)[:, 0]
     assert np.isclose(p[0] - p[1], 8 * MU * U_MAX / H**2 * 2.0, rtol=1e-6)
+
+
+@pytest.mark.mpi
+def test_a_stalling_momentum_solve_raises_the_ilu_fill(monkeypatch):
+    """A momentum solve past STALL_ITERATIONS takes the default ILU(0) to ILU(1) for the
+    rest of the run (3D: ILU(0) is the default there); a checkpoint's state carries it."""
+    from fdcoupling.fluid import projection
+
+    def levels(solver):
+        """Per momentum solver: 1 where its ILU has fill (more entries than the matrix)."""
+        filled = set()
+        for ksp in solver._momentum.ksps:
+            sub = ksp.getPC().getBJacobiSubKSP()[0]
+            factor, (matrix, _) = sub.getPC().getFactorMatrix(), sub.getOperators()
+            filled.add(int(factor.getInfo()["nz_used"] > matrix.getInfo()["nz_used"]))
+        return filled
+
+    def column():
+        domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (1, 1, 2), n=(2, 2, 4))
+        bcs = [Velocity("bottom", lambda x, t: np.vstack([0 * x[0], 0 * x[0], 1 + 0 * x[0]]),
+                        time_dependent=False), Outflow("top")]
+        return ProjectionSolver(domain, bcs + [NoSlip(n) for n in ("left", "right", "front",
+                                                                    "back")],
+                                density=1.0, viscosity=0.1, dt=0.1)
+
+    monkeypatch.setattr(projection, "STALL_ITERATIONS", 10**9)
+    calm = column()
+    calm.step()
+    calm.step()
+    assert not calm._momentum_fill and levels(calm) == {0}
+    monkeypatch.setattr(projection, "STALL_ITERATIONS", 0)
+    stalled = column()
+    stalled.step()
+    assert stalled._momentum_fill
+    stalled.step()  # the new preconditioners are set up in this solve
+    assert levels(stalled) == {1}
+    monkeypatch.setattr(projection, "STALL_ITERATIONS", 10**9)
+    resumed = column()
+    resumed.load_state_dict(stalled.state_dict())
+    resumed.step()
+    assert resumed._momentum_fill and levels(resumed) == {1}
