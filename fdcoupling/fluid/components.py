@@ -6,10 +6,10 @@ the mass matrix, the viscous term mu grad u : grad v, the skew-symmetric convect
 implicit drag or penalty beta u . v. Such a matrix is a scalar matrix S on every component
 (S x I node pair by node pair), apart from the rows and columns of the boundary
 conditions, which may fix some components only (a slip wall its normal one). Solving the
-gdim scalar systems instead of the blocked one stores and multiplies a third of the
-entries in 3D (the blocked matrix keeps each 3 x 3 block's six zeros) and factorises a
-scalar ILU, with the same iterations per component (docs/performance.md, "The fluid step
-of the 3D case").
+gdim scalar systems with one scalar matrix instead of the blocked one stores a ninth of
+the entries in 3D and multiplies a third (the blocked matrix keeps each 3 x 3 block's six
+zeros) and factorises a scalar ILU, with the same iterations per component
+(docs/performance.md, "The fluid step of the 3D case").
 
 The grad-div stabilisation couples the components (div u div v) and keeps the blocked
 system.
@@ -24,6 +24,7 @@ import numpy as np
 from fdcoupling._dolfinx import MPI, PETSc
 
 __all__ = ["ComponentSystems", "componentwise"]
+
 
 def componentwise[T: Callable](terms: T) -> T:
     """Mark extra momentum terms (``extra_terms`` of the solver) whose matrix term acts on
