@@ -36,8 +36,8 @@ __all__ = ["bench_scaling", "measure"]
 #: by tens of per cent within minutes then slows both alike, and the median is taken.
 _LEVELS = {"quick": (5.0, 3, 1), "full": (8.0, 10, 3)}
 WARM_UP = 2
-#: the coupling step of the measurement (the ten Cate full level's until 2026-12-18, kept so
-#: that the tables of docs/performance.md compare)
+#: the coupling step of the measurement: the step of the tables in docs/performance.md (the
+#: ten Cate full level's is smaller now), kept so that they compare
 DT = 0.005
 
 
