@@ -387,10 +387,6 @@ class ProjectionSolver:
         self._options, self._prefix = options, prefix
         self._momentum_fill = False  # True once a stalled momentum solve raised ILU(0)'s fill
 
-        def velocity_ksp(name):
-            return lambda A: _ksp(self.comm, A, f"{prefix}{name}_",
-                                  getattr(self._options, name))
-
         self._components = fixed is not None and grad_div == 0.0 and (
             extra_a is None or getattr(extra_terms, "componentwise", False))
         if self._components:
@@ -404,7 +400,7 @@ class ProjectionSolver:
             self.A = _petsc.create_matrix(self._a_step)
             self.A_const = (None if self._a_const is None
                             else _petsc.create_matrix(self._a_const))
-            self._momentum = ComponentSystems(self.comm, self.A, fixed, velocity_ksp("momentum"))
+            self._momentum = ComponentSystems(self.comm, self.A, fixed, self._momentum_ksp)
         else:
             self.A = _petsc.create_matrix(self._a_full, _BLOCKED)
             # the parts only without volume averaging (with it nothing is constant)
@@ -412,7 +408,7 @@ class ProjectionSolver:
             self._a_const = _fem.form(a_const) if va is None else None
             self.A_const = (None if self._a_const is None
                             else _petsc.create_matrix(self._a_const, _BLOCKED))
-            self._momentum = velocity_ksp("momentum")(self.A)
+            self._momentum = self._momentum_ksp(self.A)
         self._assemble_constant_part()
         self.b_mom = _petsc.create_vector(V)
         self.b_p = _petsc.create_vector(Q)
@@ -426,12 +422,12 @@ class ProjectionSolver:
         if fixed is not None:  # the mass matrix: once
             M = self.M = _petsc.assemble_matrix(_fem.form(ufl.inner(us, vs) * dx))
             M.assemble()
-            self._correction = ComponentSystems(self.comm, M, fixed, velocity_ksp("correction"))
+            self._correction = ComponentSystems(self.comm, M, fixed, self._correction_ksp)
             self._correction.set_values()
         else:
             M = self.M = _petsc.assemble_matrix(self._a_m, bcs=bcu)  # once (AIJ: Cholesky)
             M.assemble()
-            self._correction = velocity_ksp("correction")(M)
+            self._correction = self._correction_ksp(M)
         self.ksp_pressure = _ksp(self.comm, A_p, f"{prefix}pressure_", options.pressure)
         self._pending_options = {name: (f"{prefix}{name}_", getattr(options, name))
                                  for name in ("momentum", "pressure", "correction")}
@@ -482,6 +478,14 @@ class ProjectionSolver:
         _petsc.assemble_matrix(self.A_p, self._a_p, bcs=self._pressure_bcs)
         self.A_p.assemble()
         self.ksp_pressure.setOperators(self.A_p)
+
+    def _momentum_ksp(self, A: PETSc.Mat) -> PETSc.KSP:
+        """A solver of (one component's) momentum matrix with the current options."""
+        return _ksp(self.comm, A, f"{self._prefix}momentum_", self._options.momentum)
+
+    def _correction_ksp(self, M: PETSc.Mat) -> PETSc.KSP:
+        """A solver of (one component's) mass matrix."""
+        return _ksp(self.comm, M, f"{self._prefix}correction_", self._options.correction)
 
     def _fixed_rows(self, scalar: _fem.FunctionSpace) -> list[np.ndarray] | None:
         """Per velocity component, this rank's owned rows (global, in the numbering of the
@@ -572,13 +576,12 @@ class ProjectionSolver:
         options = {**options, "sub_pc_factor_levels": 1}
         self._options = self._options._replace(momentum=options)
         self._momentum_fill = True
-        prefix = f"{self._prefix}momentum_"
         system = self._momentum
         if isinstance(system, ComponentSystems):
-            system.ksps = [_ksp(self.comm, M, prefix, options) for M in system.matrices]
+            system.ksps = [self._momentum_ksp(M) for M in system.matrices]
         else:
-            self._momentum = _ksp(self.comm, self.A, prefix, options)
-        self._pending_options["momentum"] = (prefix, options)
+            self._momentum = self._momentum_ksp(self.A)
+        self._pending_options["momentum"] = (f"{self._prefix}momentum_", options)
 
     def _solve_one(self, ksp: PETSc.KSP, b: PETSc.Vec, x: PETSc.Vec, name: str) -> bool:
         """One linear solve (its iterations counted); True where LU had to do it."""

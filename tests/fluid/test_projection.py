@@ -158,7 +158,8 @@ def test_state_moves_to_a_refined_mesh_exactly_where_the_space_holds_it():
 @pytest.mark.mpi
 def test_a_stalling_momentum_solve_raises_the_ilu_fill(monkeypatch):
     """A momentum solve past STALL_ITERATIONS takes the default ILU(0) to ILU(1) for the
-    rest of the run (3D: ILU(0) is the default there); a checkpoint's state carries it."""
+    rest of the run (3D: ILU(0) is the default there); a checkpoint's state and a remesh's
+    take_state carry it."""
     from fdcoupling.fluid import projection
 
     def levels(solver):
@@ -194,3 +195,7 @@ def test_a_stalling_momentum_solve_raises_the_ilu_fill(monkeypatch):
     resumed.load_state_dict(stalled.state_dict())
     resumed.step()
     assert resumed._momentum_fill and levels(resumed) == {1}
+    remeshed = column()  # a remesh's new solver takes the state of the old one
+    remeshed.take_state(stalled)
+    remeshed.step()
+    assert remeshed._momentum_fill and levels(remeshed) == {1}
