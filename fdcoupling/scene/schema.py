@@ -220,6 +220,12 @@ SCHEMA = Section({
                                 "m", "capillary: rupture gap", low=0.0),
         "repulsion_range": Key("float", _INTERACTIONS["repulsion_range"],
                                "m", "repulsion: range", low=0.0),
+        "eps_particles": Key("float", _INTERACTIONS["eps_particles"], "m^3/N",
+                             "repulsion between particles: F = (X_i - X_j) (R_i + R_j + "
+                             "range - d_ij)^2 / eps_particles", positive=True),
+        "eps_walls": Key("float", _INTERACTIONS["eps_walls"], "m^3/N",
+                         "repulsion from walls: the same against the particle's mirror "
+                         "image, over eps_walls", positive=True),
     }, "parameters of the optional laws"),
     "coupling": Section({
         "mode": Key("str", coupling.MODE, choices=coupling.MODES,
