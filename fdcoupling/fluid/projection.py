@@ -52,6 +52,7 @@ from fdcoupling.fluid.options import (
     VANS_MODELS,
     SolverOptions,
 )
+from fdcoupling.fluid.transfer import interpolate_onto
 from fdcoupling.meshing import TaggedMesh, cell_sizes
 
 __all__ = ["ELEMENT_PAIRS", "ProjectionSolver", "SolverOptions", "VolumeAveraging",
@@ -753,20 +754,14 @@ class ProjectionSolver:
     def take_state(self, source: ProjectionSolver) -> None:
         """Continue the flow of ``source``, a solver of the same problem on another mesh of
         the same domain (a remeshed one): the velocity history and the pressure interpolated
-        onto this mesh, t, step count and BDF order taken over, and the interpolated
-        velocities made discretely divergence-free again by this mesh's projection
-        (:meth:`remove_divergence`): otherwise the next step's pressure would first absorb
-        the interpolation's divergence."""
-        tdim = self.mesh.topology.dim
-        imap = self.mesh.topology.index_map(tdim)
-        cells = np.arange(imap.size_local + imap.num_ghosts, dtype=np.int32)
-        for space, names in ((self.V, ("u", "u_n", "u_nm1")), (self.Q, ("p",))):
-            data = _fem.create_interpolation_data(space, getattr(source, names[0])
-                                                  .function_space, cells)
-            for name in names:
-                target = getattr(self, name)
-                target.interpolate_nonmatching(getattr(source, name), cells, data)
-                target.x.scatter_forward()
+        onto this mesh (:func:`~fdcoupling.fluid.transfer.interpolate_onto`), t, step count
+        and BDF order taken over, and the interpolated velocities made discretely
+        divergence-free again by this mesh's projection (:meth:`remove_divergence`):
+        otherwise the next step's pressure would first absorb the interpolation's
+        divergence."""
+        for names in (("u", "u_n", "u_nm1"), ("p",)):
+            interpolate_onto([getattr(self, n) for n in names],
+                             [getattr(source, n) for n in names])
         self.t, self.step_count, self._history = source.t, source.step_count, source._history
         self.iterations = dict(source.iterations)
         if source._momentum_fill:
