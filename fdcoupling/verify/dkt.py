@@ -20,7 +20,7 @@ import numpy as np
 from fdcoupling._dolfinx import MPI
 from fdcoupling.verify.report import CaseResult, Metric
 
-__all__ = ["analyse", "dkt_2d", "dkt_scene", "plot_tracks"]
+__all__ = ["adaptive_scene", "analyse", "dkt_2d", "dkt_scene", "plot_tracks", "run_scene"]
 
 D = 0.2
 
@@ -93,7 +93,7 @@ def plot_tracks(out: Path, track: np.ndarray, result: dict) -> None:
 _LEVELS = {"quick": (5.0, 2.6), "full": (10.0, 3.0)}
 
 
-def _run(comm: MPI.Comm, doc: dict, name: str) -> tuple[np.ndarray, dict, str | None]:
+def run_scene(comm: MPI.Comm, doc: dict, name: str) -> tuple[np.ndarray, dict, str | None]:
     """Run a DKT scene; its track, summary (what is known on a failure) and the failure."""
     from fdcoupling.errors import SimulationError
     from fdcoupling.scene import Scene, Simulation
@@ -124,7 +124,7 @@ def _quiet_output(doc: dict) -> dict:
 def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> CaseResult:
     """Drafting, kissing and tumbling happen in that order; their times are reported."""
     d_over_h, t_end = _LEVELS[level]
-    track, summary, failure = _run(comm, _quiet_output(dkt_scene(d_over_h, t_end)), "dkt-2d")
+    track, summary, failure = run_scene(comm, _quiet_output(dkt_scene(d_over_h, t_end)), "dkt-2d")
     result = analyse(track)
     order = (result["drafting"] and result["t_kiss"] is not None
              and result["t_tumble"] is not None and result["t_kiss"] < result["t_tumble"])
@@ -163,14 +163,16 @@ _BASE_FACTOR = 4.0
 _ADAPTIVE_TOLERANCE = {"quick": (6.0, None), "full": (1.0, 1.0)}
 
 
-def adaptive_scene(d_over_h: float, t_end: float, dt: float) -> dict:
-    """The DKT scene on a coarse base mesh refined around the disks as they move."""
+def adaptive_scene(d_over_h: float, t_end: float, dt: float | None) -> dict:
+    """The DKT scene on a coarse base mesh refined around the disks as they move (``dt``
+    None: the runner's CFL step)."""
     doc = _quiet_output(dkt_scene(d_over_h, t_end))
     domain = doc["domain"]
     del domain["refine_path"]
     domain["h"] = _BASE_FACTOR * D / d_over_h
     domain["adapt"] = {"cells_per_diameter": d_over_h}
-    doc["numerics"]["dt"] = dt
+    if dt is not None:
+        doc["numerics"]["dt"] = dt
     return doc
 
 
@@ -180,9 +182,9 @@ def dkt_2d_adaptive(comm: MPI.Comm, level: str = "quick",
     and time step: the full level's kiss and tumble times must agree within a time step
     (the quick level's kiss within six); the dofs and core-seconds of both are reported."""
     d_over_h, t_end = _ADAPTIVE_LEVELS[level]
-    runs = {"static": _run(comm, _quiet_output(dkt_scene(d_over_h, t_end)), "dkt-2d-static")}
+    runs = {"static": run_scene(comm, _quiet_output(dkt_scene(d_over_h, t_end)), "dkt-2d-static")}
     dt = runs["static"][1]["dt"]  # its CFL step, given to the dynamic run
-    runs["dynamic"] = _run(comm, adaptive_scene(d_over_h, t_end, dt), "dkt-2d-dynamic")
+    runs["dynamic"] = run_scene(comm, adaptive_scene(d_over_h, t_end, dt), "dkt-2d-dynamic")
     results = {k: analyse(track) for k, (track, _, _) in runs.items()}
     metrics = {}
     for key, steps in zip(("t_kiss", "t_tumble"), _ADAPTIVE_TOLERANCE[level], strict=True):

@@ -23,7 +23,7 @@ from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
 from fdcoupling.fluid import NoSlip, ProjectionSolver
 from fdcoupling.verify.report import CaseResult, Metric
 
-__all__ = ["cases", "settling_sphere", "ten_cate"]
+__all__ = ["cases", "path_centres", "settling_sphere", "ten_cate"]
 
 BOX = (0.10, 0.10, 0.16)
 D, RHO_P, Z0, G = 0.015, 1120.0, 0.1275, 9.81
@@ -50,12 +50,17 @@ def experiment(case: str) -> tuple[np.ndarray, np.ndarray]:
     return data["t_s"], -data["u_m_per_s"]
 
 
+def path_centres(bottom: float = 0.05) -> list[tuple[float, float, float]]:
+    """Points every D / 2 on the sphere's path, from its start down to ``bottom`` (m)."""
+    return [(BOX[0] / 2, BOX[1] / 2, z) for z in np.arange(bottom, Z0 + 0.5 * D, 0.5 * D)]
+
+
 def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
                     far_cells_per_d: float = 1.5, elements: str = "P2/P1", dt: float = 0.01,
                     t_end: float = 1.5, path_bottom: float = 0.05, penalty: float = 1e3,
                     indicator: str = INDICATOR, dem_dt: float = DEM_STEP_FRACTION,
                     lubrication_range: float = LUBRICATION_RANGE, progress=None,
-                    follow: dict | None = None):
+                    follow: dict | None = None, domain=None):
     """Run the settling sphere; returns (times, velocities (downward), simulation).
 
     ``dem_dt``: the DEM step in units of the sphere's Rayleigh time (0: free flight, one
@@ -65,20 +70,20 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
     :class:`~fdcoupling.coupling.CoupledStep`; ``follow``: dynamic refinement instead of
     the refined path, the keywords of :class:`~fdcoupling.coupling.FollowingMesh`
     (``cells_per_diameter`` defaults to ``d_over_h``) on the base mesh of size
-    D / ``far_cells_per_d``."""
+    D / ``far_cells_per_d``; ``domain``: a mesh of the box to use instead of the refined
+    path (never re-made)."""
     fluid = cases()[case]
     h = D / d_over_h
     start = [[BOX[0] / 2, BOX[1] / 2, Z0]]
     following = None
-    if follow is None:
-        path = [meshing.Refinement((BOX[0] / 2, BOX[1] / 2, z), 0.6 * D, h, 0.5 * D)
-                for z in np.arange(path_bottom, Z0 + 0.5 * D, 0.5 * D)]
-        domain = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d,
-                             refinements=path)
-    else:
+    if follow is not None:
         base = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d)
         following = FollowingMesh(base, **{"cells_per_diameter": d_over_h, **follow})
         domain = following.mesh_around(np.array(start), np.array([D / 2]))
+    elif domain is None:
+        domain = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d,
+                             refinements=[meshing.Refinement(c, 0.6 * D, h, 0.5 * D)
+                                          for c in path_centres(path_bottom)])
 
     def build(domain):
         forcing = PenaltyForcing(domain.mesh, quadrature_degree=4, penalty=penalty,
