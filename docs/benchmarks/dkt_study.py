@@ -4,7 +4,7 @@ tumble and final positions depend on.
     python docs/benchmarks/dkt_study.py VARIANT [VARIANT ...]
 
 Each VARIANT is ``NAME[+NAME...][@D_OVER_H]`` (names applied in turn, default d/h 8) and
-runs to t = 3 s with the ``[domain.adapt]`` defaults on a base of 4 h, as in
+runs to t = 3 s, by default with the ``[domain.adapt]`` defaults on a base of 4 h, as in
 ``verify dkt-2d-adaptive``:
 
 - ``cfl``: the runner's CFL time step for that d/h (the resolution study's runs);
@@ -20,7 +20,8 @@ runs to t = 3 s with the ``[domain.adapt]`` defaults on a base of 4 h, as in
 - ``repulsion-only-2h``: the same repulsion with the Hertz contact made a hundred times
   softer (the repulsion alone keeps the disks apart, as in the papers that use it);
 - ``offset-F``: the upper disk released F diameters left of the lower one's axis (the
-  case's 0.001 cm is F = 0.005): what seeds the tumble.
+  case's 0.001 cm is F = 0.005): what seeds the tumble;
+- ``static``: the static path-refined mesh of ``verify dkt-2d`` instead of the following one.
 
 Prints one JSON line per run: the kiss and tumble times, both disks' positions at the end,
 the closest approach, dofs, remeshes and core-seconds.
@@ -34,7 +35,7 @@ import time
 
 from fdcoupling._dolfinx import MPI
 from fdcoupling.scene import Scene, Simulation
-from fdcoupling.verify.dkt import D, adaptive_scene, analyse, run_scene
+from fdcoupling.verify.dkt import D, adaptive_scene, analyse, dkt_scene, run_scene
 
 T_END = 3.0
 #: the CFL step the runner chooses at d/h = 16 on this case (docs/verification.md)
@@ -75,6 +76,8 @@ def change(doc: dict, name: str, d_over_h: float) -> None:
         material["young"] /= 100
     elif name.startswith("repulsion-"):
         repulsion(doc, float(name.removeprefix("repulsion-").removesuffix("h")), d_over_h)
+    elif name == "static":
+        doc["domain"] = dkt_scene(d_over_h)["domain"]
     elif name.startswith("offset-"):
         upper, lower = doc["particles"][0]["positions"]
         upper[0] = lower[0] - float(name.removeprefix("offset-")) * D
