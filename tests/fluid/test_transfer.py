@@ -42,6 +42,5 @@ def test_the_copy_at_shared_nodes_is_the_full_interpolation(degree, shape):
     assert np.all(np.isfinite(fast.x.array))
     assert np.allclose(fast.x.array, full.x.array, rtol=0, atol=1e-12)
     # the shortcut was taken: the meshes share the cells away from both balls (on one
-    # rank; under MPI only where both meshes put a shared node on the same rank)
-    share = 0.5 if comm.size == 1 else 1.0
-    assert comm.allreduce(interpolated) < share * comm.allreduce(cells)
+    # rank and under MPI: a node whose old copy another rank owns is matched there)
+    assert comm.allreduce(interpolated) < 0.5 * comm.allreduce(cells)
