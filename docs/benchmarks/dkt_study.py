@@ -16,7 +16,7 @@ runs to t = 3 s, by default with the ``[domain.adapt]`` defaults on a base of 4 
 - ``young-1e4``, ``young-1e6``: the Hertz stiffness (default 1e5 in cgs units);
 - ``repulsion-1h``, ``repulsion-2h``: Glowinski et al.'s short-range repulsion on top of the
   Hertz contact, range 1 or 2 cells, stiffness such that it equals the disk's buoyant
-  weight when the gap has closed by half the range (disks and walls);
+  weight when the gap has closed by half the range (against the walls eps / 2);
 - ``repulsion-only-2h``: the same repulsion with the Hertz contact made a hundred times
   softer (the repulsion alone keeps the disks apart, as in the papers that use it);
 - ``offset-F``: the upper disk released F diameters left of the lower one's axis (the

@@ -15,7 +15,7 @@ median d / mean edge of the cells within 1 d of the sphere's start, the figure t
 the meshes by. Writes
 results/ten-cate-bottom[-MESH]/ten_cate_CASE_{velocity,gap}.png, a line per 0.2 s and
 at the end one JSON line (u_max, the gap curve every 0.1 s, dofs, remeshes, core-seconds)
-to compare the two meshes by.
+to compare the meshes by.
 """
 
 import json
@@ -45,6 +45,8 @@ d_over_h = float(sys.argv[1]) if len(sys.argv) > 1 else 6.0
 case = sys.argv[2] if len(sys.argv) > 2 else "E1"
 lubrication = float(sys.argv[3]) if len(sys.argv) > 3 else 1.0  # cells; 0: off
 mesh = sys.argv[4] if len(sys.argv) > 4 else "static"
+if mesh not in ("static", "dynamic", "bisected"):
+    raise SystemExit(f"ten_cate_bottom.py: MESH is static, dynamic or bisected, not {mesh!r}")
 follow = {k: float(v) for k, v in (arg.split("=") for arg in sys.argv[5:])}
 comm = MPI.COMM_WORLD
 start = time.perf_counter()

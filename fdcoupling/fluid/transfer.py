@@ -43,7 +43,7 @@ def interpolate_onto(targets: Sequence[dolfinx.fem.Function],
     local = float(np.ptp(nodes, axis=0).max()) if len(nodes) else 0.0
     tolerance = COINCIDENT * comm.allreduce(local, op=MPI.MAX)
     bs = space.dofmap.bs
-    old = np.hstack([f.x.array.reshape(-1, bs) for f in sources])  # node -> all values
+    old = np.hstack([f.x.array.reshape(-1, old_space.dofmap.bs) for f in sources])
     values = np.full((len(nodes), old.shape[1]), np.nan)
     index = _coincident(nodes, old_nodes, tolerance)
     same = index >= 0
