@@ -159,7 +159,11 @@ def test_dynamic_refinement_follows_the_disk_and_matches_the_static_mesh(shared_
     assert summary["status"] == "completed"
     assert summary["adapt"]["remeshes"] >= 2
     assert 0 < summary["time_shares"]["remesh"] < 1
-    assert any("dynamic refinement" in line for line in sim.plan().lines())
+    line = next(line for line in sim.plan().lines() if "dynamic refinement" in line)
+    # what the bisection made of the d/4.5 asked for, measured inside the disk: halvings
+    # end within a factor sqrt(2) of it
+    per_d = float(line.split("d / mean edge ")[1].rstrip(")"))
+    assert 4.5 / np.sqrt(2) <= per_d <= 4.5 * np.sqrt(2)
     if MPI.COMM_WORLD.rank == 0:
         k = summary["adapt"]["remeshes"]
         assert (followed / "velocity.bp").is_dir()
