@@ -21,7 +21,11 @@ runs to t = 3 s, by default with the ``[domain.adapt]`` defaults on a base of 4 
   softer (the repulsion alone keeps the disks apart, as in the papers that use it);
 - ``offset-F``: the upper disk released F diameters left of the lower one's axis (the
   case's 0.001 cm is F = 0.005): what seeds the tumble;
-- ``static``: the static path-refined mesh of ``verify dkt-2d`` instead of the following one.
+- ``static``: the static path-refined mesh of ``verify dkt-2d`` instead of the following one;
+- ``uhlmann``: the pair of Uhlmann (2005, J. Comput. Phys. 209:448, after Glowinski et
+  al.): density ratio 1.5 in a channel 8 d wide (48 d long, twice his), released 4 d and
+  6 d below the top, d / 250 either side of the axis, to t = 0.45 s (u_ref =
+  sqrt(pi d (r - 1) g / 2) = 12.4 cm/s, Re = u_ref d / nu = 248 with this case's d, nu).
 
 Prints one JSON line per run: the kiss and tumble times, both disks' positions at the end,
 the closest approach, dofs, remeshes and core-seconds.
@@ -40,6 +44,9 @@ from fdcoupling.verify.dkt import D, adaptive_scene, analyse, dkt_scene, run_sce
 T_END = 3.0
 #: the CFL step the runner chooses at d/h = 16 on this case (docs/verification.md)
 FINE_DT = 0.0053
+#: Uhlmann's channel is 24 d long; in it the pair reaches the bottom as it tumbles, so
+#: here it is twice that, and the pair falls about 35 d in UHLMANN_T_END
+UHLMANN_LENGTH, UHLMANN_T_END = 48, 0.45
 def repulsion(doc: dict, cells: float, d_over_h: float) -> None:
     """Glowinski's repulsion F = (X_i - X_j) (R_i + R_j + rho - d_ij)^2 / eps, eps set so
     that F is the disk's buoyant weight (rho_p - rho) g pi r^2 (per unit length) at half
@@ -76,6 +83,12 @@ def change(doc: dict, name: str, d_over_h: float) -> None:
         material["young"] /= 100
     elif name.startswith("repulsion-"):
         repulsion(doc, float(name.removeprefix("repulsion-").removesuffix("h")), d_over_h)
+    elif name == "uhlmann":  # Uhlmann 2005's pair: density ratio 1.5 in an 8 d channel
+        width, length = 8 * D, UHLMANN_LENGTH * D
+        doc["domain"].update(upper=[width, length])
+        doc["particles"][0].update(density=1.5 * doc["fluid"]["density"], positions=[
+            [width / 2 - D / 250, length - 4 * D], [width / 2 + D / 250, length - 6 * D]])
+        doc["numerics"]["t_end"] = UHLMANN_T_END
     elif name == "static":
         doc["domain"] = dkt_scene(d_over_h)["domain"]
     elif name.startswith("offset-"):
