@@ -45,8 +45,10 @@ T_END = 3.0
 #: the CFL step the runner chooses at d/h = 16 on this case (docs/verification.md)
 FINE_DT = 0.0053
 #: Uhlmann's channel is 24 d long; in it the pair reaches the bottom as it tumbles, so
-#: here it is twice that, and the pair falls about 35 d in UHLMANN_T_END
+#: here it is twice that; the lower disk at the end has fallen 25-31 d (d/h 8-24)
 UHLMANN_LENGTH, UHLMANN_T_END = 48, 0.45
+
+
 def repulsion(doc: dict, cells: float, d_over_h: float) -> None:
     """Glowinski's repulsion F = (X_i - X_j) (R_i + R_j + rho - d_ij)^2 / eps, eps set so
     that F is the disk's buoyant weight (rho_p - rho) g pi r^2 (per unit length) at half
