@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from fdcoupling import meshing
-from fdcoupling._dolfinx import MPI, dolfinx
+from fdcoupling._dolfinx import MPI
 from fdcoupling.coupling import FollowingMesh
-from fdcoupling.meshing import mean_edges
+from fdcoupling.coupling.resolved.locate import cells_per_diameter
 from fdcoupling.verify.ten_cate import (
     BOX,
     D,
@@ -50,24 +50,13 @@ if mesh not in ("static", "dynamic", "bisected"):
 follow = {k: float(v) for k, v in (arg.split("=") for arg in sys.argv[5:])}
 comm = MPI.COMM_WORLD
 start = time.perf_counter()
-
-
-def cells_per_d(sim) -> float:
-    """Median d / mean edge of the cells whose midpoints lie within 1 d of the sphere."""
-    fluid_mesh = sim.solver.mesh
-    cells = np.arange(fluid_mesh.topology.index_map(3).size_local, dtype=np.int32)
-    near = np.linalg.norm(dolfinx.mesh.compute_midpoints(fluid_mesh, 3, cells)
-                          - sim.dem.particles.x[0], axis=1) < D
-    edges = np.concatenate(comm.allgather(mean_edges(fluid_mesh, cells[near])))
-    return float(D / np.median(edges))
-
-
 resolution = []
 
 
 def report(sim):
     if sim.solver.step_count == 1:
-        resolution.append(cells_per_d(sim))
+        p = sim.dem.particles  # the cells within 1 d of the centre
+        resolution.append(cells_per_diameter(sim.solver.mesh, p.x, p.radius, 2 * p.radius))
         if comm.rank == 0:
             print(f"{sim.solver.num_dofs} dofs, median d / mean edge within 1 d of the "
                   f"sphere {resolution[0]:.2f}", flush=True)

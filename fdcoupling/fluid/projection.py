@@ -566,9 +566,9 @@ class ProjectionSolver:
     def _raise_momentum_fill(self) -> None:
         """ILU(1) instead of ILU(0) for the momentum solves from the next one on (with the
         default block-Jacobi/ILU only): many resolved particles at a few cells per
-        diameter make ILU(0) stall (18 spheres at d/h = 4.2: 196 iterations per component,
-        65 with ILU(1) and 1.8x faster), while one well resolved sphere solves faster with
-        ILU(0) (docs/performance.md)."""
+        diameter make ILU(0) stall (18 spheres at d/h = 4.2: 587 iterations per step over
+        the three components, 65 with ILU(1) and 1.8x faster), while one well resolved
+        sphere solves faster with ILU(0) (docs/performance.md)."""
         options = self._options.momentum
         if (self._momentum_fill or options.get("pc_type") != "bjacobi"
                 or options.get("sub_pc_type") != "ilu"

@@ -367,21 +367,6 @@ def _follow(scene, base, particles):
     return following, following.mesh_around(particles.x, particles.radius)
 
 
-def _cells_per_diameter(mesh, particles) -> float:
-    """The median d / mean edge of the cells whose midpoints lie inside a particle (all
-    ranks): what the bisection made of the size asked for (halvings: within sqrt(2))."""
-    from fdcoupling.coupling.resolved.locate import ball_members, cell_midpoints
-    from fdcoupling.meshing import mean_edges
-
-    tree, _ = cell_midpoints(mesh)
-    ratio = np.zeros(0)
-    if tree is not None:
-        cells, owner = ball_members(tree, particles.x[:, :tree.m], particles.radius)
-        ratio = 2 * particles.radius[owner] / mean_edges(mesh, cells.astype(np.int32))
-    ratio = np.concatenate(mesh.comm.allgather(ratio))
-    return float(np.median(ratio)) if len(ratio) else float("nan")
-
-
 def _adapt_line(following, h_min: float, cells: int, per_d: float) -> str:
     f = following
     base = f.base.mesh
@@ -459,8 +444,10 @@ def make_plan(scene, comm, out: Path) -> Plan:
             h_min = finest_cell_size(mesh)
             plan.cells = mesh.topology.index_map(mesh.topology.dim).size_global
             plan.dofs = count_dofs(mesh, numerics["elements"])
-            models.append(("adapt", _adapt_line(plan.following, h_min, plan.cells,
-                                                _cells_per_diameter(mesh, p))))
+            from fdcoupling.coupling.resolved.locate import cells_per_diameter
+
+            per_d = cells_per_diameter(mesh, p.x, p.radius)  # what the bisection gave
+            models.append(("adapt", _adapt_line(plan.following, h_min, plan.cells, per_d)))
         if scene.has_fluid:
             _check_density_ratio(scene, p)
             _check_inside(scene, domain, p, dim)

@@ -12,7 +12,8 @@ from fdcoupling.fluid.transfer import interpolate_onto
 
 
 def _field(x):
-    """Not in any polynomial space: every interpolated value differs from the source's."""
+    """Not in any polynomial space: away from the shared nodes an interpolation of it
+    differs from its values on the old mesh, so a node wrongly copied shows."""
     return np.stack([np.sin(3 * x[0]) * np.cos(2 * x[1]) + x[2], np.exp(x[0] * x[1]),
                      np.cos(x[2] + x[0])])
 

@@ -12,10 +12,10 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from fdcoupling._dolfinx import MPI, dolfinx
-from fdcoupling.meshing import cell_sizes, finest_cell_size
+from fdcoupling.meshing import cell_sizes, finest_cell_size, mean_edges
 
-__all__ = ["DofLocator", "ball_members", "cell_midpoints", "local_cell_size", "points_inside",
-           "smallest_cell_inside"]
+__all__ = ["DofLocator", "ball_members", "cell_midpoints", "cells_per_diameter",
+           "local_cell_size", "points_inside", "smallest_cell_inside"]
 
 
 def ball_members(tree: cKDTree, centres: np.ndarray,
@@ -79,6 +79,22 @@ def cell_midpoints(mesh: dolfinx.mesh.Mesh) -> tuple[cKDTree | None, np.ndarray]
         return None, np.zeros(0)
     mid = dolfinx.mesh.compute_midpoints(mesh, tdim, cells)[:, :gdim]
     return cKDTree(mid), cell_sizes(mesh)[: len(cells)]
+
+
+def cells_per_diameter(mesh: dolfinx.mesh.Mesh, centres: np.ndarray, radius: np.ndarray,
+                       reach: np.ndarray | None = None) -> float:
+    """The median of d / mean edge over the cells whose midpoints lie within ``reach``
+    (default: the radius) of a particle's centre, all ranks: the resolution a mesh gives,
+    whatever size its mesher or bisection was asked for (collective; nan: no such cell)."""
+    tree, _ = cell_midpoints(mesh)
+    radius = np.asarray(radius, float)
+    ratio = np.zeros(0)
+    if tree is not None and len(radius):
+        cells, owner = ball_members(tree, np.asarray(centres)[:, :tree.m],
+                                    radius if reach is None else np.asarray(reach, float))
+        ratio = 2 * radius[owner] / mean_edges(mesh, cells.astype(np.int32))
+    ratio = np.concatenate(mesh.comm.allgather(ratio))
+    return float(np.median(ratio)) if len(ratio) else float("nan")
 
 
 def local_cell_size(mesh: dolfinx.mesh.Mesh, centres: np.ndarray,
