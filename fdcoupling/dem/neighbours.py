@@ -13,8 +13,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-__all__ = ["bin_grid", "brute_force_pairs", "build_pairs", "incidence", "pair_keys",
-           "transfer_history"]
+__all__ = ["bin_grid", "brute_force_pairs", "build_pairs", "pair_blocks", "pair_keys",
+           "renumber_pairs", "transfer_history"]
 
 
 @numba.njit(cache=True)
@@ -203,12 +203,29 @@ def _by_particle(ends, n):
     return start, pairs
 
 
-def incidence(pi: np.ndarray, pj: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
-    """Each particle's pairs, so that a particle can gather its forces without a write
-    conflict: (first_start, first, second_start, second), the pairs k in which particle p
-    is ``pi[k]`` being ``first[first_start[p]:first_start[p + 1]]`` in ascending k, and
-    likewise ``second`` for ``pj``."""
-    return (*_by_particle(pi, n), *_by_particle(pj, n))
+#: rows per block of :func:`pair_blocks`
+PAIR_BLOCK = 512
+#: at most this share of the pairs is left to the serial pass of :func:`pair_blocks`
+FAR_SHARE = 0.01
+
+
+def pair_blocks(pi: np.ndarray, pj: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
+    """The pairs in blocks of their first particle's row, for a threaded pair loop without
+    write conflicts: (block_start, block_pairs, far, reach). The pairs of block b (rows
+    b PAIR_BLOCK …) are ``block_pairs[block_start[b]:block_start[b + 1]]`` in ascending
+    order; each reaches at most ``reach[0]`` blocks ahead with its second particle (the
+    smallest reach that leaves at most FAR_SHARE of the pairs out), so blocks reach + 1
+    apart share no particle; ``far``: the others, ascending. Particles sorted in space
+    keep the reach to a few blocks."""
+    first = pi // PAIR_BLOCK
+    ahead = pj // PAIR_BLOCK - first
+    counts = np.bincount(ahead, minlength=1)
+    beyond = len(pi) - np.cumsum(counts)  # pairs reaching farther than each reach
+    reach = int(np.argmax(beyond <= FAR_SHARE * len(pi)))
+    near = ahead <= reach
+    start, order = _by_particle(first[near], (n + PAIR_BLOCK - 1) // PAIR_BLOCK)
+    return (start, np.flatnonzero(near)[order], np.flatnonzero(~near),
+            np.array([reach], dtype=np.int64))
 
 
 def brute_force_pairs(x: np.ndarray, r: np.ndarray, reach: float) -> set[tuple[int, int]]:
@@ -224,9 +241,9 @@ def transfer_history(old_rows: np.ndarray, old_keys: np.ndarray, old_hist: np.nd
     """Carry the per-pair history to a new list, matching pairs by their permanent key.
 
     A pair is looked for among the old pairs of its first particle (``rows``: its row, of
-    ``n``): particles keep their rows for the life of a system (new ones are appended), so
-    no sort of the keys is needed (sorting them took 0.5 ms of a 3 ms rebuild at 5000
-    spheres).
+    ``n``): the old pairs' rows are those of the new list (a DEM that renumbers its
+    particles renumbers its old pairs too, :func:`renumber_pairs`), so no sort of the keys
+    is needed (sorting them took 0.5 ms of a 3 ms rebuild at 5000 spheres).
     """
     start, order = _by_particle(old_rows, n)
     return _transfer(start, order, old_keys, old_hist, new_rows, new_keys)
@@ -253,3 +270,25 @@ def pair_keys(ids: np.ndarray, pi: np.ndarray, pj: np.ndarray) -> np.ndarray:
     return lo * np.int64(2**31) + hi
 
 
+def renumber_pairs(rows: np.ndarray, pi: np.ndarray, pj: np.ndarray,
+                   history: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The pairs of particles renumbered ``rows[old row]``, each again with i < j, in the
+    same sequence. Where that swaps a pair's ends its history changes sign: the tangential
+    spring of i against j is minus that of j against i."""
+    return _renumber(rows, pi, pj, history)
+
+
+@numba.njit(cache=True)
+def _renumber(rows, pi, pj, history):
+    a = np.empty_like(pi)
+    b = np.empty_like(pj)
+    new = np.empty_like(history)
+    for k in range(pi.shape[0]):
+        i, j = rows[pi[k]], rows[pj[k]]
+        sign = 1.0
+        if i > j:
+            i, j, sign = j, i, -1.0
+        a[k], b[k] = i, j
+        for c in range(history.shape[1]):
+            new[k, c] = sign * history[k, c]
+    return a, b, new

@@ -195,6 +195,21 @@ class Particles:
         return float(0.5 * np.sum(self.mass * np.sum(self.v**2, axis=1))
                      + 0.5 * np.sum(self.inertia * np.sum(self.omega**2, axis=1)))
 
+    def take(self, rows: np.ndarray, fields: typing.Iterable[str] | None = None) -> Particles:
+        """A copy of the particles at ``rows``, in that order, with the registered
+        ``fields`` (default: all of them); ids go with their particles."""
+        def take(a):  # np.take: 5x faster than a[rows] for (n, 3) arrays
+            return np.take(a, rows, axis=0)
+
+        new = Particles(x=take(self.x), v=take(self.v), omega=take(self.omega),
+                        radius=take(self.radius), density=take(self.density),
+                        material=take(self.material), dim=self.dim, ids=take(self.ids),
+                        charge=None if self.charge is None else take(self.charge))
+        for name in self.fields if fields is None else fields:
+            new.fields[name] = self.fields[name]
+            new._values[name] = take(self._values[name])
+        return new
+
     def copy(self) -> Particles:
         """A deep copy."""
         new = dataclasses.replace(self, **{f.name: np.copy(getattr(self, f.name))

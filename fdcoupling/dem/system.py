@@ -15,25 +15,42 @@ import numpy as np
 
 from fdcoupling.dem.contact.kernels import PARAM, Bodies, Loads, Models, PairList, make_kernels
 from fdcoupling.dem.materials import Material, PairTable, check_material_ids
-from fdcoupling.dem.neighbours import build_pairs, incidence, pair_keys, transfer_history
+from fdcoupling.dem.neighbours import (
+    bin_grid,
+    build_pairs,
+    pair_blocks,
+    pair_keys,
+    renumber_pairs,
+    transfer_history,
+)
+from fdcoupling.dem.packing import space_order
 from fdcoupling.dem.particles import Particles, registered
 from fdcoupling.dem.threads import check_threads, using_threads
 from fdcoupling.dem.timestep import check_inserted, choose_step, particle_rayleigh_time
 from fdcoupling.dem.walls import Walls
 from fdcoupling.errors import InputError
 
-__all__ = ["FREE_FLIGHT", "SKIN_FRACTION", "DEM", "Interactions", "NeighbourStats"]
+__all__ = ["FREE_FLIGHT", "SKIN_FRACTION", "SORT_INTERVAL", "SORT_MIN_PARTICLES", "DEM",
+           "Interactions", "NeighbourStats"]
 
 #: what :meth:`DEM.state_dict` saves beyond the particles' registry: arrays, scalars
 _STATE_ARRAYS = ("wall_force", "pair_history", "_keys", "mesh_history", "_mesh_keys",
                  "_x_build")
 _STATE_SCALARS = ("time", "_time_build", "step_count", "contacts", "free_flight_steps")
+#: the space order a run works in and the step it was made at (checkpoints without them
+#: load: the next run sorts afresh)
+_ORDER_STATE = ("_order", "_sorted_at")
 #: the DEM's per-particle vectors, kept in the particles' registry
 _PER_PARTICLE = ("force", "torque", "external_force", "external_torque")
 #: the default Verlet skin, as a fraction of the smallest radius
 SKIN_FRACTION = 0.1
 #: take one DEM step per fluid step while no contact is within reach (few particles)
 FREE_FLIGHT = True
+#: steps between sorts of the particles in space while running (LAMMPS' ``atom_modify
+#: sort``): a pair's two particles then lie near in memory; 0: never
+SORT_INTERVAL = 1000
+#: fewer particles are run in the caller's order (their arrays fit in the cache)
+SORT_MIN_PARTICLES = 2000
 
 
 @dataclasses.dataclass
@@ -117,6 +134,11 @@ class DEM:
         threads: threads of the compiled loops (the trajectory is the same, bit for bit,
             for any count above one; one thread runs the serial kernels); default
             :func:`fdcoupling.dem.threads.default_threads`.
+        sort_interval: steps between sorts of the particles in space (0: never). A run
+            works on a copy of the particles in that order and gives the state back in the
+            caller's rows at its end, so nobody outside sees the order (the trajectory is
+            the caller's order's to round-off: another summation order); not done below
+            ``SORT_MIN_PARTICLES`` particles.
     """
 
     #: free flight is only looked for up to this many particles (brute-force gaps)
@@ -146,8 +168,13 @@ class DEM:
         friction: np.ndarray | None = None,
         free_flight: bool = FREE_FLIGHT,
         threads: int | None = None,
+        sort_interval: int = SORT_INTERVAL,
     ) -> None:
         self.threads = check_threads(threads)
+        if not (isinstance(sort_interval, int | np.integer) and sort_interval >= 0):
+            raise InputError(f"dem: sort_interval must be an integer >= 0 (0: never sort), "
+                             f"got {sort_interval!r}")
+        self.sort_interval = int(sort_interval)
         self.particles = p = particles
         self.materials = list(materials)
         self.table = PairTable.from_materials(self.materials, restitution, friction)
@@ -199,6 +226,8 @@ class DEM:
         self._time_build = 0.0
         self.step_count = 0
         self.contacts = 0
+        self._order = np.empty(0, np.int64)  # run's row k is the caller's row _order[k]
+        self._sorted_at = 0
         self._rebuild()
         self._compute_forces()
 
@@ -251,6 +280,7 @@ class DEM:
         self.m_eff = p.mass - (self.fluid_density * volume if self.fluid_density else 0.0)
         self.charge = p.charge if p.charge is not None else np.zeros(n)
         self._check_initial(self.overlap_tolerance, first=n_old)
+        self._order = np.empty(0, np.int64)  # the next run sorts them all afresh
         self._rebuild()
         # gravity (and buoyancy) act on the new particles from their first step
         self.force[n_old:] = self.m_eff[n_old:, None] * self.gravity[None, :]
@@ -261,7 +291,8 @@ class DEM:
     def state_dict(self) -> dict[str, np.ndarray]:
         """The complete dynamic state: particles, forces, contact history, neighbour lists,
         wall positions (arrays; scalars as 0-d arrays)."""
-        state = {f"dem.{k}": np.array(getattr(self, k)) for k in _STATE_ARRAYS + _STATE_SCALARS}
+        state = {f"dem.{k}": np.array(getattr(self, k))
+                 for k in _STATE_ARRAYS + _STATE_SCALARS + _ORDER_STATE}
         state.update(self.particles.state_dict())
         state["dem.pairs_i"], state["dem.pairs_j"] = self.pairs
         state["dem.mesh_pairs_p"], state["dem.mesh_pairs_t"] = self.mesh_pairs
@@ -287,6 +318,8 @@ class DEM:
             setattr(self, k, state[f"dem.{k}"].copy())
         for k in _STATE_SCALARS:
             setattr(self, k, type(getattr(self, k))(state[f"dem.{k}"]))
+        self._order = state.get("dem._order", np.empty(0, np.int64)).astype(np.int64)
+        self._sorted_at = int(state.get("dem._sorted_at", 0))
         self.pairs = (state["dem.pairs_i"].copy(), state["dem.pairs_j"].copy())
         self.mesh_pairs = (state["dem.mesh_pairs_p"].copy(), state["dem.mesh_pairs_t"].copy())
         self.walls.plane_array[...] = state["walls.plane_array"]
@@ -384,12 +417,11 @@ class DEM:
     @pairs.setter
     def pairs(self, pairs: tuple[np.ndarray, np.ndarray]) -> None:
         pi, pj = pairs
-        if self._kernels.threaded:  # each particle's pairs, and a row per pair for its load
-            self._pairs = PairList(pi, pj, *incidence(pi, pj, len(self.particles)),
-                                   np.empty((len(pi), 9)))
-        else:  # the serial kernels scatter from (i, j) alone
+        if self._kernels.threaded:  # the pairs in blocks that threads can share out
+            self._pairs = PairList(pi, pj, *pair_blocks(pi, pj, len(self.particles)))
+        else:  # the serial kernels run over (i, j) alone
             none = np.empty(0, np.int64)
-            self._pairs = PairList(pi, pj, none, none, none, none, np.empty((0, 9)))
+            self._pairs = PairList(pi, pj, none, none, none, np.zeros(1, np.int64))
 
     def _bodies(self) -> Bodies:
         p = self.particles
@@ -439,9 +471,65 @@ class DEM:
 
     def run(self, nsteps: int) -> None:
         """``nsteps`` steps (compiled in one loop between list rebuilds when the walls are
-        fixed planes and cylinders; step by step otherwise)."""
+        fixed planes and cylinders; step by step otherwise), on the particles sorted in
+        space every ``sort_interval`` steps when there are enough of them."""
         with using_threads(self.threads):
-            self._run(nsteps)
+            if self.sort_interval and len(self.particles) >= SORT_MIN_PARTICLES:
+                self._run_in_space_order(nsteps)
+            else:
+                self._run(nsteps)
+
+    def _run_in_space_order(self, nsteps: int) -> None:
+        """Run on a copy of the particles in space order; the caller's arrays keep their
+        rows and get the state back at the end. The order is kept between runs (and in
+        checkpoints), so consecutive runs see the same frame, bit for bit."""
+        outside, m_eff, charge = self.particles, self.m_eff, self.charge
+        if len(self._order) != len(outside):
+            self._order = np.arange(len(outside))
+            self._sorted_at = self.step_count - self.sort_interval  # due now
+        self._reorder(self._order)
+        try:
+            left = nsteps
+            while left > 0:
+                if self.step_count - self._sorted_at >= self.sort_interval:
+                    p = self.particles
+                    rows = space_order(p.x, bin_grid(p.x, p.radius, self.reach)[1])
+                    self._reorder(rows)
+                    self._order = self._order[rows]
+                    self._sorted_at = self.step_count
+                    self._rebuild()  # the list in the new order (history by permanent keys)
+                piece = min(left, self._sorted_at + self.sort_interval - self.step_count)
+                self._run(piece)
+                left -= piece
+        finally:
+            self._give_back(outside, m_eff, charge)
+
+    def _reorder(self, rows: np.ndarray) -> None:
+        """Renumber the DEM's particles: the new row k is the current row ``rows[k]``."""
+        self.particles = self.particles.take(rows, _PER_PARTICLE + ("wall_history",))
+        self.m_eff, self.charge, self._x_build = (np.take(a, rows, axis=0) for a in
+                                                  (self.m_eff, self.charge, self._x_build))
+        self._renumber(_inverse(rows))
+
+    def _give_back(self, outside: Particles, m_eff: np.ndarray, charge: np.ndarray) -> None:
+        """The state into the caller's particles, in their rows."""
+        order, inside = self._order, self.particles
+        back = _inverse(order)  # the caller's row r is row back[r] here
+        for name in ("x", "v", "omega"):
+            np.take(getattr(inside, name), back, axis=0, out=getattr(outside, name),
+                    mode="clip")  # in place (other layers may hold the arrays); not buffered
+        for name in _PER_PARTICLE + ("wall_history",):
+            np.take(inside[name], back, axis=0, out=outside[name], mode="clip")
+        x_build = np.take(self._x_build, back, axis=0)
+        self.particles, self.m_eff, self.charge, self._x_build = outside, m_eff, charge, x_build
+        self._renumber(order)
+
+    def _renumber(self, new_row: np.ndarray) -> None:
+        """The pair and wall-mesh lists of particles that moved to rows ``new_row[old]``."""
+        pi, pj, self.pair_history = renumber_pairs(new_row, *self.pairs, self.pair_history)
+        self.pairs = (pi, pj)
+        mp, mt = self.mesh_pairs
+        self.mesh_pairs = (new_row[mp], mt)
 
     def _run(self, nsteps: int) -> None:
         if self._moving_walls or len(self.walls.triangles):
@@ -527,3 +615,10 @@ class DEM:
             self.dt = saved
             self.params[PARAM["dt"]] = saved
         return n
+
+
+def _inverse(rows: np.ndarray) -> np.ndarray:
+    """The inverse permutation: ``_inverse(rows)[rows[k]] == k``."""
+    inverse = np.empty_like(rows)
+    inverse[rows] = np.arange(len(rows))
+    return inverse

@@ -6,9 +6,10 @@ parallel loops written so that their result does not depend on the thread count
 (docs/method.md, "DEM"): a run on 2 or 8 threads gives the same trajectory bit for bit;
 one thread runs the serial kernels, whose pair sums differ in the last bits. The default
 is ``OMP_NUM_THREADS`` when it is set (as in LAMMPS and LIGGGHTS), else one thread: on the
-2-core machines measured (docs/performance.md) a second thread gains 1.3-1.4x, every MPI
-rank of a coupled run holds the whole built-in DEM (ranks x threads would exceed the
-cores), and the threaded kernels take twice as long to compile.
+2-core machines measured (docs/performance.md) a second thread gains 1.4x at 5000 and
+1.65x at 50 000 spheres, every MPI rank of a coupled run holds the whole built-in DEM
+(ranks x threads would exceed the cores), and the threaded kernels take twice as long to
+compile.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ __all__ = ["LAYER_PRIORITY", "check_threads", "default_threads", "max_threads",
 LAYER_PRIORITY = ("omp", "workqueue", "tbb")
 if not {"NUMBA_THREADING_LAYER", "NUMBA_THREADING_LAYER_PRIORITY"} & set(os.environ):
     numba.config.THREADING_LAYER_PRIORITY = list(LAYER_PRIORITY)
+
 
 def max_threads() -> int:
     """The most threads numba can start in this process (``NUMBA_NUM_THREADS``)."""

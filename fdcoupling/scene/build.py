@@ -201,7 +201,8 @@ def build_dem(comm, scene, particles, dim: int, dt_dem: float):
         return make_dem(comm, "lammps", particles, scene.materials(), **common)
     return make_dem(comm, "builtin", particles, scene.materials(), **common,
                     interactions=Interactions(**data["interactions"]),
-                    free_flight=numerics["free_flight"], threads=numerics["dem_threads"])
+                    free_flight=numerics["free_flight"], threads=numerics["dem_threads"],
+                    sort_interval=numerics["dem_sort_interval"])
 
 
 def build_coupling(scene, solver, dem, forcing, fields, virtual_mass: float, *,

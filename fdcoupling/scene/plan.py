@@ -288,13 +288,12 @@ def _fluid_line(scene, domain) -> str:
 
 
 def _dem_lines(scene, n: int, dim: int) -> list[tuple[str, str]]:
-    from fdcoupling.dem.system import DEM
+    from fdcoupling.dem.system import DEM, SORT_MIN_PARTICLES
+    from fdcoupling.dem.threads import check_threads
 
     m, numerics = scene.data["models"], scene.data["numerics"]
     on = [k for k in ("rolling", "van_der_waals", "electrostatic", "capillary", "repulsion")
           if m[k]]
-    from fdcoupling.dem.threads import check_threads
-
     flight = numerics["free_flight"] and n <= DEM.FREE_FLIGHT_MAX_PARTICLES
     law = (f"{n} {'disks' if dim == 2 else 'spheres'}, {m['normal']} normal"
            + (" + Mindlin tangential" if m["tangential"] else "")
@@ -307,7 +306,15 @@ def _dem_lines(scene, n: int, dim: int) -> list[tuple[str, str]]:
         threads = check_threads(numerics["dem_threads"])
     except InputError as err:
         _fail(scene, "numerics.dem_threads", str(err).removeprefix("dem: "))
+    every = numerics["dem_sort_interval"]
+    if not every:
+        order = "in the scene's order: never sorted (numerics.dem_sort_interval = 0)"
+    elif n < SORT_MIN_PARTICLES:
+        order = f"in the scene's order (sorted in space from {SORT_MIN_PARTICLES} particles)"
+    else:
+        order = f"sorted in space every {every} steps (numerics.dem_sort_interval)"
     return [("DEM", law),
+            ("DEM order", f"particles {order}"),
             ("contacts", "free flight (no sub-steps, no search) while out of reach of walls "
              f"and particles ({n} particle(s))" if flight
              else "neighbour list with skin, every sub-step"),
@@ -321,6 +328,7 @@ def _check_lammps(scene, plan, dim: int) -> None:
     from fdcoupling.dem.contact.kernels import Models
     from fdcoupling.dem.engine import LAMMPS_THREADS
     from fdcoupling.dem.lammps_engine import check_mappable, lammps_available
+    from fdcoupling.dem.system import SORT_INTERVAL
 
     key = "numerics.dem_engine"
     if not lammps_available():
@@ -333,6 +341,10 @@ def _check_lammps(scene, plan, dim: int) -> None:
     if scene.data["numerics"]["dem_threads"] not in (None, 1):
         _fail(scene, "numerics.dem_threads", f"{LAMMPS_THREADS} (start more ranks, or "
               "numerics.dem_engine = \"builtin\")")
+    if scene.data["numerics"]["dem_sort_interval"] != SORT_INTERVAL:
+        _fail(scene, "numerics.dem_sort_interval", "is the built-in engine's; LAMMPS sorts "
+              f"its atoms itself (every {SORT_INTERVAL} steps): leave it out, or "
+              "numerics.dem_engine = \"builtin\"")
     try:
         check_mappable(dim, Models(**scene.data["models"]), scene.walls(dim))
     except InputError as err:

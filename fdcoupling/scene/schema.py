@@ -19,7 +19,13 @@ from fdcoupling.coupling.unresolved.forces import FORCES
 from fdcoupling.dem.contact.kernels import Models
 from fdcoupling.dem.engine import DEFAULT_ENGINE, ENGINES
 from fdcoupling.dem.materials import Material
-from fdcoupling.dem.system import FREE_FLIGHT, SKIN_FRACTION, Interactions
+from fdcoupling.dem.system import (
+    FREE_FLIGHT,
+    SKIN_FRACTION,
+    SORT_INTERVAL,
+    SORT_MIN_PARTICLES,
+    Interactions,
+)
 from fdcoupling.dem.timestep import DEM_STEP_FRACTION
 from fdcoupling.fluid import options as fluid
 from fdcoupling.scene.sizes import LIMITS
@@ -314,6 +320,10 @@ SCHEMA = Section({
                            "OMP_NUM_THREADS, else 1); the "
                            "trajectory is the same, bit for bit, on any number above one",
                            low=1),
+        "dem_sort_interval": Key("int", SORT_INTERVAL, doc="steps between sorts of the "
+                                 "particles in space, so that neighbours lie near in memory "
+                                 f"(built-in engine, from {SORT_MIN_PARTICLES} particles; "
+                                 "LAMMPS sorts its own); 0: never", low=0),
         "dem_engine": Key("str", DEFAULT_ENGINE, doc="the DEM's program: the built-in engine "
                           "(every particle on every rank) or LAMMPS (the particles spread "
                           "over the ranks; DEM-only and unresolved scenes; pip install "

@@ -51,8 +51,10 @@ def _recording(stop: dict):
             signal.signal(sig, h)
 
 
-#: a DEM-only run checks for signals after about this many particle-steps (0.1-0.3 s)
-DEM_PIECE = 200_000
+#: a DEM-only run checks for signals after about this many particle-steps (0.02-0.2 s),
+#: and after at least this many steps: a run in space order (the DEM's ``sort_interval``)
+#: copies its particles in and out, about two steps' worth, each time
+DEM_PIECE, DEM_PIECE_STEPS = 200_000, 40
 
 
 class Simulation:
@@ -318,7 +320,8 @@ class Simulation:
             # pieces of about DEM_PIECE particle-steps, so that a signal is answered soon
             target = min((np.floor(self.dem.time / self._chunk + 1e-9) + 1) * self._chunk, t_end)
             steps = max(1, int(np.ceil((target - self.dem.time) / dt - 1e-9)))
-            self.dem.run(min(steps, max(1, DEM_PIECE // max(1, len(self.particles)))))
+            self.dem.run(min(steps, max(DEM_PIECE_STEPS,
+                                        DEM_PIECE // max(1, len(self.particles)))))
 
     def extra_fields(self) -> list:
         """Fields written beside velocity and pressure: unresolved and hybrid, the fluid

@@ -42,7 +42,7 @@ from fdcoupling.dem.packing import lattice
 from fdcoupling.dem.walls import Cylinder, Plane, Walls
 from fdcoupling.fluid import NoSlip, Outflow, ProjectionSolver, Velocity
 from fdcoupling.verify.beds import BandGradient
-from fdcoupling.verify.report import CaseResult, Metric, write_csv
+from fdcoupling.verify.report import CaseResult, Metric, cores, write_csv
 
 __all__ = ["ergun_pressure_drop", "ergun_packed_bed", "wen_yu_minimum_fluidisation"]
 
@@ -98,8 +98,13 @@ def _settled_bed(radius: float, n: int) -> DEM:
     x += np.random.default_rng(5).uniform(-0.07, 0.07, x.shape) * DIAMETER
     walls = Walls(planes=[Plane((0, 0, PLATE), (0, 0, 1)), Plane((0, 0, HEIGHT), (0, 0, -1))],
                   cylinders=[Cylinder((0, 0, 0), (0, 0, 1), radius)])
+    # the packing is the case's input: settled on one thread in the order placed, so that
+    # the DEM's speed knobs (its sort in space, threads: other summation orders) do not
+    # change which packing is judged; other packings of this lattice differ by up to
+    # 3.4 % in the pressure drop against Ergun (docs/verification.md)
     dem = DEM(Particles.create(x, r, PARTICLE_DENSITY), [MATERIAL], walls=walls,
-              gravity=(0.0, 0.0, -GRAVITY), fluid_density=FLUID_DENSITY)
+              gravity=(0.0, 0.0, -GRAVITY), fluid_density=FLUID_DENSITY, threads=1,
+              sort_interval=0)
     fall = math.sqrt(2 * (x[:, 2].max() - PLATE) / GRAVITY)
     dem.run(int((fall + 0.1) / dem.dt))
     return dem
@@ -202,7 +207,7 @@ def ergun_packed_bed(comm: MPI.Comm, level: str = "quick", out: Path | None = No
               "t,U,dp,mean_height,U_inlet,dpdz_middle")
     times = step.times
     wall = times.dem + times.fluid + times.forcing
-    metrics["core_s_per_simulated_s"] = Metric(wall * comm.size / solver.t, mode="info",
+    metrics["core_s_per_simulated_s"] = Metric(wall * cores(comm, dem) / solver.t, mode="info",
                                                unit="s/s")
     for part, share in times.shares().items():
         metrics[f"share_{part}"] = Metric(share, mode="info")

@@ -50,7 +50,7 @@ from fdcoupling.verify.beds import (
     settle,
     terminal_velocity,
 )
-from fdcoupling.verify.report import CaseResult, Metric, write_csv
+from fdcoupling.verify.report import CaseResult, Metric, cores, write_csv
 
 __all__ = ["bench_fluidized_bed"]
 
@@ -151,7 +151,7 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
     u_t = terminal_velocity(DRAG)
     reference = (q / u_t) ** (1.0 / EXPONENT)
     judged = {"tolerance": 0.05} if spec.judged else {"mode": "info"}
-    core_s = wall * comm.size / spec.duration
+    core_s = wall * cores(comm, dem) / spec.duration
     metrics = {
         "core_s_per_simulated_s": Metric(core_s, mode="info", unit="s/s"),
         "lethe_ratio": Metric(core_s / LETHE_CORE_S_PER_S, mode="info"),
@@ -169,7 +169,7 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
     write_csv(comm, out, "fluidized_bed.csv", history,
               "t,U,eps_particles,eps_pressure,height")
     notes = {"particles": len(dem.particles), "duration": spec.duration, "U_t": u_t,
-             "n": EXPONENT, "ranks": comm.size,
+             "n": EXPONENT, "ranks": comm.size, "dem_threads": dem.threads,
              "cells": domain.mesh.topology.index_map(3).size_global,
              "dem_dt": dem.dt, "fluid_steps": steps, "dem_steps": dem_steps,
              "density_ratio": PARTICLE_DENSITY / FLUID_DENSITY, "engine": engine}

@@ -47,7 +47,7 @@ from fdcoupling.coupling.unresolved.step import UnresolvedStep
 from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.walls import box_walls
 from fdcoupling.fluid import NoSlip, Outflow, ProjectionSolver, Slip, Velocity
-from fdcoupling.verify.report import CaseResult, Metric, write_csv
+from fdcoupling.verify.report import CaseResult, Metric, cores, write_csv
 
 __all__ = ["bench_goldschmidt", "tutorial_positions"]
 
@@ -144,7 +144,7 @@ def bench_goldschmidt(comm: MPI.Comm, level: str = "quick", out: Path | None = N
     history = np.array(history)
     late = history[history[:, 0] > spec.duration / 2]
     judged = {"tolerance": 0.05} if spec.judged else {"mode": "info"}
-    core_s = wall * comm.size / spec.duration
+    core_s = wall * cores(comm, dem) / spec.duration
     metrics = {
         "core_s_per_simulated_s": Metric(core_s, mode="info", unit="s/s"),
         "pressure_drop": Metric(float(late[:, 1].mean()), weight, unit="Pa", **judged),

@@ -8,7 +8,7 @@ import math
 import typing
 from pathlib import Path
 
-__all__ = ["CaseResult", "Metric", "write_csv"]
+__all__ = ["CaseResult", "Metric", "cores", "write_csv"]
 
 Mode = typing.Literal["rel", "abs", "max", "range", "info"]
 
@@ -94,3 +94,9 @@ def write_csv(comm, out: Path | None, name: str, rows, header: str) -> None:
         writer.writerow(header.split(","))
         for row in rows:
             writer.writerow([f"{v:.12g}" if isinstance(v, numbers.Real) else v for v in row])
+
+
+def cores(comm, dem) -> int:
+    """The cores a coupled run keeps busy: its ranks times the DEM's threads on each (the
+    built-in DEM's threads, ``numerics.dem_threads``; one for LAMMPS)."""
+    return comm.size * dem.threads

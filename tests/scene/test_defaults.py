@@ -40,6 +40,7 @@ MAPPED = {
     ("numerics", "free_flight"): _parameter(DEM, "free_flight"),
     ("numerics", "dem_dt"): _parameter(DEM, "dt"),
     ("numerics", "dem_skin"): _parameter(DEM, "skin"),
+    ("numerics", "dem_sort_interval"): _parameter(DEM, "sort_interval"),
     ("coupling", "coarse_graining"): _parameter(PhaseFields, "coarse_graining"),
     ("coupling", "bandwidth"): _parameter(PhaseFields, "bandwidth"),
     ("coupling", "fraction_rate"): _parameter(PhaseFields, "fraction_rate"),

@@ -163,6 +163,8 @@ def test_the_lammps_engine_runs_the_unresolved_scene_as_the_builtin_one_and_rest
     ({"models": {"van_der_waals": True}}, "does not map van_der_waals"),
     ({"numerics": {**LAMMPS_SETTLING["numerics"], "dem_threads": 2}},
      "one thread per rank"),
+    ({"numerics": {**LAMMPS_SETTLING["numerics"], "dem_sort_interval": 0}},
+     "LAMMPS sorts its atoms itself"),
 ])
 def test_what_the_lammps_engine_cannot_run_is_refused(changes, message, shared_tmp):
     doc = {**LAMMPS_SETTLING, **changes}

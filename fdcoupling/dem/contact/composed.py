@@ -123,16 +123,19 @@ def far_field(sep, dist, r_star, d_i, d_j, q_i, q_j, params):
 
 
 @numba.njit(cache=True, fastmath=_FAST, error_model="numpy")
-def scatter_pairs(bodies, pi, pj, hist, table, params, F, T):
-    """The serial pair loop: each pair adds its force and torques to both particles at
-    once (the fastest on one thread; the sums run in pair order)."""
+def scatter_pairs(bodies, pi, pj, listed, first, last, hist, table, params, F, T):
+    """The pair loop: each pair adds its force and torques to both particles at once, in
+    pair order; the pairs ``listed[first:last]``, or with ``listed`` None the pairs
+    ``first … last - 1`` (numba compiles that case without the lookup). Returns the number
+    in contact."""
     x, v, w, r, m, mat, q = (bodies.x, bodies.v, bodies.w, bodies.r, bodies.m, bodies.mat,
                              bodies.q)
     y_tab, g_tab, b_tab, mu_tab, mur_tab = (table.y_star, table.g_star, table.beta,
                                             table.friction, table.rolling)
     ncontact = 0
     k_n, dt = params[i_kn], params[i_dt]
-    for k in range(len(pi)):
+    for e in range(first, last):
+        k = e if listed is None else listed[e]
         i, j = pi[k], pj[k]
         dx = x[i, 0] - x[j, 0]
         dy = x[i, 1] - x[j, 1]
@@ -222,104 +225,41 @@ def scatter_pairs(bodies, pi, pj, hist, table, params, F, T):
     return ncontact
 
 
-@numba.njit(cache=True, fastmath=_FAST, error_model="numpy", parallel=parallel)
-def pair_loads(bodies, pairs, hist, table, params):
-    """The threaded kernels' first pass over the pairs: every pair's load into its own row
-    of ``pairs.load`` (the force on i, the torques on i and on j), free of write conflicts;
-    returns the number in contact. The particles sum the rows of their pairs in ascending
-    pair order (:func:`particle_block`), so the sums are the same for any thread count
-    (bitwise), and differ from the serial kernel's (:func:`scatter_pairs`) in the last
-    bits (another order).
-    """
-    # the arrays are taken out of their tuples here, once: inside the loop each would
-    # cost a reference count update per pair
-    x, v, w, r, m, mat, q = (bodies.x, bodies.v, bodies.w, bodies.r, bodies.m, bodies.mat,
-                             bodies.q)
-    y_tab, g_tab, b_tab, mu_tab, mur_tab = (table.y_star, table.g_star, table.beta,
-                                            table.friction, table.rolling)
-    pi, pj, load = pairs.i, pairs.j, pairs.load
+@numba.njit(cache=True, error_model="numpy", parallel=parallel)
+def coloured_pairs(bodies, pairs, hist, table, params, F, T):
+    """The threaded pair loop: the serial loop over each block of pairs (those whose first
+    particle is in one block of rows, :func:`fdcoupling.dem.neighbours.pair_blocks`), the
+    blocks that can write the same particles never at once. A block's pairs reach at most
+    ``pairs.reach`` blocks of rows ahead, so blocks b and b + reach + 1 touch no particle
+    in common: the blocks of one colour (b mod (reach + 1)) run in parallel, the colours
+    one after the other, then the few pairs that reach farther, serially. Each particle's
+    sum runs in an order fixed by the pairs alone, so the result is the same, bit for bit,
+    for any thread count; returns the number in contact."""
+    start, listed = pairs.block_start, pairs.block_pairs
+    blocks = start.shape[0] - 1
+    stride = pairs.reach[0] + 1
     ncontact = 0
-    k_n, dt = params[i_kn], params[i_dt]
-    for k in numba.prange(len(pi)):
-        i, j = pi[k], pj[k]
-        dx = x[i, 0] - x[j, 0]
-        dy = x[i, 1] - x[j, 1]
-        dz = x[i, 2] - x[j, 2]
-        d2 = dx * dx + dy * dy + dz * dz
-        rsum = r[i] + r[j]
-        fx = fy = fz = 0.0
-        ti0 = ti1 = ti2 = tj0 = tj1 = tj2 = 0.0
-        if (vdw or cap or elec or rep or lub) or d2 < rsum * rsum:
-            dist = math.sqrt(d2)
-            touching = dist < rsum
-            inv = 1.0 / dist
-            nx, ny, nz = dx * inv, dy * inv, dz * inv
-            r_star = r[i] * r[j] / rsum
-            if touching:
-                ncontact += 1
-                a, b = mat[i], mat[j]
-                m_star = m[i] * m[j] / (m[i] + m[j])
-                fx, fy, fz, ftx, fty, ftz, trx, try_, trz, hx, hy, hz = contact(
-                    nx, ny, nz, rsum - dist,
-                    v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
-                    r[i] * w[i, 0] + r[j] * w[j, 0], r[i] * w[i, 1] + r[j] * w[j, 1],
-                    r[i] * w[i, 2] + r[j] * w[j, 2],
-                    w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
-                    y_tab[a, b], g_tab[a, b], b_tab[a, b], mu_tab[a, b], mur_tab[a, b],
-                    r_star, m_star, k_n, dt, hist[k, 0], hist[k, 1], hist[k, 2])
-                if tangential:
-                    hist[k, 0], hist[k, 1], hist[k, 2] = hx, hy, hz
-                    # torque of F_t at the contact points: -r (n x F_t) on both
-                    cx = ny * ftz - nz * fty
-                    cy = nz * ftx - nx * ftz
-                    cz = nx * fty - ny * ftx
-                    ti0 -= r[i] * cx
-                    ti1 -= r[i] * cy
-                    ti2 -= r[i] * cz
-                    tj0 -= r[j] * cx
-                    tj1 -= r[j] * cy
-                    tj2 -= r[j] * cz
-                if rolling:
-                    ti0 += trx
-                    ti1 += try_
-                    ti2 += trz
-                    tj0 -= trx
-                    tj1 -= try_
-                    tj2 -= trz
-            elif tangential:
-                hist[k, 0] = hist[k, 1] = hist[k, 2] = 0.0
-            if vdw or cap or elec:
-                f = far_field(dist - rsum, dist, r_star, 2 * r[i], 2 * r[j], q[i], q[j],
-                              params)
-                fx += f * nx
-                fy += f * ny
-                fz += f * nz
-            if rep:
-                s = glowinski(rsum, dist, params[i_rho], params[i_epp])
-                fx += s * dx
-                fy += s * dy
-                fz += s * dz
-            if lub:
-                vn = ((v[i, 0] - v[j, 0]) * nx + (v[i, 1] - v[j, 1]) * ny
-                      + (v[i, 2] - v[j, 2]) * nz)
-                f = lubrication(r_star, m[i] * m[j] / (m[i] + m[j]), dist - rsum, vn,
-                                params[i_mu], params[i_lcut], params[i_lmin2],
-                                params[i_planar] > 0.0, params[i_dt])
-                fx += f * nx
-                fy += f * ny
-                fz += f * nz
-        elif tangential:  # apart, and nothing acts at a distance
-            hist[k, 0] = hist[k, 1] = hist[k, 2] = 0.0
-        load[k, 0] = fx
-        load[k, 1] = fy
-        load[k, 2] = fz
-        load[k, 3] = ti0
-        load[k, 4] = ti1
-        load[k, 5] = ti2
-        load[k, 6] = tj0
-        load[k, 7] = tj1
-        load[k, 8] = tj2
-    return ncontact
+    for colour in range(min(stride, blocks)):
+        count = (blocks - colour + stride - 1) // stride
+        found = np.zeros(count, dtype=np.int64)
+        for t in numba.prange(count):
+            b = colour + t * stride
+            found[t] = scatter_pairs(bodies, pairs.i, pairs.j, listed, start[b], start[b + 1],
+                                     hist, table, params, F, T)
+        ncontact += found.sum()
+    return ncontact + scatter_pairs(bodies, pairs.i, pairs.j, pairs.far, 0, len(pairs.far),
+                                    hist, table, params, F, T)
+
+
+@numba.njit(cache=True, error_model="numpy", parallel=parallel)
+def start_loads(loads):
+    """Each particle's force and torque from its body force and the external load (the
+    pairs and walls add to them)."""
+    F, T, m_eff, g, F_ext, T_ext = loads.F, loads.T, loads.m_eff, loads.g, loads.F_ext, loads.T_ext
+    for i in numba.prange(F.shape[0]):
+        for c in range(3):
+            F[i, c] = m_eff[i] * g[c] + F_ext[i, c]
+            T[i, c] = T_ext[i, c]
 
 
 #: particles per block of the threaded per-particle loop: each block sums its own wall
@@ -332,10 +272,11 @@ BLOCK = 512
 def particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params, loads,
                     planar, dt, kick, drift, x_build):
     """The threaded kernels' pass over the particles, in blocks of :data:`BLOCK`: each
-    particle's force and torque (body and external, its pairs' loads from
-    :func:`pair_loads`, its walls), then with ``kick`` the second half kick of this step
-    and with ``drift`` the first half kick and drift of the next. One parallel region per
-    step instead of five, and one pass over the particles' arrays.
+    particle's wall contacts (added to the forces :func:`start_loads` and
+    :func:`coloured_pairs` left), then with ``kick`` the second half kick of this step and
+    with ``drift`` the first half kick and drift of the next and the next step's loads
+    started (as :func:`start_loads`: the forces are then not this step's any more), in one
+    pass over the particles' arrays.
 
     Returns (wall contacts, largest squared displacement since ``x_build``).
     """
@@ -345,9 +286,6 @@ def particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params, 
                                             table.friction, table.rolling)
     F, T, wall_force = loads.F, loads.T, loads.wall_force
     m_eff, g, F_ext, T_ext = loads.m_eff, loads.g, loads.F_ext, loads.T_ext
-    load, first_start, first, second_start, second = (pairs.load, pairs.first_start,
-                                                      pairs.first, pairs.second_start,
-                                                      pairs.second)
     nwalls = planes.shape[0] + cylinders.shape[0]
     n = x.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
@@ -359,8 +297,7 @@ def particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params, 
         block_contacts[blk], block_d2[blk] = particle_block(
             lo, hi, x, v, w, r, m, mat, inertia, y_tab, g_tab, b_tab, mu_tab, mur_tab,
             planes, cylinders, wall_hist, params, F, T, block_force[blk], m_eff, g, F_ext,
-            T_ext, load, first_start, first, second_start, second, planar, dt, kick, drift,
-            x_build)
+            T_ext, planar, dt, kick, drift, x_build)
     wall_force[:] = 0.0
     for blk in range(nblocks):
         for k in range(nwalls):
@@ -372,33 +309,9 @@ def particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params, 
 @numba.njit(fastmath=_FAST, error_model="numpy")
 def particle_block(lo, hi, x, v, w, r, m, mat, inertia, y_tab, g_tab, b_tab, mu_tab,
                    mur_tab, planes, cylinders, wall_hist, params, F, T, wall_force, m_eff, g,
-                   F_ext, T_ext, load, first_start, first, second_start, second, planar, dt,
-                   kick, drift, x_build):
+                   F_ext, T_ext, planar, dt, kick, drift, x_build):
     """Particles lo … hi - 1 of :func:`particle_blocks`; returns (wall contacts, largest
     squared displacement)."""
-    for i in range(lo, hi):
-        fx = m_eff[i] * g[0] + F_ext[i, 0]
-        fy = m_eff[i] * g[1] + F_ext[i, 1]
-        fz = m_eff[i] * g[2] + F_ext[i, 2]
-        tx, ty, tz = T_ext[i, 0], T_ext[i, 1], T_ext[i, 2]
-        for e in range(first_start[i], first_start[i + 1]):
-            k = first[e]
-            fx += load[k, 0]
-            fy += load[k, 1]
-            fz += load[k, 2]
-            tx += load[k, 3]
-            ty += load[k, 4]
-            tz += load[k, 5]
-        for e in range(second_start[i], second_start[i + 1]):
-            k = second[e]
-            fx -= load[k, 0]
-            fy -= load[k, 1]
-            fz -= load[k, 2]
-            tx += load[k, 6]
-            ty += load[k, 7]
-            tz += load[k, 8]
-        F[i, 0], F[i, 1], F[i, 2] = fx, fy, fz
-        T[i, 0], T[i, 1], T[i, 2] = tx, ty, tz
     ncontact = 0
     if planes.shape[0] + cylinders.shape[0] > 0:
         ncontact = block_walls(lo, hi, x, v, w, r, m, mat, y_tab, g_tab, b_tab, mu_tab,
@@ -414,6 +327,9 @@ def particle_block(lo, hi, x, v, w, r, m, mat, inertia, y_tab, g_tab, b_tab, mu_
             kick_particle(i, v, w, F, T, m, inertia, dt)
         if drift:
             d2 = max(d2, kick_drift_particle(i, x, v, w, F, T, m, inertia, dt, x_build))
+            for c in range(3):
+                F[i, c] = m_eff[i] * g[c] + F_ext[i, c]
+                T[i, c] = T_ext[i, c]
     return ncontact, d2
 
 
@@ -516,7 +432,8 @@ def force_kernel(bodies, pairs, hist, planes, cylinders, wall_hist, table, param
     az, ex, ey, ez, radius, material), particles inside; ``loads.wall_force``: the force
     of the particles on each wall). Returns the number of contacts."""
     if parallel:
-        n = pair_loads(bodies, pairs, hist, table, params)
+        start_loads(loads)
+        n = coloured_pairs(bodies, pairs, hist, table, params, loads.F, loads.T)
         return n + particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params,
                                    loads, planar, 0.0, False, False, bodies.x)[0]
     F, T, wall_force = loads.F, loads.T, loads.wall_force
@@ -525,7 +442,8 @@ def force_kernel(bodies, pairs, hist, planes, cylinders, wall_hist, table, param
         for c in range(3):
             F[i, c] = m_eff[i] * g[c] + F_ext[i, c]
             T[i, c] = T_ext[i, c]
-    n = scatter_pairs(bodies, pairs.i, pairs.j, hist, table, params, F, T)
+    n = scatter_pairs(bodies, pairs.i, pairs.j, None, 0, len(pairs.i), hist, table, params,
+                      F, T)
     wall_force[:] = 0.0
     if planes.shape[0] + cylinders.shape[0] > 0:
         n += block_walls(0, F.shape[0], bodies.x, bodies.v, bodies.w, bodies.r, bodies.m,
@@ -638,10 +556,11 @@ def run_kernel(nsteps, dt, skin_half2, bodies, pairs, hist, planes, cylinders, w
     n = 0
     if parallel:  # a step's second half kick and the next one's drift in one pass
         dmax = initial_integrate(x, v, w, F, T, m, inertia, dt, x_build)
+        start_loads(loads)  # then each step's drift starts the next one's
         for s in range(nsteps):
-            if dmax > skin_half2:
+            if dmax > skin_half2:  # F holds started loads: the caller computes the forces
                 return s, n, True
-            n = pair_loads(bodies, pairs, hist, table, params)
+            n = coloured_pairs(bodies, pairs, hist, table, params, loads.F, loads.T)
             walls, dmax = particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table,
                                           params, loads, planar, dt, True, s + 1 < nsteps,
                                           x_build)

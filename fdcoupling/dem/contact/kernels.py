@@ -61,20 +61,18 @@ class Loads(typing.NamedTuple):
 
 
 class PairList(typing.NamedTuple):
-    """A neighbour list as the pair kernel takes it: pairs (i[k], j[k]); the pairs in which
-    particle p is i, ``first[first_start[p]:first_start[p + 1]]``, and those in which it
-    is j (``second``), each ascending; and a buffer for each pair's load (n_pairs x 9:
-    the force on i, the torques on i and on j); from
-    :func:`fdcoupling.dem.neighbours.incidence`. The serial kernels read ``i`` and ``j``
-    only (the other arrays are empty there)."""
+    """A neighbour list as the pair kernel takes it: pairs (i[k], j[k]), i < j. For the
+    threaded kernels also the pairs in blocks of their first particle's row, ``block_pairs[
+    block_start[b]:block_start[b + 1]]`` ascending, each reaching at most ``reach[0]``
+    blocks ahead, and the pairs that reach farther (``far``), from
+    :func:`fdcoupling.dem.neighbours.pair_blocks`; empty for the serial kernels."""
 
     i: typing.Any
     j: typing.Any
-    first_start: typing.Any
-    first: typing.Any
-    second_start: typing.Any
-    second: typing.Any
-    load: typing.Any
+    block_start: typing.Any
+    block_pairs: typing.Any
+    far: typing.Any
+    reach: typing.Any
 
 
 class Models(typing.NamedTuple):
