@@ -125,6 +125,9 @@ class LammpsDEM:
 
             comm = MPI.COMM_WORLD
         self.comm = comm
+        # LAMMPS talks on a communicator of its own: it does not duplicate the one it is
+        # given (a message in flight on ``comm`` reached its exchange of particles, tested)
+        self._lammps_comm = comm.Dup()
         self.materials = list(materials)
         self.table = PairTable.from_materials(self.materials, restitution, friction)
         self.models = models
@@ -153,8 +156,8 @@ class LammpsDEM:
     def _start(self, restart: Path | None = None) -> None:
         """Start LAMMPS with the particles (or the state of a ``restart`` file) and the
         laws, and evaluate the forces of the start."""
-        self.close()
-        self._lmp = lmp = self._lammps.lammps(comm=self.comm, cmdargs=[
+        self._close_lammps()
+        self._lmp = lmp = self._lammps.lammps(comm=self._lammps_comm, cmdargs=[
             "-log", "none", "-screen", "none", "-nocite"])
         # the ranks' parts are columns along gravity: a settled bed spreads over all of them
         grid = ["*", "*", "*"]
@@ -497,7 +500,13 @@ class LammpsDEM:
             self._owned(name)[:] = np.asarray(state[f"lammps.{name}"])[rows]
 
     def close(self) -> None:
-        """Free LAMMPS (the object is unusable afterwards)."""
+        """Free LAMMPS and its communicator (collective; the object is unusable afterwards)."""
+        self._close_lammps()
+        if self._lammps_comm is not None:
+            self._lammps_comm.Free()
+            self._lammps_comm = None
+
+    def _close_lammps(self) -> None:
         if self._lmp is not None:
             self._lmp.close()
             self._lmp = None

@@ -106,6 +106,30 @@ def test_the_force_of_each_particle_reaches_the_rank_that_owns_it():
 
 
 @pytest.mark.mpi
+def test_a_message_of_the_callers_in_flight_does_not_reach_lammps():
+    """LAMMPS talks on a duplicate of the caller's communicator: a message that rank 0 has
+    sent on the caller's and rank 1 not yet received, from the rank and with the tag that
+    LAMMPS' exchange of particles uses, stays the caller's while LAMMPS sends particles
+    and ghosts between the ranks (on the caller's communicator it would take it for its
+    own)."""
+    comm = MPI.COMM_WORLD
+    if comm.size < 2:
+        pytest.skip("needs 2 ranks")
+    n = 12
+    x = np.column_stack([np.linspace(0, 0.1, n), np.zeros(n), np.full(n, 0.01)])
+    p = Particles.create(x, R, RHO, velocities=np.tile([0.5, 0.0, 0.0], (n, 1)))
+    dem = _lammps(p, comm=comm, gravity=(0, 0, 0), dt=1e-5)
+    payload = np.arange(1000.0)
+    request = comm.isend(payload, dest=1, tag=0) if comm.rank == 0 else None
+    dem.run(200)  # 1 mm, ten skins: lists rebuilt, ghosts and particles exchanged
+    if comm.rank == 1:
+        assert np.array_equal(comm.recv(source=0, tag=0), payload)
+    elif request is not None:
+        request.wait()
+    assert p.x[:, 0] == pytest.approx(x[:, 0] + 0.5 * 200 * 1e-5, abs=1e-12)
+
+
+@pytest.mark.mpi
 def test_a_bed_settles_the_same_on_one_and_two_ranks():
     # the ranks may sum the contact forces in another order: the paths may part by
     # round-off, the bed's height must not (measured 2026-12-18, 1000 spheres, 20 advances
