@@ -136,8 +136,8 @@ def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
 @pytest.mark.mpi
 @NEEDS_LAMMPS
 @pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="known bug: on 2 ranks LAMMPS' re-read "
-                    "sometimes hangs in its bin set-up (an error on one rank only; "
-                    "docs/method.md, 'LAMMPS as the DEM engine')")
+                    "hung in its bin set-up in 2 of 6 runs, none of 26 since "
+                    "(docs/method.md, 'LAMMPS as the DEM engine')")
 def test_a_poured_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
     """Particles poured into a pile, with contacts, half of them before the checkpoint:
     LAMMPS' restart file carries the atoms and the contact and wall histories, the
@@ -238,9 +238,12 @@ def test_a_run_stopped_while_replacing_its_checkpoint_restarts_from_the_previous
     Simulation(Scene.from_dict(doc), out=cut, quiet=True).run()
     assert sorted(p.name for p in cut.iterdir() if p.name.startswith("checkpoint")) == [
         "checkpoint"]  # no .old or .tmp left by a completed write
-    (cut / "checkpoint").rename(cut / "checkpoint.old")
-    (cut / "checkpoint.tmp").mkdir()
-    (cut / "checkpoint.tmp" / "state.npz").write_bytes(b"half")
+    MPI.COMM_WORLD.barrier()  # every rank has looked before the folder is changed
+    if MPI.COMM_WORLD.rank == 0:  # the folder is shared: one rank changes it
+        (cut / "checkpoint").rename(cut / "checkpoint.old")
+        (cut / "checkpoint.tmp").mkdir()
+        (cut / "checkpoint.tmp" / "state.npz").write_bytes(b"half")
+    MPI.COMM_WORLD.barrier()
     Simulation(Scene.from_dict(longer), out=cut, restart=cut, quiet=True).run()
     assert "using the previous one" in capsys.readouterr().out
     ends = [np.loadtxt(folder / "tracks.csv", delimiter=",", skiprows=1)[-1]
