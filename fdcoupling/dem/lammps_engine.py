@@ -120,11 +120,11 @@ class LammpsDEM:
         self.walls = walls if walls is not None else Walls()
         check_mappable(p.dim, models, self.walls)
         lammps = _import_lammps()
-        if comm is None:
-            from mpi4py import MPI  # after LAMMPS: the DOLFINx wheel's MPI comes first
+        from mpi4py import MPI  # after LAMMPS: the DOLFINx wheel's MPI comes first
 
-            comm = MPI.COMM_WORLD
+        comm = MPI.COMM_WORLD if comm is None else comm
         self.comm = comm
+        self._mpi_finalized = MPI.Is_finalized
         # LAMMPS talks on a communicator of its own: it does not duplicate the one it is
         # given (a message in flight on ``comm`` reached its exchange of particles, tested)
         self._lammps_comm = comm.Dup()
@@ -505,6 +505,13 @@ class LammpsDEM:
         if self._lammps_comm is not None:
             self._lammps_comm.Free()
             self._lammps_comm = None
+
+    def __del__(self) -> None:
+        # an engine nobody closed frees its communicator when collected, as LAMMPS' own
+        # object closes itself then (MPICH frees a communicator without talking to the
+        # other ranks); LAMMPS first, which uses it
+        if getattr(self, "_lammps_comm", None) is not None and not self._mpi_finalized():
+            self.close()
 
     def _close_lammps(self) -> None:
         if self._lmp is not None:
