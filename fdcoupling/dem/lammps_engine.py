@@ -125,9 +125,6 @@ class LammpsDEM:
         comm = MPI.COMM_WORLD if comm is None else comm
         self.comm = comm
         self._mpi_finalized = MPI.Is_finalized
-        # LAMMPS talks on a communicator of its own: it does not duplicate the one it is
-        # given (a message in flight on ``comm`` reached its exchange of particles, tested)
-        self._lammps_comm = comm.Dup()
         self.materials = list(materials)
         self.table = PairTable.from_materials(self.materials, restitution, friction)
         self.models = models
@@ -150,6 +147,9 @@ class LammpsDEM:
         self._lmp = None
         self._timestep = None  # the step LAMMPS was last set up with
         self._wall_fixes: list[tuple[int, str]] = []
+        # LAMMPS talks on a communicator of its own: it does not duplicate the one it is
+        # given (a message in flight on ``comm`` reached its exchange of particles, tested)
+        self._lammps_comm = comm.Dup()
         self._start()
 
     # -- set-up -------------------------------------------------------------------------
