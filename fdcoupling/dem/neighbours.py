@@ -274,7 +274,8 @@ def renumber_pairs(rows: np.ndarray, pi: np.ndarray, pj: np.ndarray,
                    history: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The pairs of particles renumbered ``rows[old row]``, each again with i < j, in the
     same sequence. Where that swaps a pair's ends its history changes sign: the tangential
-    spring of i against j is minus that of j against i."""
+    spring of i against j is minus that of j against i (every column flips: the history is
+    that spring alone; a scalar added to it would have to keep its sign)."""
     return _renumber(rows, pi, pj, history)
 
 

@@ -100,8 +100,8 @@ def _settled_bed(radius: float, n: int) -> DEM:
                   cylinders=[Cylinder((0, 0, 0), (0, 0, 1), radius)])
     # the packing is the case's input: settled on one thread in the order placed, so that
     # the DEM's speed knobs (its sort in space, threads: other summation orders) do not
-    # change which packing is judged; other packings of this lattice differ by up to
-    # 3.4 % in the pressure drop against Ergun (docs/verification.md)
+    # change which packing is judged; six packings of this lattice were 1.6-5.0 % from
+    # Ergun's pressure drop (docs/verification.md)
     dem = DEM(Particles.create(x, r, PARTICLE_DENSITY), [MATERIAL], walls=walls,
               gravity=(0.0, 0.0, -GRAVITY), fluid_density=FLUID_DENSITY, threads=1,
               sort_interval=0)
