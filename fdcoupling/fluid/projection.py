@@ -37,6 +37,7 @@ import numpy as np
 from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
 from fdcoupling.errors import InputError, SimulationError
 from fdcoupling.fluid.boundary import (
+    SLIP_PENALTY,
     BoundaryCondition,
     MovingWall,
     NoSlip,
@@ -95,8 +96,8 @@ class VolumeAveraging(typing.NamedTuple):
     model: str = VANS_MODEL
 
 
-def _normal_axis(mesh, facets: np.ndarray, name: str) -> int:
-    """The axis a boundary's facets are all normal to (all ranks), else InputError."""
+def _normal_axis(mesh, facets: np.ndarray) -> int | None:
+    """The axis a boundary's facets are all normal to (all ranks), else None."""
     gdim, fdim = mesh.geometry.dim, mesh.topology.dim - 1
     aligned = np.ones(gdim)  # per axis: the smallest |n_k| over the facets (1: all normal)
     if len(facets):
@@ -111,10 +112,33 @@ def _normal_axis(mesh, facets: np.ndarray, name: str) -> int:
             np.abs(normal / np.linalg.norm(normal, axis=1)[:, None]).min(axis=0))
     mesh.comm.Allreduce(MPI.IN_PLACE, aligned, op=MPI.MIN)
     axis = int(np.argmax(aligned))
-    if aligned[axis] < 1.0 - 1e-8:
-        raise InputError(f"fluid: slip boundary {name!r} is not a plane normal to x, y or z; "
-                         "slip is available on such planes only (use no_slip there)")
-    return axis
+    return axis if aligned[axis] >= 1.0 - 1e-8 else None
+
+
+def _wall_normals(V: _fem.FunctionSpace, ds, tags: Sequence[int]) -> _fem.Function:
+    """The unit normal of the walls ``tags`` at their nodes, continuous along them, in the
+    velocity space ``V``: at each vertex the mean of its facets' normals, weighted by P1's
+    share of their area (Engelman, Sani & Gresho 1982), then interpolated to ``V``'s
+    nodes and normalised again. The facets' own normals jump from facet to facet of a
+    faceted curved wall, and a velocity asked to be tangent to all of them at a node
+    where they meet has to stop there (a plug flow through a tube would lock)."""
+    mesh = V.mesh
+    gdim = mesh.geometry.dim
+    n = ufl.FacetNormal(mesh)
+    V1 = _fem.functionspace(mesh, ("Lagrange", 1, (gdim,)))
+    w = ufl.TestFunction(V1)
+    b = _fem.assemble_vector(_fem.form(sum(ufl.dot(n, w) * ds(tag) for tag in tags)))
+    b.scatter_reverse(dolfinx.la.InsertMode.add)
+    b.scatter_forward()
+    normal = _fem.Function(V1)
+    normal.x.array[:] = b.array
+    normal_V = _fem.Function(V)
+    normal_V.interpolate(normal)
+    values = normal_V.x.array.reshape(-1, gdim)
+    length = np.linalg.norm(values, axis=1)
+    on_wall = length > 0.0
+    values[on_wall] /= length[on_wall, None]
+    return normal_V
 
 
 def count_dofs(mesh: dolfinx.mesh.Mesh, elements: str = ELEMENTS) -> int:
@@ -254,6 +278,7 @@ class ProjectionSolver:
         lifted: list[np.ndarray] = []  # the dofs of conditions that may be nonzero
         pressure_bcs = []
         backflow: list[tuple[int, float]] = []  # (facet tag, beta) of the outflows
+        weak_slips: list[int] = []  # facet tags of the slip walls not normal to an axis
         for bc in bcs:
             facets = domain.facets(bc.boundary)
             if isinstance(bc, Outflow):
@@ -266,7 +291,10 @@ class ProjectionSolver:
                     backflow.append((domain.facet_tag(bc.boundary), float(bc.backflow)))
                 continue
             if isinstance(bc, Slip):
-                axis = _normal_axis(mesh, facets, bc.boundary)
+                axis = _normal_axis(mesh, facets)
+                if axis is None:  # curved or oblique: weakly (Nitsche)
+                    weak_slips.append(domain.facet_tag(bc.boundary))
+                    continue
                 dofs = _fem.locate_dofs_topological(V.sub(axis), fdim, facets)
                 self._velocity_bcs.append(_fem.dirichletbc(PETSc.ScalarType(0), dofs,
                                                            V.sub(axis)))
@@ -317,11 +345,32 @@ class ProjectionSolver:
             inflow = ufl.min_value(ufl.dot(ue, n), 0.0)
             return sum(-beta * rho * eps_b * inflow * ufl.inner(u, v) * ds(tag)
                        for tag, beta in backflow)
+        # model A: eps grad p and div(eps tau) in the fluid; model B: grad p and div tau
+        weight = eps_b if va is not None and va.model == "A" else 1.0
+        h = ufl.CellDiameter(mesh)
+
+        wall_normal = _wall_normals(V, ds, weak_slips) if weak_slips else None
+
+        def slip_operator(u, v):
+            """u . n = 0 on the slip walls not normal to an axis, weakly (Nitsche 1971):
+            the viscous flux's normal part and its symmetric twin, and a penalty that
+            outweighs both the viscous and the mass term of a wall cell
+            (fluid.boundary.SLIP_PENALTY); n the continuous wall normal of the nodes."""
+            nw = wall_normal
+
+            def normal_flux(w):
+                return weight * mu * ufl.dot(ufl.dot(ufl.grad(w), nw), nw)
+            penalty = SLIP_PENALTY * (weight * mu * k_u**2 / h + rho * eps_b * h / dt_)
+            return sum((penalty * ufl.dot(u, nw) * ufl.dot(v, nw)
+                        - normal_flux(u) * ufl.dot(v, nw) - normal_flux(v) * ufl.dot(u, nw))
+                       * ds(tag) for tag in weak_slips)
         if va is None:
             def constant_operator(u, v):
-                """The momentum operator's constant part: time derivative, viscous term."""
-                return (a0 * rho / dt_ * ufl.inner(u, v) * dx
-                        + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx)
+                """The momentum operator's constant part: time derivative, viscous term,
+                the weak slip walls."""
+                a = (a0 * rho / dt_ * ufl.inner(u, v) * dx
+                     + mu * ufl.inner(ufl.grad(u), ufl.grad(v)) * dx)
+                return a + slip_operator(u, v) if weak_slips else a
 
             def step_operator(u, v):
                 """The skew-symmetric convection rho (u_e . grad) u + rho/2 div(u_e) u and
@@ -337,8 +386,6 @@ class ProjectionSolver:
             L_p = -a0 * rho / dt_ * ufl.div(self.u_star) * q * dx
         else:
             eps = va.fraction
-            # model A: eps grad p and div(eps tau) in the fluid; model B: grad p and div tau
-            weight = eps if va.model == "A" else 1.0
             constant_operator = None
 
             def step_operator(u, v):
@@ -351,6 +398,8 @@ class ProjectionSolver:
                      + 0.5 * rho * ufl.div(eps * ue) * ufl.inner(u, v) * dx)
                 if va.exchange is not None:  # the drag, implicit in u, assembled every step
                     a += va.exchange * ufl.inner(u, v) * dx
+                if weak_slips:
+                    a += slip_operator(u, v)
                 return a + backflow_operator(u, v) if backflow else a
 
             a_const, a_conv = step_operator(u, v), None
@@ -372,6 +421,8 @@ class ProjectionSolver:
                 a_p = eps * mobility * ufl.inner(ufl.grad(phi), ufl.grad(q)) * dx
                 L_p = -source * q * dx
                 correction = mobility
+        if weak_slips:  # the pressure's wall term, which v . n = 0 removes on strong walls
+            L_mom -= sum(weight * self.p * ufl.dot(v, n) * ds(tag) for tag in weak_slips)
         if grad_div > 0.0:  # gamma (div(eps u) + d eps/dt, div(eps v)), constant in time
             gamma = _fem.Constant(mesh, PETSc.ScalarType(grad_div))
             eps = va.fraction if va is not None else 1.0
@@ -408,7 +459,7 @@ class ProjectionSolver:
         self._options, self._prefix = options, prefix
         self._momentum_fill = False  # True once a stalled momentum solve raised ILU(0)'s fill
 
-        self._components = fixed is not None and grad_div == 0.0 and (
+        self._components = fixed is not None and grad_div == 0.0 and not weak_slips and (
             extra_a is None or getattr(extra_terms, "componentwise", False))
         if self._components:
             step = step_operator(us, vs)

@@ -138,8 +138,9 @@ SCHEMA = Section({
     "boundary": Section({
         "type": Key("str", "no_slip",
                     choices=("no_slip", "velocity", "moving_wall", "outflow", "slip"),
-                    doc="kind of condition (slip: no normal velocity, no shear; planes "
-                        "normal to x, y or z)"),
+                    doc="kind of condition (slip: no normal velocity, no shear; held "
+                        "exactly on planes normal to x, y or z, by Nitsche's method on "
+                        "any other wall)"),
         "value": Key("vector", None, "m/s", "velocity, moving_wall: the constant velocity"),
         "expression": Key("strs", None, "m/s",
                           "velocity: one expression per component in x, y, z, t (numpy "
