@@ -209,7 +209,8 @@ def build_coupling(scene, solver, dem, forcing, fields, virtual_mass: float, *,
                    mode: str = "resolved", resolved=None, particles=None):
     """The coupled step of fluid and DEM for the plan's ``mode``: through the forcing
     (resolved), the phase fields (unresolved; with fixed particles, ``dem`` None, the step
-    with ``particles`` held) or both (hybrid, ``resolved`` saying which particle is)."""
+    with ``particles`` held) or both (hybrid, ``resolved`` saying which particle is, the
+    ``particles``' registry ``fixed`` which are held)."""
     from fdcoupling.coupling import CoupledStep, UnresolvedStep
 
     numerics, coupling = scene.data["numerics"], scene.data["coupling"]
@@ -220,9 +221,11 @@ def build_coupling(scene, solver, dem, forcing, fields, virtual_mass: float, *,
     if mode == "hybrid":
         from fdcoupling.coupling.hybrid import HybridStep
 
-        return HybridStep(solver, dem, forcing, fields, resolved=resolved,
+        held = particles["fixed"] if dem is not None else None
+        return HybridStep(solver, dem, forcing, fields, resolved=resolved, held=held,
                           drag=coupling["drag"], forces=coupling["forces"],
-                          virtual_mass=virtual_mass, implicit_drag=numerics["implicit_drag"])
+                          virtual_mass=virtual_mass, implicit_drag=numerics["implicit_drag"],
+                          particles=particles if dem is None else None)
     return CoupledStep(solver, dem, forcing, virtual_mass=virtual_mass,
                        implicit_drag=numerics["implicit_drag"],
                        lubrication_range=numerics["lubrication_range"],

@@ -136,6 +136,24 @@ def _classify(scene, domain, particles, dim: int):
     return classes.resolved, classes.lines(2 * p.radius)
 
 
+def _check_held(scene, plan) -> None:
+    """Fixed particles among free ones: the hybrid step holds resolved ones in place in the
+    DEM (the free ones collide with them); an unresolved one has no place to be held in."""
+    if plan.mode != "hybrid":
+        _fail(scene, "particles.motion", f"coupling.mode = \"auto\" found every particle "
+              f"{plan.mode}; fixed and free particles mix only in a hybrid scene (resolved "
+              "particles held among free ones): make them all free or all fixed")
+    small = plan.fixed & ~plan.resolved
+    if small.any():
+        _fail(scene, "particles.motion", f"{np.count_nonzero(small)} fixed particles are "
+              "unresolved; among free ones only resolved particles can be held in place: "
+              "refine the mesh around them, or fix every particle (a fixed bed)")
+    p = plan.bodies
+    if np.any(p.v[plan.fixed]) or np.any(p.omega[plan.fixed]):
+        _fail(scene, "particles.velocity", "fixed particles among free ones are held at rest "
+              "(the DEM puts them back every step): give them no velocity or omega")
+
+
 def _check_unresolved(scene, domain, particles, dim: int, d_max: float | None = None) -> None:
     """Unresolved particles (``d_max`` the largest of them, default every particle's):
     spheres no wider than the cells allow, and a bandwidth of at least one diameter."""
@@ -445,6 +463,8 @@ def make_plan(scene, comm, out: Path) -> Plan:
                            f"{mode}: " + "; ".join(classes)))
         plan.mode = mode
         unresolved, hybrid = mode == "unresolved", mode == "hybrid"
+        if plan.fixed.any() and not plan.fixed.all():
+            _check_held(scene, plan)
         if numerics["dem_engine"] == "lammps" and not plan.fixed.all():
             _check_lammps(scene, plan, dim)
         # the unresolved particles' largest diameter (poured groups included)

@@ -251,15 +251,15 @@ class Scene:
             if group["generate"] == "poured" and group["motion"] == "fixed":
                 self._fail(f"{key}.motion", "poured particles are free")
         motions = {g["motion"] for g in self.data["particles"]}
-        if motions == {"free", "fixed"}:
+        hybrid = self.data["coupling"]["mode"] in ("hybrid", "auto")
+        if motions == {"free", "fixed"} and not (hybrid and self.has_fluid):
             self._fail("particles.motion", "mixing fixed and free particles in one scene is "
-                       "not supported; make them all free or all fixed")
+                       "supported in the hybrid modes only (coupling.mode = \"hybrid\" or "
+                       "\"auto\": resolved particles held among free ones); make them all "
+                       "free or all fixed")
         if "fixed" in motions and not self.has_fluid:
             self._fail("particles.motion", "fixed particles only make sense with a [fluid]")
-        if self.data["coupling"]["mode"] in ("hybrid", "auto") and self.has_fluid:
-            if "fixed" in motions:
-                self._fail("particles.motion", "the hybrid modes take free particles only "
-                           "(fixed ones: coupling.mode = \"resolved\" or \"unresolved\")")
+        if hybrid and self.has_fluid:
             if any(g["generate"] == "poured" for g in self.data["particles"]):
                 self._fail("particles.generate", "the hybrid modes classify the particles "
                            "present at the start; poured ones are not classified yet")

@@ -170,7 +170,8 @@ SCHEMA = Section({
         "material": Key("str", None, doc="material name (default: the only/`default` one)"),
         "motion": Key("str", "free", choices=("free", "fixed"),
                       doc="free (DEM, coupled) or fixed (held in place, moving at `velocity` "
-                          "and `omega`: a drag measurement)"),
+                          "and `omega`: a drag measurement; among free ones, hybrid modes "
+                          "only: resolved, at rest, the free ones colliding with them)"),
         "positions": Key("vectors", None, "m", "explicit centres (list of points)"),
         "generate": Key("str", None, choices=("lattice", "random", "poured", "file"),
                         doc="or generated centres: a lattice, a random non-overlapping packing, "

@@ -124,7 +124,8 @@ class Simulation:
             mode = {"mode": plan.mode, "resolved": plan.resolved}
             if self.solver is not None and self.dem is not None:
                 self.coupled = build_coupling(scene, self.solver, self.dem, self.forcing,
-                                              self.fields, self.virtual_mass, **mode)
+                                              self.fields, self.virtual_mass, **mode,
+                                              particles=self.particles)
             elif self.fields is not None:  # a fixed bed: its fields and forces, no DEM
                 self.coupled = build_coupling(scene, self.solver, None, self.forcing,
                                               self.fields, self.virtual_mass, **mode,

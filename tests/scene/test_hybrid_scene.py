@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: MIT
 """Scenes in the hybrid modes: ``auto`` classifies each particle by its size against the
-mesh and says why, a mix runs as one hybrid step and restarts where it stopped, and the
-sizes neither mode takes are refused with the ways out."""
+mesh and says why, a mix runs as one hybrid step and restarts where it stopped, resolved
+particles are held among free ones, and what neither mode takes is refused with the ways
+out."""
 
 import numpy as np
 import pytest
@@ -74,3 +75,55 @@ def test_what_the_hybrid_modes_cannot_do_is_refused(changes, message, shared_tmp
     with pytest.raises(InputError, match=message):
         Simulation(Scene.from_dict({**HYBRID, **changes}), out=shared_tmp / "bad",
                    quiet=True).plan()
+
+
+def test_a_hybrid_scene_holds_its_fixed_resolved_particle_among_free_ones(shared_tmp):
+    """The large sphere fixed (an immersed body, as a tube in a fluidised bed): the DEM
+    holds it where it is while the small ones settle, and its fluid force is recorded."""
+    held = scene(HYBRID, numerics__t_end=0.01)
+    held["particles"] = HYBRID["particles"][:-1] + [{**HYBRID["particles"][-1],
+                                                     "motion": "fixed"}]
+    out = shared_tmp / "hybrid_held"
+    sim = Simulation(Scene.from_dict(held), out=out, quiet=True)
+    sim.run()
+    p = sim.particles
+    large = np.flatnonzero(p.radius > 0.003)[0]
+    assert np.array_equal(p.x[large], [0.01, 0.01, 0.012]) and not np.any(p.v[large])
+    assert np.all(p.v[p.radius < 0.003, 2] < 0)  # the small ones fall
+    tracks = np.loadtxt(out / "tracks.csv", delimiter=",", skiprows=1)
+    last = tracks[(tracks[:, 0] == tracks[-1, 0]) & (tracks[:, 1] == p.ids[large])][0]
+    assert np.array_equal(last[11:], sim.hydro_force()[large]) and np.any(last[11:])
+
+
+@pytest.mark.parametrize(("mode", "fixed_group", "velocity", "message"), [
+    # a fixed and a free group in the resolved or unresolved mode
+    ("unresolved", 0, None, "mixing fixed and free particles.*hybrid modes only"),
+    # the small ones fixed among a free large one: no place to hold them
+    ("auto", 0, None, "27 fixed particles are unresolved"),
+    # a held particle is at rest
+    ("hybrid", 1, [0.0, 0.0, -0.01], "particles.velocity.*held at rest"),
+])
+def test_fixed_particles_among_free_ones_that_no_step_can_hold_are_refused(
+        mode, fixed_group, velocity, message, shared_tmp):
+    bad = scene(HYBRID, coupling__mode=mode)
+    groups = [dict(g) for g in HYBRID["particles"]]
+    groups[fixed_group]["motion"] = "fixed"
+    if velocity is not None:
+        groups[fixed_group]["velocity"] = velocity
+    bad["particles"] = groups
+    with pytest.raises(InputError, match=message):
+        Simulation(Scene.from_dict(bad), out=shared_tmp / "bad_held", quiet=True).plan()
+
+
+def test_a_hybrid_scene_of_fixed_particles_only_measures_the_flow_through_them(shared_tmp):
+    """Every particle fixed (a packed bed around an immersed body, no DEM): the liquid
+    flowing up through them pushes the large sphere up."""
+    fixed = scene(HYBRID, numerics__t_end=0.01)
+    fixed["particles"] = [{**g, "motion": "fixed"} for g in HYBRID["particles"]]
+    fixed["boundary"] = {"bottom": {"type": "velocity", "value": [0.0, 0.0, 0.01]},
+                         "top": {"type": "outflow"}}
+    sim = Simulation(Scene.from_dict(fixed), out=shared_tmp / "hybrid_fixed", quiet=True)
+    assert "not built: every particle is fixed" in "\n".join(sim.plan().lines())
+    sim.run()
+    large = np.flatnonzero(sim.particles.radius > 0.003)[0]
+    assert sim.hydro_force()[large, 2] > 0
