@@ -10,7 +10,7 @@ velocity is the superficial one). Measured in it:
 
 - its height (the 99 % quantile of the centres plus a radius above the plate);
 - the fluid fraction from the particles: the mean of what the particles in the middle
-  half of the bed see;
+  half of the bed see, and one minus the spheres' volume in that band over the band's;
 - the fluid fraction from the pressure slope, eps = 1 + (dp/dz) / ((rho_p - rho) g), with
   dp/dz averaged over the middle half of the bed (the whole cross-section: the fluid's
   pressure is the dynamic one, so its gradient carries the bed's buoyant weight);
@@ -45,16 +45,21 @@ def terminal_velocity(drag: str) -> float:
                                       FLUID_DENSITY * KINEMATIC_VISCOSITY, GRAVITY)
 
 
-def lattice_bed(n: int, width: float, plate: float, seed: int = 11) -> np.ndarray:
-    """``n`` centres on a loose lattice across a square column of ``width``, from the
-    plate up, each nudged sideways at random (so that the settled bed is not a crystal)."""
+def lattice_bed(n: int, width: float, plate: float, seed: int = 11, *,
+                circular: bool = False) -> np.ndarray:
+    """``n`` centres on a loose lattice across a column of ``width``, from the plate up,
+    each nudged sideways at random (so that the settled bed is not a crystal); the column
+    is square, 0 < x, y < width, or with ``circular`` round, of diameter ``width`` about
+    the z axis."""
     spacing = 1.1 * DIAMETER
     per_row = int(width // spacing)
-    axis = (np.arange(per_row) + 0.5) * width / per_row
-    layers = math.ceil(n / per_row**2)
+    axis = (np.arange(per_row) + 0.5) * width / per_row - (width / 2 if circular else 0.0)
+    row = np.stack(np.meshgrid(axis, axis, indexing="ij"), axis=-1).reshape(-1, 2)
+    if circular:  # a nudged sphere must stay inside: a radius and its nudge from the wall
+        row = row[np.hypot(row[:, 0], row[:, 1]) <= width / 2 - 0.6 * DIAMETER]
+    layers = math.ceil(n / len(row))
     z = plate + 0.7 * DIAMETER + np.arange(layers) * spacing
-    x = np.stack(np.meshgrid(axis, axis, z, indexing="ij"), axis=-1).reshape(-1, 3)
-    x = x[np.argsort(x[:, 2], kind="stable")][:n]
+    x = np.column_stack([np.tile(row, (layers, 1)), np.repeat(z, len(row))])[:n]
     x[:, :2] += np.random.default_rng(seed).uniform(-0.02, 0.02, (len(x), 2)) * DIAMETER
     return x
 
@@ -110,13 +115,19 @@ class BedMonitor:
         return self.comm.allreduce(dolfinx.fem.assemble_scalar(form), op=MPI.SUM)
 
     def sample(self, centres: np.ndarray, fraction_at_particles: np.ndarray
-               ) -> tuple[float, float, float, float]:
+               ) -> tuple[float, float, float, float, float]:
         """(superficial velocity, eps from the particles, eps from the pressure slope, bed
-        height above the plate) now."""
+        height above the plate, eps of the band) now. The particles' mean weighs each
+        place by its particles, so it leans to the denser places of a bed that is not
+        uniform; the band's, one minus the volume of the spheres centred in it over its
+        own, is the volume average Richardson and Zaki's eps is."""
         z = centres[:, 2] - self.plate
         top = float(np.quantile(z, 0.99)) + DIAMETER / 2
         middle = (z > 0.25 * top) & (z < 0.75 * top)
         gradient = self._gradient(self.plate + 0.25 * top, self.plate + 0.75 * top)
         eps_pressure = 1.0 + gradient / ((PARTICLE_DENSITY - FLUID_DENSITY) * GRAVITY)
         q = self._sum(self._flux) / self._area
-        return q, float(np.mean(fraction_at_particles[middle])), eps_pressure, top
+        solid = np.count_nonzero(middle) * math.pi / 6 * DIAMETER**3
+        eps_band = 1.0 - solid / (self._area * 0.5 * top)
+        return (q, float(np.mean(fraction_at_particles[middle])), eps_pressure, top,
+                eps_band)

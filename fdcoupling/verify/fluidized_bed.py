@@ -5,25 +5,25 @@ simulated second and its bed fluid fraction against Richardson & Zaki (1954).
 Lethe's scene (after Ferreira et al. 2023, Powder Technol. 426:118652): 72 400 alumina
 spheres (:mod:`fdcoupling.verify.beds`; rolling friction 0.2, restitution 0.2 on the
 walls) in water entering at 0.157033 m/s, slip walls, model A, Rong drag, Saffman lift, no
-d eps/dt; Lethe documents about 392 core-hours for 20 s. Here the column's circular
-cross-section (D = 0.1 m) is a square of the same area (side 88.6 mm), since slip walls
-are planes here; the height is 0.7 m above the inlet; cells of 8.9 mm (2.9 diameters, 10
-across), P1/P1, diffusion coarse graining of b = 3 d, fluid step 5 ms, DEM step 0.2 Rayleigh
-times. The bed is settled by the DEM alone on a distributor plate 28 mm above the inlet
-(from a loose lattice, 0.3 s); the coupled run starts from it and is timed on its own.
+d eps/dt; Lethe documents about 392 core-hours for 20 s. The column is Lethe's: a
+cylinder of D = 0.1 m and 1.0 m above the inlet, its wall a slip wall for the liquid
+(Nitsche's method, :mod:`fdcoupling.fluid.boundary`) and a cylinder wall for the DEM;
+tetrahedra of 8.9 mm (2.9 diameters), P1/P1, diffusion coarse graining of b = 3 d, fluid
+step 5 ms, DEM step 0.2 Rayleigh times. The bed is settled by the DEM alone on a
+distributor plate 28 mm above the inlet (from a loose lattice, 0.3 s); the coupled run
+starts from it and is timed on its own.
 
 Measured: core-seconds per simulated second, the share of each part of the coupled step,
 particle-steps per second of the DEM, and the bed's fluid fraction (from the pressure
 slope and from the particles, :class:`~fdcoupling.verify.beds.BedMonitor`) averaged over
 the last 30 % of the run, against Richardson-Zaki at the superficial velocity that crosses
 the outlet, n = 2.39 (Re_t > 500), U_t of the Rong balance at eps = 1. The quick level is a
-narrower column (10 d) of 2 000 spheres for 0.6 s (not yet steady: its fraction is reported,
-not judged).
+narrower column (11.3 d) of 2 000 spheres for 0.6 s (not yet steady: its fraction is
+reported, not judged).
 """
 
 from __future__ import annotations
 
-import math
 import time
 import typing
 from pathlib import Path
@@ -36,7 +36,7 @@ from fdcoupling.coupling.unresolved.fields import PhaseFields
 from fdcoupling.coupling.unresolved.step import UnresolvedStep
 from fdcoupling.dem import Material, Models, Particles
 from fdcoupling.dem.engine import DEFAULT_ENGINE, make_dem
-from fdcoupling.dem.walls import box_walls
+from fdcoupling.dem.walls import Cylinder, Plane, Walls
 from fdcoupling.fluid import Outflow, ProjectionSolver, Slip, Velocity
 from fdcoupling.verify.beds import (
     DIAMETER,
@@ -76,26 +76,35 @@ TRANSIENT = 0.7
 
 class Level(typing.NamedTuple):
     particles: int
-    width: float  # m, the square column's side
+    diameter: float  # m, the column's
     height: float  # m
-    cells: tuple[int, int, int]
+    h: float  # m, the cells' size
     duration: float  # s of coupled run
     dt: float  # s, fluid step
     judged: bool  # the fraction against Richardson-Zaki (steady enough)
 
 
 _LEVELS = {
-    "quick": Level(2000, 0.0309, 0.2, (4, 4, 26), 0.6, 0.005, False),
-    "full": Level(72400, math.sqrt(math.pi) * 0.05, 0.7, (10, 10, 79), 5.0, 0.005, True),
+    # the quick column has the cross-section of a square of 10 d
+    "quick": Level(2000, 0.0349, 0.2, 7.7e-3, 0.6, 0.005, False),
+    "full": Level(72400, 0.1, 1.0, 8.86e-3, 5.0, 0.005, True),
 }
+
+
+def _walls(level: Level) -> Walls:
+    """The DEM's column: the cylinder, the distributor plate and a lid."""
+    return Walls(planes=[Plane((0.0, 0.0, PLATE), (0.0, 0.0, 1.0), material=1, name="plate"),
+                         Plane((0.0, 0.0, level.height), (0.0, 0.0, -1.0), material=1,
+                               name="lid")],
+                 cylinders=[Cylinder((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), level.diameter / 2,
+                                     material=1, name="column")])
 
 
 def _bed(level: Level, duration: float = 0.3):
     """The settled bed: a loose lattice over the column (solid fraction 0.39), nudged at
     random, settled by the DEM alone on the plate."""
-    x = lattice_bed(level.particles, level.width, PLATE)
-    walls = box_walls((0.0, 0.0, PLATE), (level.width, level.width, level.height), material=1)
-    return settle(x, walls, duration, materials=(PARTICLE, WALL), skin=SKIN,
+    x = lattice_bed(level.particles, level.diameter, PLATE, circular=True)
+    return settle(x, _walls(level), duration, materials=(PARTICLE, WALL), skin=SKIN,
                   models=Models(rolling=True))
 
 
@@ -120,19 +129,18 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
             material=bed.material), dem.materials, walls=dem.walls, gravity=dem.gravity,
             models=dem.models, dt=dem.dt, skin=dem.skin, fluid_density=dem.fluid_density)
     settled = float(np.quantile(dem.particles.x[:, 2], 0.99)) + DIAMETER / 2 - PLATE
-    box = (spec.width, spec.width, spec.height)
-    domain = meshing.box(comm, (0.0, 0.0, 0.0), box, n=spec.cells)
+    domain = meshing.tube(comm, spec.diameter / 2, spec.height, spec.h)
     fields = PhaseFields(domain.mesh, DIAMETER, bandwidth=BANDWIDTH, fraction_rate=False)
-    inlet = Velocity("bottom", lambda x, t: np.vstack([np.zeros((2, x.shape[1])),
-                                                       np.full(x.shape[1], INLET)]),
+    inlet = Velocity("inlet", lambda x, t: np.vstack([np.zeros((2, x.shape[1])),
+                                                      np.full(x.shape[1], INLET)]),
                      time_dependent=False)
-    bcs = [inlet, Outflow("top")] + [Slip(b) for b in ("left", "right", "front", "back")]
+    bcs = [inlet, Outflow("outlet"), Slip("wall")]
     solver = ProjectionSolver(domain, bcs, density=FLUID_DENSITY,
                               viscosity=FLUID_DENSITY * KINEMATIC_VISCOSITY, dt=spec.dt,
                               elements="P1/P1", volume_averaging=fields.volume_averaging,
                               petsc_options_prefix="fdc_fb_")
     step = UnresolvedStep(solver, dem, fields, drag=DRAG, forces=FORCES)
-    monitor = BedMonitor(domain, solver, fields, PLATE)
+    monitor = BedMonitor(domain, solver, fields, PLATE, outlet="outlet")
     steps = round(spec.duration / spec.dt)
     samples, history = [], []
     dem_steps = dem.step_count
@@ -147,7 +155,7 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
     comm.barrier()
     wall = time.perf_counter() - start
     dem_steps = dem.step_count - dem_steps
-    q, eps_particles, eps_pressure, height = np.mean(samples, axis=0)
+    q, eps_particles, eps_pressure, height, eps_band = np.mean(samples, axis=0)
     u_t = terminal_velocity(DRAG)
     reference = (q / u_t) ** (1.0 / EXPONENT)
     judged = {"tolerance": 0.05} if spec.judged else {"mode": "info"}
@@ -157,6 +165,7 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
         "lethe_ratio": Metric(core_s / LETHE_CORE_S_PER_S, mode="info"),
         "fluid_fraction": Metric(eps_pressure, reference, **judged),
         "fluid_fraction_particles": Metric(eps_particles, reference, **judged),
+        "fluid_fraction_band": Metric(eps_band, reference, mode="info"),
         "superficial_velocity": Metric(q, INLET, mode="info", unit="m/s"),
         "bed_height": Metric(height, mode="info", unit="m"),
         "settled_height": Metric(settled, mode="info", unit="m"),
@@ -167,7 +176,7 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
     for part, share in step.times.shares().items():
         metrics[f"share_{part}"] = Metric(share, mode="info")
     write_csv(comm, out, "fluidized_bed.csv", history,
-              "t,U,eps_particles,eps_pressure,height")
+              "t,U,eps_particles,eps_pressure,height,eps_band")
     notes = {"particles": len(dem.particles), "duration": spec.duration, "U_t": u_t,
              "n": EXPONENT, "ranks": comm.size, "dem_threads": dem.threads,
              "cells": domain.mesh.topology.index_map(3).size_global,

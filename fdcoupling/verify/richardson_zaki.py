@@ -79,9 +79,10 @@ def _run(comm, n: int, superficial: float, dt: float, duration: float) -> dict:
         step.step()
         if k >= 2 * steps // 3:
             samples.append(monitor.sample(dem.particles.x, step.fluid_fraction))
-    q, eps_particles, eps_pressure, top = np.mean(samples, axis=0)
+    q, eps_particles, eps_pressure, top, eps_band = np.mean(samples, axis=0)
     return {"superficial": float(q), "eps_particles": float(eps_particles),
             "eps_pressure": float(eps_pressure), "height": float(top),
+            "eps_band": float(eps_band),
             "dofs": solver.num_dofs}
 
 
@@ -100,12 +101,13 @@ def richardson_zaki(comm: MPI.Comm, level: str = "quick", out: Path | None = Non
         key = f"U{u:g}"
         metrics[f"fluid_fraction_particles_{key}"] = Metric(r["eps_particles"], reference, 0.05)
         metrics[f"fluid_fraction_pressure_{key}"] = Metric(r["eps_pressure"], reference, 0.05)
+        metrics[f"fluid_fraction_band_{key}"] = Metric(r["eps_band"], reference, mode="info")
         metrics[f"superficial_velocity_{key}"] = Metric(r["superficial"], mode="info",
                                                         unit="m/s")
         metrics[f"bed_height_{key}"] = Metric(r["height"], mode="info", unit="m")
         rows.append((u, r["superficial"], r["eps_particles"], r["eps_pressure"], reference,
-                     r["height"]))
+                     r["height"], r["eps_band"]))
         dofs = r["dofs"]
     write_csv(comm, out, "richardson_zaki.csv", rows,
-              "U_set,U,eps_particles,eps_pressure,eps_richardson_zaki,height")
+              "U_set,U,eps_particles,eps_pressure,eps_richardson_zaki,height,eps_band")
     return CaseResult(metrics, dofs, notes)
