@@ -260,9 +260,6 @@ class Scene:
         if "fixed" in motions and not self.has_fluid:
             self._fail("particles.motion", "fixed particles only make sense with a [fluid]")
         if hybrid and self.has_fluid:
-            if any(g["generate"] == "poured" for g in self.data["particles"]):
-                self._fail("particles.generate", "the hybrid modes classify the particles "
-                           "present at the start; poured ones are not classified yet")
             if self.data["numerics"]["forcing"] != "penalty":
                 self._fail("numerics.forcing", "the hybrid modes resolve their large "
                            "particles with the penalty forcing (\"penalty\")")

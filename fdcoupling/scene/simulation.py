@@ -79,6 +79,7 @@ class Simulation:
         self.solver = self.dem = self.forcing = self.fields = self.coupled = None
         self.particles = None
         self.pours: list[list[int]] = []
+        self._pour_resolved: dict[int, bool] = {}  # hybrid: per poured group, its class
         self.domain = self.following = self._output = None
         self.step_walls: tuple[list[float], list[float]] = ([], [])  # (others, after remesh)
         self._plan: Plan | None = None
@@ -105,6 +106,10 @@ class Simulation:
             self.particles, self.pours = plan.bodies, plan.pours
             self.virtual_mass = plan.virtual_mass
             self.following = plan.following
+            # hybrid: a poured group is of its first particle's class (poured at the start)
+            starts = np.cumsum([0, *self.scene.group_sizes]) if self.pours else []
+            self._pour_resolved = ({g: bool(plan.resolved[starts[g]]) for g, _ in self.pours}
+                                   if plan.mode == "hybrid" else {})
         return self._plan
 
     # -- building ------------------------------------------------------------------------
@@ -265,7 +270,9 @@ class Simulation:
             new = Particles.create(pos, group["radius"], group["density"], velocities=velocity,
                                    material=mat, dim=self.dim)
             self.dem.add(new)
-            if self.coupled is not None:
+            if pour[0] in self._pour_resolved:
+                self.coupled.grow(np.full(len(pos), self._pour_resolved[pour[0]]))
+            elif self.coupled is not None:
                 self.coupled.grow()
             pour[1] += len(pos)
 

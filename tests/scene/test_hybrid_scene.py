@@ -127,3 +127,32 @@ def test_a_hybrid_scene_of_fixed_particles_only_measures_the_flow_through_them(s
     sim.run()
     large = np.flatnonzero(sim.particles.radius > 0.003)[0]
     assert sim.hydro_force()[large, 2] > 0
+
+
+#: HYBRID with its small spheres poured above the large one at 1300 per second, in steps
+#: of 5 ms: 1, 7, 14 and 20 of them in the four steps
+POURED = scene(HYBRID, numerics__dt=0.005)
+POURED["particles"] = [{**{k: v for k, v in HYBRID["particles"][0].items() if k != "spacing"},
+                        "generate": "poured", "count": 27, "rate": 1300.0},
+                       HYBRID["particles"][1]]
+
+
+@pytest.mark.mpi
+def test_a_hybrid_scene_pours_its_small_particles_and_restarts_where_it_stopped(shared_tmp):
+    """A poured group is of its first particle's class: the poured spheres are unresolved
+    (their volume in the fields, none of it inside the large one), the large one resolved;
+    a restart after half of the pour goes on as the uninterrupted run."""
+    whole, half = shared_tmp / "hybrid_poured", shared_tmp / "hybrid_poured_half"
+    sim = Simulation(Scene.from_dict(POURED), out=whole, quiet=True)
+    assert "1 unresolved" in "\n".join(sim.plan().lines())  # the first of the pour
+    sim.run()
+    p = sim.particles
+    small = p.radius < 0.003
+    assert np.count_nonzero(small) == 20
+    assert sim.fields.solid_volume() == pytest.approx(20 * np.pi * 2e-3**3 / 6, rel=1e-10)
+    Simulation(Scene.from_dict(scene(POURED, numerics__t_end=0.01)), out=half,
+               quiet=True).run()
+    again = Simulation(Scene.from_dict(POURED), out=half, restart=half, quiet=True)
+    again.run()
+    assert np.allclose(again.particles.x, p.x, rtol=0, atol=1e-9)
+    assert again.fields.solid_volume() == pytest.approx(sim.fields.solid_volume(), rel=1e-12)

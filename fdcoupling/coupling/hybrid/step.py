@@ -173,9 +173,39 @@ class HybridStep:
         if unresolved is not None:
             unresolved.read()                                              # 4. back
 
+    def grow(self, resolved: np.ndarray | None = None) -> None:
+        """Particles were appended to the DEM (poured): ``resolved`` says which of the new
+        ones the forcing resolves (default: none); each sub-step checks its new members."""
+        n = len(self.particles)
+        new = np.arange(len(self.large) + len(self.small), n)
+        flags = (np.zeros(len(new), dtype=bool) if resolved is None
+                 else np.asarray(resolved, dtype=bool))
+        if flags.shape != new.shape:
+            raise InputError(f"coupling: give one resolved flag per new particle "
+                             f"({len(new)}), got {flags.shape}")
+        self._members(np.concatenate([self.large, new[flags]]),
+                      np.concatenate([self.small, new[~flags]]))
+        for sub in (self.resolved, self.unresolved):
+            if sub is not None:
+                sub.grow()
+
+    def _members(self, large: np.ndarray, small: np.ndarray) -> None:
+        """The particles each sub-step treats."""
+        for name, rows, sub in (("resolved", large, self.resolved),
+                                ("unresolved", small, self.unresolved)):
+            if len(rows) and sub is None:
+                raise InputError(f"coupling: the hybrid step was built without {name} "
+                                 f"particles and cannot take {name} ones now")
+        self.large, self.small = large.astype(np.intp), small.astype(np.intp)
+        if self.resolved is not None:
+            self.resolved.members = self.large
+        if self.unresolved is not None:
+            self.unresolved.members = self.small
+
     def state_dict(self) -> dict[str, np.ndarray]:
-        """The sub-steps' state (what the particles' registry does not hold)."""
-        out = {}
+        """Which particles are resolved, and the sub-steps' state (what the particles'
+        registry does not hold)."""
+        out = {"large": self.large, "small": self.small}
         for name, sub in (("resolved", self.resolved), ("unresolved", self.unresolved)):
             if sub is not None:
                 out.update({f"{name}.{k}": v for k, v in sub.state_dict().items()})
@@ -183,6 +213,8 @@ class HybridStep:
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
         """Restore :meth:`state_dict`."""
+        if "large" in state:  # (the particles poured before the checkpoint among them)
+            self._members(state["large"], state["small"])
         for name, sub in (("resolved", self.resolved), ("unresolved", self.unresolved)):
             if sub is not None:
                 sub.load_state_dict({k.split(".", 1)[1]: v for k, v in state.items()
