@@ -151,8 +151,8 @@ class CoupledStep:
                                    min_gap * 2 * float(radius.min()))
 
     def replace_fluid(self, solver, forcing: Forcing) -> None:
-        """Go on with another solver and forcing (a remeshed fluid: ``solver`` already holds
-        the flow); the particles and their held forces stay."""
+        """Go on with another solver and forcing (a remeshed fluid, before or after
+        ``solver`` takes the flow over); the particles and their held forces stay."""
         self._attach(solver, forcing)
         self.solver, self.forcing = solver, forcing
 

@@ -125,12 +125,15 @@ def _classify(scene, domain, particles, dim: int):
     from fdcoupling.coupling.unresolved.fields import equivalent_cell_size
 
     p = particles
+    adapt = scene.data["domain"]["adapt"]
     local = local_cell_size(domain.mesh, p.x, p.radius)
     if dim != 3:  # no unresolved particles in 2D: every one must be resolved
-        _check_resolution(scene, domain, p)
+        if adapt is None:
+            _check_resolution(scene, domain, p)
         return np.ones(len(p), dtype=bool), [f"{len(p)} resolved (2D: no unresolved mode)"]
-    try:
-        classes = classify(2 * p.radius, local, equivalent_cell_size(domain.mesh))
+    try:  # with domain.adapt on its base mesh: what it does not take is refined around
+        classes = classify(2 * p.radius, local, equivalent_cell_size(domain.mesh),
+                           refined=None if adapt is None else adapt["cells_per_diameter"])
     except InputError as err:
         _fail(scene, "domain.h", str(err).removeprefix("coupling: "))
     return classes.resolved, classes.lines(2 * p.radius)
@@ -165,6 +168,14 @@ def _check_unresolved(scene, domain, particles, dim: int, d_max: float | None = 
               "closures are for spheres)")
     d_max = scene.largest_diameter() if d_max is None else d_max
     h = equivalent_cell_size(domain.mesh)
+    adapt = scene.data["domain"]["adapt"]
+    if d_max > MAX_DIAMETER_PER_CELL * h and adapt is not None:
+        _fail(scene, "domain.adapt.cells_per_diameter", f"the cells refined around the "
+              f"resolved particles (the smallest: h = {h:.3g} m) are too fine for the "
+              f"unresolved ones (d = {d_max:.3g} m spans {d_max / h:.2f} of them; at most "
+              f"{MAX_DIAMETER_PER_CELL:g}): lower cells_per_diameter from "
+              f"{adapt['cells_per_diameter']:g} (the forcing needs at least "
+              f"{MIN_CELLS_PER_DIAMETER:g}), or refine statically with domain.refine")
     if d_max > MAX_DIAMETER_PER_CELL * h:
         _fail(scene, "domain.h", f"the largest particle (d = {d_max:.3g} m) spans "
               f"{d_max / h:.2f} of the smallest cells (h = {h:.3g} m); unresolved coupling "
@@ -386,15 +397,16 @@ def _forcing_line(scene, virtual_mass: float | None, hybrid: bool = False) -> st
             + vm)
 
 
-def _follow(scene, base, particles):
-    """The FollowingMesh of ``domain.adapt`` and its first mesh, around ``particles``."""
+def _follow(scene, base, centres: np.ndarray, radius: np.ndarray):
+    """The FollowingMesh of ``domain.adapt`` and its first mesh, around the particles at
+    ``centres`` (the resolved ones)."""
     from fdcoupling.coupling.resolved.adapt import FollowingMesh
 
     a = scene.data["domain"]["adapt"]
     following = FollowingMesh(base, cells_per_diameter=a["cells_per_diameter"],
                               shell=a["shell"], transition=a["transition"],
                               trigger=a["trigger"])
-    return following, following.mesh_around(particles.x, particles.radius)
+    return following, following.mesh_around(centres, radius)
 
 
 def _adapt_line(following, h_min: float, cells: int, per_d: float) -> str:
@@ -471,14 +483,20 @@ def make_plan(scene, comm, out: Path) -> Plan:
         d_small = (2.0 * float(p.radius[~plan.resolved].max())
                    if hybrid and not plan.resolved.all() else scene.largest_diameter())
         if scene.has_fluid and data["domain"]["adapt"] is not None:
-            plan.following, domain = _follow(scene, domain, p)
+            if unresolved:
+                _fail(scene, "domain.adapt", "follows resolved particles; coupling.mode = "
+                      "\"auto\" found every particle unresolved (they need no fine cells): "
+                      "leave domain.adapt out")
+            rows = plan.resolved if hybrid else slice(None)  # refined around
+            plan.following, domain = _follow(scene, domain, p.x[rows], p.radius[rows])
             plan.domain, mesh = domain, domain.mesh
             h_min = finest_cell_size(mesh)
             plan.cells = mesh.topology.index_map(mesh.topology.dim).size_global
             plan.dofs = count_dofs(mesh, numerics["elements"])
             from fdcoupling.coupling.resolved.locate import cells_per_diameter
 
-            per_d = cells_per_diameter(mesh, p.x, p.radius)  # what the bisection gave
+            # what the bisection gave
+            per_d = cells_per_diameter(mesh, p.x[rows], p.radius[rows])
             models.append(("adapt", _adapt_line(plan.following, h_min, plan.cells, per_d)))
         if scene.has_fluid:
             _check_density_ratio(scene, p)

@@ -211,10 +211,10 @@ class Scene:
             if not (self.has_fluid and self.has_particles):
                 self._fail("domain.adapt", "refines the mesh around particles in a fluid: the "
                            "scene needs [fluid] and [[particles]]")
-            if self.data["coupling"]["mode"] != "resolved":
+            if self.data["coupling"]["mode"] == "unresolved":
                 self._fail("domain.adapt", "follows resolved particles (coupling.mode = "
-                           "\"resolved\"); unresolved ones need no fine cells, and the "
-                           "hybrid modes do not re-mesh yet (leave domain.adapt out)")
+                           "\"resolved\", or the hybrid modes' large ones); unresolved "
+                           "ones need no fine cells (leave domain.adapt out)")
             if self.data["numerics"]["forcing"] != "penalty":
                 self._fail("domain.adapt", "works with numerics.forcing = \"penalty\"")
         if not self.has_fluid and not self.has_particles:

@@ -102,8 +102,8 @@ _ADAPT = Section({
                        adapt.TRANSITION),
     "trigger": Key("float", adapt.TRIGGER, doc="remesh once a particle has moved this fraction "
                    "of its shell", positive=True, high=1.0),
-}, "dynamic refinement: the mesh (domain.h the coarse base) refined around every particle "
-   "and re-made as they move; absent: off", switch=True)
+}, "dynamic refinement: the mesh (domain.h the coarse base) refined around every resolved "
+   "particle and re-made as they move; absent: off", switch=True)
 
 SCHEMA = Section({
     "gravity": Key("vector", None, "m/s^2",

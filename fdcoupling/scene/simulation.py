@@ -277,28 +277,33 @@ class Simulation:
             pour[1] += len(pos)
 
     def _small_diameter(self) -> float | None:
-        """Hybrid: the unresolved particles' largest diameter (the fields' unit)."""
+        """Hybrid: the unresolved particles' largest diameter (the fields' unit; of the
+        particles at the start, poured groups' first ones among them)."""
         plan = self.plan()
         if plan.mode != "hybrid" or plan.resolved.all():
             return None
-        return 2.0 * float(self.particles.radius[~plan.resolved].max())
+        return 2.0 * float(plan.bodies.radius[:len(plan.resolved)][~plan.resolved].max())
 
     def _build_fluid(self, domain):
-        """The forcing and solver of the scene on ``domain`` (a re-made mesh; resolved
-        particles only)."""
-        steps = self.plan().steps
-        forcing, _, solver = build_fluid(self.scene, self.comm, domain, self.dim, steps.dt,
-                                         steps.velocity_scale or 1.0)
-        return forcing, solver
+        """The forcing, the solver and (hybrid) the phase fields of the scene on ``domain``
+        (a re-made mesh)."""
+        plan = self.plan()
+        forcing, fields, solver = build_fluid(self.scene, self.comm, domain, self.dim,
+                                              plan.steps.dt, plan.steps.velocity_scale or 1.0,
+                                              plan.mode, self._small_diameter())
+        return (forcing, solver) if fields is None else (forcing, solver, fields)
 
-    def _use_fluid(self, solver, forcing) -> None:
-        """Make ``solver`` and ``forcing`` (on a new mesh) the run's."""
+    def _use_fluid(self, solver, forcing, *more) -> None:
+        """Make ``solver`` and ``forcing`` (and the phase fields ``more``; on a new mesh)
+        the run's."""
         if self.coupled is not None and self.coupled.solver is not solver:
-            self.coupled.replace_fluid(solver, forcing)
+            self.coupled.replace_fluid(solver, forcing, *more)
         elif self.coupled is None:
             forcing.check_resolution(self.particles.x, self.particles.radius)
             forcing.attach(solver, prescribed=True)
         self.solver, self.forcing, self.domain = solver, forcing, solver.domain
+        if self.fields is not None:  # hybrid
+            self.fields = self.coupled.fields
         if self._output is not None:
             self._output.new_mesh(self.following.remeshes)
 
@@ -384,8 +389,8 @@ class Simulation:
         if self.following is not None:
             domain = self.following.load_state_dict(
                 {k: np.asarray(v) for k, v in meta["following"].items()})
-            forcing, solver = self._build_fluid(domain)
-            self._use_fluid(solver, forcing)
+            forcing, solver, *more = self._build_fluid(domain)
+            self._use_fluid(solver, forcing, *more)
         restore(self.comm, meta["folder"], solver=self.solver, dem=self.dem,
                 coupling=self.coupled, particles=self.particles)
         if self.dem is not None and self.solver is None:

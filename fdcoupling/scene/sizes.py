@@ -65,17 +65,22 @@ BISECTED_CELLS = {2: 1.2, 3: 3.0}
 
 def _followed_cells(scene, dim: int, h: float) -> float:
     """The cells domain.adapt adds: a refined ball around every particle (overlaps counted
-    twice: an upper estimate)."""
+    twice: an upper estimate); in the hybrid modes not around those small enough for the
+    base cells h to take unresolved."""
+    from fdcoupling.coupling.base import MAX_DIAMETER_PER_CELL
     from fdcoupling.meshing import Refinement
     from fdcoupling.meshing import estimate_cells as cells_of
 
     a = scene.data["domain"]["adapt"]
     if a is None:
         return 0.0
+    hybrid = scene.data["coupling"]["mode"] in ("hybrid", "auto")
     total = 0.0
     with np.errstate(all="ignore"):
         for group in scene.data["particles"]:
             d = 2 * np.float64(group["radius"])
+            if hybrid and d <= MAX_DIAMETER_PER_CELL * h:
+                continue
             ball = Refinement((0.0,) * dim, d / 2 + a["shell"] * d, d / a["cells_per_diameter"],
                               a["transition"] * d)
             count = _group_count(group)

@@ -68,7 +68,6 @@ def test_auto_with_one_kind_of_particle_is_that_mode(shared_tmp):
       "domain": {"builder": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.02, 0.02, 0.04],
                  "h": 0.0016}},
      "neither resolved nor unresolved.*refine the mesh to h <= 0.001.*h >= 0.002"),
-    ({"domain": {**HYBRID["domain"], "adapt": {}}}, "domain.adapt"),
     ({"numerics": {**HYBRID["numerics"], "forcing": "direct"}}, "numerics.forcing"),
 ])
 def test_what_the_hybrid_modes_cannot_do_is_refused(changes, message, shared_tmp):
@@ -156,3 +155,50 @@ def test_a_hybrid_scene_pours_its_small_particles_and_restarts_where_it_stopped(
     again.run()
     assert np.allclose(again.particles.x, p.x, rtol=0, atol=1e-9)
     assert again.fields.solid_volume() == pytest.approx(sim.fields.solid_volume(), rel=1e-12)
+
+
+#: HYBRID on its 4 mm base mesh with spheres of 1 mm, the large sphere (3000 kg/m^3: it
+#: falls 1 mm in 0.02 s) followed by the refined mesh (d / 5 to half a diameter beyond
+#: it, re-made after 0.2 mm)
+#: (numerics.force_dt: the step's CFL bound takes the sphere's terminal velocity, 0.8 m/s,
+#: where it reaches 0.1 m/s in the run)
+ADAPTIVE = scene(HYBRID, domain__adapt={"cells_per_diameter": 5.0, "shell": 0.5,
+                                        "transition": 0.5, "trigger": 0.05},
+                 numerics__dt=0.005, numerics__force_dt=True)
+del ADAPTIVE["domain"]["refine"]
+ADAPTIVE["particles"] = [{**HYBRID["particles"][0], "radius": 5e-4},
+                         {**HYBRID["particles"][-1], "density": 3000.0}]
+
+
+def test_cells_refined_too_finely_for_the_unresolved_particles_are_refused(shared_tmp):
+    # the 2 mm spheres of HYBRID in the cells of d / 8 around the 8 mm one
+    bad = scene(ADAPTIVE, domain__adapt={})
+    bad["particles"] = [HYBRID["particles"][0], ADAPTIVE["particles"][1]]
+    with pytest.raises(InputError, match="domain.adapt.cells_per_diameter.*lower "
+                                         "cells_per_diameter from 8"):
+        Simulation(Scene.from_dict(bad), out=shared_tmp / "bad_adapt", quiet=True).plan()
+
+
+@pytest.mark.mpi
+def test_a_hybrid_scene_refines_around_its_resolved_particle_as_it_moves(shared_tmp):
+    """domain.adapt in a hybrid scene: the particles the base mesh does not take as
+    unresolved are resolved and followed by the refined mesh; across remeshes the small
+    ones' volume stays in the fields, none inside the large one, and the run restarts
+    where it stopped."""
+    whole, half = shared_tmp / "hybrid_adapt", shared_tmp / "hybrid_adapt_half"
+    sim = Simulation(Scene.from_dict(ADAPTIVE), out=whole, quiet=True)
+    lines = "\n".join(sim.plan().lines())
+    assert "1 resolved (5 cells per diameter" in lines and "27 unresolved" in lines
+    assert "dynamic refinement" in lines
+    summary = sim.run()
+    assert summary["adapt"]["remeshes"] >= 2
+    p = sim.particles
+    large = np.flatnonzero(p.radius > 0.003)[0]
+    assert p.x[large, 2] < 0.012 - 5e-4  # it fell through the re-made meshes
+    assert sim.fields.solid_volume() == pytest.approx(27 * np.pi * 1e-3**3 / 6, rel=1e-10)
+    assert sim.fields.mesh is sim.solver.mesh
+    Simulation(Scene.from_dict(scene(ADAPTIVE, numerics__t_end=0.01)), out=half,
+               quiet=True).run()
+    again = Simulation(Scene.from_dict(ADAPTIVE), out=half, restart=half, quiet=True)
+    again.run()
+    assert np.allclose(again.particles.x, p.x, rtol=0, atol=1e-9)

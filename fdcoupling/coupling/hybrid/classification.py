@@ -53,14 +53,21 @@ class Classification(typing.NamedTuple):
 
 def classify(diameter: np.ndarray, local_cell: np.ndarray, smallest_cell: float,
              *, min_cells_per_diameter: float = MIN_CELLS_PER_DIAMETER,
-             max_diameter_per_cell: float = MAX_DIAMETER_PER_CELL) -> Classification:
+             max_diameter_per_cell: float = MAX_DIAMETER_PER_CELL,
+             refined: float | None = None) -> Classification:
     """Classify particles of ``diameter`` by ``local_cell`` (each one's local cell size,
     :func:`~fdcoupling.coupling.resolved.locate.local_cell_size`) and the mesh's
     ``smallest_cell`` (:func:`~fdcoupling.coupling.unresolved.fields.equivalent_cell_size`);
-    refuse any that is neither, with the mesh sizes that would take it."""
+    refuse any that is neither, with the mesh sizes that would take it. ``refined``: the
+    cells per diameter a following mesh will give every particle it refines around
+    (dynamic refinement, on a base mesh): then each particle that is not unresolved is
+    resolved, at that."""
     d = np.asarray(diameter, dtype=float)
     cpd = d / np.asarray(local_cell, dtype=float)
     dpc = d / float(smallest_cell)
+    if refined is not None:
+        resolved = dpc > max_diameter_per_cell
+        return Classification(resolved, np.where(resolved, float(refined), cpd), dpc)
     resolved = cpd >= min_cells_per_diameter
     between = ~resolved & (dpc > max_diameter_per_cell)
     if np.any(between):

@@ -107,6 +107,26 @@ class HybridStep:
                                              members=self.small)
             self.unresolved.times = self.times
 
+    @property
+    def rows(self) -> np.ndarray:
+        """The resolved particles' rows (what a following mesh refines around)."""
+        return self.large
+
+    def replace_fluid(self, solver, forcing: Forcing, fields: PhaseFields) -> None:
+        """Go on with another solver, forcing and phase fields (a remeshed fluid; call it
+        before ``solver`` takes the flow over: its projection needs the fields): the large
+        particles kept out of the new fields, the small ones deposited in them."""
+        self.solver, self.forcing, self.fields = solver, forcing, fields
+        self._exclude()
+        if self.unresolved is not None:
+            self.unresolved.replace_fluid(solver, fields)
+        if self.resolved is not None:
+            self.resolved.replace_fluid(solver, forcing)
+        elif len(self.large):  # bodies with a prescribed motion
+            p = self.particles
+            forcing.check_resolution(p.x[self.large], p.radius[self.large])
+            forcing.attach(solver, prescribed=True)
+
     def _exclude(self) -> None:
         p = self.particles
         self.fields.exclude(p.x[self.large], p.radius[self.large])

@@ -35,8 +35,9 @@ TRANSITION = 1.0
 #: remesh once a particle has moved this fraction of its shell
 TRIGGER = 0.5
 
-#: build(domain) -> (forcing, solver) on a new mesh
-Build = Callable[["TaggedMesh"], tuple[typing.Any, typing.Any]]
+#: build(domain) -> (forcing, solver, *more) on a new mesh; the coupled step's
+#: ``replace_fluid(solver, forcing, *more)`` takes them (a hybrid step: its phase fields)
+Build = Callable[["TaggedMesh"], tuple[typing.Any, ...]]
 
 
 class FollowingMesh:
@@ -94,22 +95,24 @@ class FollowingMesh:
 
     def follow(self, coupled, build: Build) -> bool:
         """Remesh ``coupled`` if it is :meth:`due`; whether it did (call before each step)."""
-        p = coupled.dem.particles
-        if not self.due(p.x, p.radius):
+        p, rows = coupled.dem.particles, coupled.rows
+        if not self.due(p.x[rows], p.radius[rows]):
             return False
         self.remesh(coupled, build)
         return True
 
     def remesh(self, coupled, build: Build) -> None:
-        """Re-make the mesh around the particles of ``coupled`` (a
-        :class:`~fdcoupling.coupling.CoupledStep`) and move its flow onto it; the wall
-        time goes to the step's ``times.remesh``."""
+        """Re-make the mesh around the resolved particles of ``coupled`` (a
+        :class:`~fdcoupling.coupling.CoupledStep` or
+        :class:`~fdcoupling.coupling.hybrid.HybridStep`: its ``rows``) and move its flow
+        onto it; the wall time goes to the step's ``times.remesh``."""
         with coupled.times.timing("remesh"):
-            p = coupled.dem.particles
-            domain = self.mesh_around(p.x, p.radius)
-            forcing, solver = build(domain)
-            solver.take_state(coupled.solver)
-            coupled.replace_fluid(solver, forcing)
+            p, rows = coupled.dem.particles, coupled.rows
+            domain = self.mesh_around(p.x[rows], p.radius[rows])
+            forcing, solver, *more = build(domain)
+            old = coupled.solver
+            coupled.replace_fluid(solver, forcing, *more)
+            solver.take_state(old)
         self.remeshes += 1
 
     def state_dict(self) -> dict[str, np.ndarray]:

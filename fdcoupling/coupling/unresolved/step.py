@@ -106,23 +106,31 @@ class UnresolvedStep:
                              f"and viscous stress; its particles feel drag / eps instead: "
                              f"leave {', '.join(map(repr, doubled))} out of the forces (or "
                              "use model A)")
-        self.solver, self.dem, self.fields, self.drag = solver, dem, fields, drag
+        self.dem, self.drag = dem, drag
         self.members = members
         self.forces = particle_forces.make(forces)
-        self.h_min = fields.cell_size
-        quantities: dict = {}
-        for _, module in self.forces:
-            quantities.update(module.fields(solver))
-        fields.attach(solver, quantities)
         self._added_mass = np.zeros(0)
         for name in _VECTORS:
             p.register(name, (3,))
         for name in _SCALARS:
             p.register(name, fill=1.0 if name == "fluid_fraction" else 0.0)
-        self.grow()
         self.times = StepTimes()
-        self._deposit(dt=None)
+        self.replace_fluid(solver, fields)
         self._read()
+
+    def replace_fluid(self, solver, fields: PhaseFields) -> None:
+        """Go on with another solver and its fields (a remeshed fluid): the fields read
+        the solver's quantities the closures need and hold the particles as they are now
+        (their fraction, exchange and solid velocity, for the solver's next projection);
+        what the particles last read of the fluid stays until the next step's read."""
+        self.solver, self.fields = solver, fields
+        self.h_min = fields.cell_size
+        quantities: dict = {}
+        for _, module in self.forces:
+            quantities.update(module.fields(solver))
+        fields.attach(solver, quantities)
+        self.grow()
+        self._deposit(dt=None)
 
     @property
     def rows(self) -> slice | np.ndarray:
