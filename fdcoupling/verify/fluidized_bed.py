@@ -15,8 +15,9 @@ starts from it and is timed on its own.
 
 Measured: core-seconds per simulated second, the share of each part of the coupled step,
 particle-steps per second of the DEM, and the bed's fluid fraction (from the pressure
-slope and from the particles, :class:`~fdcoupling.verify.beds.BedMonitor`) averaged over
-the last 30 % of the run, against Richardson-Zaki at the superficial velocity that crosses
+slope and from the spheres' volume in the band, judged; from the particles' mean,
+reported: :class:`~fdcoupling.verify.beds.BedMonitor`) averaged over the last 30 % of the
+run, against Richardson-Zaki at the superficial velocity that crosses
 the outlet, n = 2.39 (Re_t > 500), U_t of the Rong balance at eps = 1. The quick level is a
 narrower column (11.3 d) of 2 000 spheres for 0.6 s (not yet steady: its fraction is
 reported, not judged).
@@ -164,8 +165,9 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
         "core_s_per_simulated_s": Metric(core_s, mode="info", unit="s/s"),
         "lethe_ratio": Metric(core_s / LETHE_CORE_S_PER_S, mode="info"),
         "fluid_fraction": Metric(eps_pressure, reference, **judged),
-        "fluid_fraction_particles": Metric(eps_particles, reference, **judged),
-        "fluid_fraction_band": Metric(eps_band, reference, mode="info"),
+        "fluid_fraction_band": Metric(eps_band, reference, **judged),
+        # (the particles' mean leans to the denser places of a bed that is not uniform)
+        "fluid_fraction_particles": Metric(eps_particles, reference, mode="info"),
         "superficial_velocity": Metric(q, INLET, mode="info", unit="m/s"),
         "bed_height": Metric(height, mode="info", unit="m"),
         "settled_height": Metric(settled, mode="info", unit="m"),

@@ -3,16 +3,26 @@
 fluid fraction against Richardson & Zaki (1954), U = U_t eps^n.
 
 The particles and liquid of Lethe's fluidised bed (:mod:`fdcoupling.verify.beds`), here
-about a thousand of them in a 31 x 31 mm column with slip side walls (no wall
-friction on the liquid: the wide bed's behaviour), Di Felice drag, model A, diffusion
-coarse graining of b = 3 d. The bed is settled by the DEM alone on a distributor plate
-12 mm above the inlet (a DEM wall: the liquid passes it), then
+3 000 of them (the quick level: 1 000) in a 31 x 31 mm column with slip side walls (no
+wall friction on the liquid: the wide bed's behaviour), Di Felice drag, model A,
+diffusion coarse graining of b = 3 d. The bed is settled by the DEM alone on a
+distributor plate 12 mm above the inlet (a DEM wall: the liquid passes it), then
 fluidised at a constant inlet velocity until it has expanded; its fluid fraction is
-measured twice, averaged over the last third of the run:
+measured three ways, averaged over the last third of the run, in the middle half of the
+bed's height:
 
-- from the particles: the mean fluid fraction the particles in the middle of the bed see;
 - from the pressure slope: eps = 1 + (dp/dz) / ((rho_p - rho) g), dp/dz averaged over
-  the column's cross-section between a quarter and three quarters of the bed's height;
+  the column's cross-section (Lethe's check);
+- from the band: one minus the spheres' volume there over the band's;
+- from the particles: the mean fluid fraction they see there, which weighs each place by
+  its particles and leans to the denser places of a bed that is not uniform (reported).
+
+A bed must be tall against the bandwidth: the smoothing reaches about b into the clear
+liquid above it, where its top layers then see a looser bed and less drag and rest on
+the ones below; in a 10 d bed of 1 000 spheres at 0.095 m/s that made the pressure slope
+35 % and the particles' fraction 8 % denser than Richardson-Zaki, in the 33 d bed of
+3 000 +5.8 % and -0.5 %. The quick level's 14 d bed judges the pressure slope and the
+particles (its band, set by a diffuse top, is reported).
 
 and compared with Richardson–Zaki at the superficial velocity that crosses the outlet:
 eps = (U / U_t)^(1/n), U_t of the Di Felice force balance at eps = 1, n = 2.39 for
@@ -21,6 +31,7 @@ Re_t > 500 (no wall term: the walls slip).
 
 from __future__ import annotations
 
+import typing
 from pathlib import Path
 
 import numpy as np
@@ -47,19 +58,31 @@ __all__ = ["richardson_zaki"]
 
 DRAG = "di-felice"
 #: the column (10 diameters wide), its cells, the coarse graining's bandwidth
-BOX = (0.0309, 0.0309, 0.15)
-CELLS = (5, 5, 25)
+WIDTH, ACROSS, CELL_HEIGHT = 0.0309, 5, 0.006
 BANDWIDTH = 3 * DIAMETER
 #: the distributor plate the bed rests on
 PLATE = 0.012
-#: per level: particles, superficial velocities, fluid step, duration
-_LEVELS = {"quick": (1000, (0.157,), 0.005, 1.0),
-           "full": (1000, (0.10, 0.157, 0.22), 0.005, 2.0)}
 
 
-def _run(comm, n: int, superficial: float, dt: float, duration: float) -> dict:
-    dem = settle(lattice_bed(n, BOX[0], PLATE), box_walls((0.0, 0.0, PLATE), BOX), 0.3)
-    domain = meshing.box(comm, (0.0, 0.0, 0.0), BOX, n=CELLS)
+class Level(typing.NamedTuple):
+    particles: int
+    speeds: tuple[float, ...]  # m/s, the inlet's
+    dt: float  # s, fluid step
+    duration: float  # s
+    height: float  # m, the column's
+    judged: tuple[str, ...]  # the fractions judged against Richardson-Zaki (5 %)
+
+
+_LEVELS = {"quick": Level(1000, (0.157,), 0.005, 1.0, 0.15, ("particles", "pressure")),
+           "full": Level(3000, (0.10, 0.157, 0.22), 0.005, 2.0, 0.3, ("pressure", "band"))}
+
+
+def _run(comm, level: Level, superficial: float) -> dict:
+    box = (WIDTH, WIDTH, level.height)
+    dem = settle(lattice_bed(level.particles, WIDTH, PLATE),
+                 box_walls((0.0, 0.0, PLATE), box), 0.3)
+    domain = meshing.box(comm, (0.0, 0.0, 0.0), box,
+                         n=(ACROSS, ACROSS, round(level.height / CELL_HEIGHT)))
     fields = PhaseFields(domain.mesh, DIAMETER, bandwidth=BANDWIDTH)
     # the interstitial velocity of VANS, the superficial one in the clear liquid below the
     # plate (the outlet's flux says what crossed the bed)
@@ -68,13 +91,13 @@ def _run(comm, n: int, superficial: float, dt: float, duration: float) -> dict:
                      time_dependent=False)
     bcs = [inlet, Outflow("top")] + [Slip(b) for b in ("left", "right", "front", "back")]
     solver = ProjectionSolver(domain, bcs, density=FLUID_DENSITY,
-                              viscosity=FLUID_DENSITY * KINEMATIC_VISCOSITY, dt=dt,
+                              viscosity=FLUID_DENSITY * KINEMATIC_VISCOSITY, dt=level.dt,
                               elements="P1/P1", volume_averaging=fields.volume_averaging,
                               petsc_options_prefix="fdc_rz_")
     step = UnresolvedStep(solver, dem, fields, drag=DRAG)
     monitor = BedMonitor(domain, solver, fields, PLATE)
     samples = []
-    steps = round(duration / dt)
+    steps = round(level.duration / level.dt)
     for k in range(steps):
         step.step()
         if k >= 2 * steps // 3:
@@ -89,19 +112,21 @@ def _run(comm, n: int, superficial: float, dt: float, duration: float) -> dict:
 def richardson_zaki(comm: MPI.Comm, level: str = "quick", out: Path | None = None
                     ) -> CaseResult:
     """Bed fluid fraction of a liquid-fluidised bed against Richardson–Zaki."""
-    n, speeds, dt, duration = _LEVELS[level]
+    spec = _LEVELS[level]
     u_t = terminal_velocity(DRAG)
     reynolds = u_t * DIAMETER / KINEMATIC_VISCOSITY
     metrics, rows = {}, []
-    notes = {"U_t": u_t, "Re_t": reynolds, "n": EXPONENT, "particles": n}
+    notes = {"U_t": u_t, "Re_t": reynolds, "n": EXPONENT, "particles": spec.particles,
+             "judged": list(spec.judged)}
     dofs = 0
-    for u in speeds:
-        r = _run(comm, n, u, dt, duration)
+    for u in spec.speeds:
+        r = _run(comm, spec, u)
         reference = (r["superficial"] / u_t) ** (1.0 / EXPONENT)
         key = f"U{u:g}"
-        metrics[f"fluid_fraction_particles_{key}"] = Metric(r["eps_particles"], reference, 0.05)
-        metrics[f"fluid_fraction_pressure_{key}"] = Metric(r["eps_pressure"], reference, 0.05)
-        metrics[f"fluid_fraction_band_{key}"] = Metric(r["eps_band"], reference, mode="info")
+        for way in ("particles", "pressure", "band"):
+            judged = {"tolerance": 0.05} if way in spec.judged else {"mode": "info"}
+            metrics[f"fluid_fraction_{way}_{key}"] = Metric(r[f"eps_{way}"], reference,
+                                                            **judged)
         metrics[f"superficial_velocity_{key}"] = Metric(r["superficial"], mode="info",
                                                         unit="m/s")
         metrics[f"bed_height_{key}"] = Metric(r["height"], mode="info", unit="m")
