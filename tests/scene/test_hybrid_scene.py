@@ -128,6 +128,17 @@ def test_a_hybrid_scene_of_fixed_particles_only_measures_the_flow_through_them(s
     assert sim.hydro_force()[large, 2] > 0
 
 
+def _fraction_inside(sim, index: int) -> np.ndarray:
+    """The fluid fraction at this rank's dofs well inside particle ``index`` (some on one
+    rank at least)."""
+    fraction = sim.fields.fraction
+    x = fraction.function_space.tabulate_dof_coordinates()
+    p = sim.particles
+    inside = np.linalg.norm(x - p.x[index], axis=1) < 0.8 * p.radius[index]
+    assert sim.comm.allreduce(int(np.count_nonzero(inside))) > 0
+    return fraction.x.array[inside]
+
+
 #: HYBRID with its small spheres poured above the large one at 1300 per second, in steps
 #: of 5 ms: 1, 7, 14 and 20 of them in the four steps
 POURED = scene(HYBRID, numerics__dt=0.005)
@@ -149,6 +160,7 @@ def test_a_hybrid_scene_pours_its_small_particles_and_restarts_where_it_stopped(
     small = p.radius < 0.003
     assert np.count_nonzero(small) == 20
     assert sim.fields.solid_volume() == pytest.approx(20 * np.pi * 2e-3**3 / 6, rel=1e-10)
+    assert np.all(_fraction_inside(sim, int(np.flatnonzero(~small)[0])) == 1.0)
     Simulation(Scene.from_dict(scene(POURED, numerics__t_end=0.01)), out=half,
                quiet=True).run()
     again = Simulation(Scene.from_dict(POURED), out=half, restart=half, quiet=True)
@@ -197,6 +209,7 @@ def test_a_hybrid_scene_refines_around_its_resolved_particle_as_it_moves(shared_
     assert p.x[large, 2] < 0.012 - 5e-4  # it fell through the re-made meshes
     assert sim.fields.solid_volume() == pytest.approx(27 * np.pi * 1e-3**3 / 6, rel=1e-10)
     assert sim.fields.mesh is sim.solver.mesh
+    assert np.all(_fraction_inside(sim, large) == 1.0)
     Simulation(Scene.from_dict(scene(ADAPTIVE, numerics__t_end=0.01)), out=half,
                quiet=True).run()
     again = Simulation(Scene.from_dict(ADAPTIVE), out=half, restart=half, quiet=True)
