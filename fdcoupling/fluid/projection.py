@@ -507,6 +507,14 @@ class ProjectionSolver:
         #: solves whose iterative method stalled (ran out of iterations) and that LU did
         self.direct_solves = dict.fromkeys(self.iterations, 0)
         self._force_forms: dict = {}
+        # what the residual of boundary_force does not hold: why it would not be the
+        # consistent force (None: it is, on every boundary but those in _weak_boundaries)
+        self._inconsistent_force = (
+            "volume averaging" if va is not None
+            else "grad-div stabilisation" if grad_div > 0.0 else None)
+        self._weak_boundaries = {bc.boundary for bc in bcs if (
+            isinstance(bc, Slip) and domain.facet_tag(bc.boundary) in weak_slips
+            or isinstance(bc, Outflow) and bc.backflow > 0)}
 
     # -- set-up -------------------------------------------------------------------------
     @property
@@ -897,7 +905,18 @@ class ProjectionSolver:
         residual tested with a function w that is the unit vector e_k on that boundary and
         vanishes at every other degree of freedom. Exact for the discrete equations, and
         more accurate than integrating the traction over the boundary.
+
+        Raises:
+            InputError: the residual holds the plain equations' terms: not with volume
+                averaging or grad-div stabilisation, nor on a weak slip wall or an
+                outflow with backflow stabilisation (their boundary terms).
         """
+        why = self._inconsistent_force or (
+            "the boundary's own weak terms (Nitsche slip or backflow)"
+            if boundary in self._weak_boundaries else None)
+        if why is not None:
+            raise InputError(f"fluid: boundary_force({boundary!r}) would not be the "
+                             f"consistent force: its residual does not hold {why}")
         if boundary not in self._force_forms:
             fdim = self.mesh.topology.dim - 1
             facets = self.domain.facets(boundary)

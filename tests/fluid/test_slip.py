@@ -10,6 +10,7 @@ from mpi4py import MPI
 
 from fdcoupling import meshing
 from fdcoupling._dolfinx import dolfinx
+from fdcoupling.errors import InputError
 from fdcoupling.fluid import NoSlip, Outflow, ProjectionSolver, Slip, Velocity
 from fdcoupling.fluid.projection import VolumeAveraging
 
@@ -123,3 +124,18 @@ def test_uniform_flow_through_a_tube_with_a_slip_wall_converges_to_uniform():
     # measured 0.22 and 0.054 (with the facets' own normals: 1.03 and 0.73, locked)
     assert errors[1] < 0.35 * errors[0]
     assert errors[1] < 0.1
+
+
+def test_a_boundary_force_the_residual_does_not_hold_is_refused():
+    """boundary_force's residual has the plain equations' terms: on a weak slip wall (its
+    Nitsche terms) and with volume averaging it would not be the consistent force."""
+    disk = meshing.disk(MPI.COMM_WORLD, 0.5, 0.2)
+    solver = ProjectionSolver(disk, [Slip("wall")], density=1.0, viscosity=0.1, dt=0.1)
+    with pytest.raises(InputError, match="Nitsche slip or backflow"):
+        solver.boundary_force("wall")
+    box = meshing.box(MPI.COMM_WORLD, (0.0, 0.0), (1.0, 1.0), h=0.25)
+    averaged = ProjectionSolver(box, [NoSlip(b) for b in ("left", "right", "bottom", "top")],
+                                density=1.0, viscosity=0.1, dt=0.1, volume_averaging=(
+                                    VolumeAveraging(dolfinx.fem.Constant(box.mesh, 0.6))))
+    with pytest.raises(InputError, match="volume averaging"):
+        averaged.boundary_force("left")
