@@ -279,6 +279,8 @@ class ProjectionSolver:
         pressure_bcs = []
         backflow: list[tuple[int, float]] = []  # (facet tag, beta) of the outflows
         weak_slips: list[int] = []  # facet tags of the slip walls not normal to an axis
+        #: boundaries with weak terms of their own (boundary_force's residual lacks them)
+        self._weak_boundaries: set[str] = set()
         for bc in bcs:
             facets = domain.facets(bc.boundary)
             if isinstance(bc, Outflow):
@@ -289,11 +291,13 @@ class ProjectionSolver:
                 pressure_bcs.append(_fem.dirichletbc(PETSc.ScalarType(0), dofs, Q))
                 if bc.backflow > 0:
                     backflow.append((domain.facet_tag(bc.boundary), float(bc.backflow)))
+                    self._weak_boundaries.add(bc.boundary)
                 continue
             if isinstance(bc, Slip):
                 axis = _normal_axis(mesh, facets)
                 if axis is None:  # curved or oblique: weakly (Nitsche)
                     weak_slips.append(domain.facet_tag(bc.boundary))
+                    self._weak_boundaries.add(bc.boundary)
                     continue
                 dofs = _fem.locate_dofs_topological(V.sub(axis), fdim, facets)
                 self._velocity_bcs.append(_fem.dirichletbc(PETSc.ScalarType(0), dofs,
@@ -512,9 +516,6 @@ class ProjectionSolver:
         self._inconsistent_force = (
             "volume averaging" if va is not None
             else "grad-div stabilisation" if grad_div > 0.0 else None)
-        self._weak_boundaries = {bc.boundary for bc in bcs if (
-            isinstance(bc, Slip) and domain.facet_tag(bc.boundary) in weak_slips
-            or isinstance(bc, Outflow) and bc.backflow > 0)}
 
     # -- set-up -------------------------------------------------------------------------
     @property

@@ -169,14 +169,14 @@ def _check_unresolved(scene, domain, particles, dim: int, d_max: float | None = 
     d_max = scene.largest_diameter() if d_max is None else d_max
     h = equivalent_cell_size(domain.mesh)
     adapt = scene.data["domain"]["adapt"]
-    if d_max > MAX_DIAMETER_PER_CELL * h and adapt is not None:
-        _fail(scene, "domain.adapt.cells_per_diameter", f"the cells refined around the "
-              f"resolved particles (the smallest: h = {h:.3g} m) are too fine for the "
-              f"unresolved ones (d = {d_max:.3g} m spans {d_max / h:.2f} of them; at most "
-              f"{MAX_DIAMETER_PER_CELL:g}): lower cells_per_diameter from "
-              f"{adapt['cells_per_diameter']:g} (the forcing needs at least "
-              f"{MIN_CELLS_PER_DIAMETER:g}), or refine statically with domain.refine")
     if d_max > MAX_DIAMETER_PER_CELL * h:
+        if adapt is not None:  # the smallest cells are those refined around resolved ones
+            _fail(scene, "domain.adapt.cells_per_diameter", f"the cells refined around the "
+                  f"resolved particles (the smallest: h = {h:.3g} m) are too fine for the "
+                  f"unresolved ones (d = {d_max:.3g} m spans {d_max / h:.2f} of them; at "
+                  f"most {MAX_DIAMETER_PER_CELL:g}): lower cells_per_diameter from "
+                  f"{adapt['cells_per_diameter']:g} (the forcing needs at least "
+                  f"{MIN_CELLS_PER_DIAMETER:g}), or refine statically with domain.refine")
         _fail(scene, "domain.h", f"the largest particle (d = {d_max:.3g} m) spans "
               f"{d_max / h:.2f} of the smallest cells (h = {h:.3g} m); unresolved coupling "
               f"takes at most {MAX_DIAMETER_PER_CELL:g}: coarsen the mesh to h >= "

@@ -135,9 +135,8 @@ class Simulation:
                 self.coupled = build_coupling(scene, self.solver, None, self.forcing,
                                               self.fields, self.virtual_mass, **mode,
                                               particles=self.particles)
-            elif self.forcing is not None:  # a prescribed motion: force measured in the step
-                self.forcing.check_resolution(self.particles.x, self.particles.radius)
-                self.forcing.attach(self.solver, prescribed=True)
+            elif self.forcing is not None:
+                self._prescribe(self.solver, self.forcing)
         except InputError as err:
             if str(err).startswith(scene.source):
                 raise
@@ -284,6 +283,12 @@ class Simulation:
             return None
         return 2.0 * float(plan.bodies.radius[:len(plan.resolved)][~plan.resolved].max())
 
+    def _prescribe(self, solver, forcing) -> None:
+        """Every particle fixed, resolved: a prescribed motion whose force the forcing
+        measures in every ``solver.step()``."""
+        forcing.check_resolution(self.particles.x, self.particles.radius)
+        forcing.attach(solver, prescribed=True)
+
     def _build_fluid(self, domain):
         """The forcing, the solver and (hybrid) the phase fields of the scene on ``domain``
         (a re-made mesh)."""
@@ -299,8 +304,7 @@ class Simulation:
         if self.coupled is not None and self.coupled.solver is not solver:
             self.coupled.replace_fluid(solver, forcing, *more)
         elif self.coupled is None:
-            forcing.check_resolution(self.particles.x, self.particles.radius)
-            forcing.attach(solver, prescribed=True)
+            self._prescribe(solver, forcing)
         self.solver, self.forcing, self.domain = solver, forcing, solver.domain
         if self.fields is not None:  # hybrid
             self.fields = self.coupled.fields

@@ -97,9 +97,8 @@ class HybridStep:
                                         implicit_drag=implicit_drag, lubrication_range=0.0,
                                         members=self.large)
             self.resolved.times = self.times
-        elif len(self.large):  # bodies with a prescribed motion
-            forcing.check_resolution(p.x[self.large], p.radius[self.large])
-            forcing.attach(solver, prescribed=True)
+        elif len(self.large):
+            self._prescribe(solver, forcing)
         self._exclude()
         if len(self.small):
             self.unresolved = UnresolvedStep(solver, dem, fields, drag=drag, forces=forces,
@@ -122,10 +121,15 @@ class HybridStep:
             self.unresolved.replace_fluid(solver, fields)
         if self.resolved is not None:
             self.resolved.replace_fluid(solver, forcing)
-        elif len(self.large):  # bodies with a prescribed motion
-            p = self.particles
-            forcing.check_resolution(p.x[self.large], p.radius[self.large])
-            forcing.attach(solver, prescribed=True)
+        elif len(self.large):
+            self._prescribe(solver, forcing)
+
+    def _prescribe(self, solver, forcing: Forcing) -> None:
+        """The large particles as bodies with a prescribed motion (no DEM): the forcing
+        measures their force in every ``solver.step()``."""
+        p = self.particles
+        forcing.check_resolution(p.x[self.large], p.radius[self.large])
+        forcing.attach(solver, prescribed=True)
 
     def _exclude(self) -> None:
         p = self.particles
