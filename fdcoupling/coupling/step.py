@@ -93,8 +93,8 @@ class CoupledStep:
             units of the smallest particle diameter.
         members: the indices of the DEM's particles this step resolves (the hybrid step's
             large ones, :class:`~fdcoupling.coupling.hybrid.HybridStep`); None: all. The
-            others are not forced and do not count in the neighbourhood; the DEM advance is
-            then the hybrid step's.
+            others are not forced, feel no lubrication and do not count in the
+            neighbourhood; the DEM advance is then the hybrid step's.
 
     Its per-particle state lives in the particles' registry: the hydrodynamic force and
     torque held for the next DEM advance, the accelerations of the last step (virtual
@@ -148,7 +148,7 @@ class CoupledStep:
         reach, min_gap = self._lubrication
         if reach > 0:
             dem.enable_lubrication(solver.viscosity, reach * forcing.h_min,
-                                   min_gap * 2 * float(radius.min()))
+                                   min_gap * 2 * float(radius.min()), rows=self.members)
 
     def replace_fluid(self, solver, forcing: Forcing) -> None:
         """Go on with another solver and forcing (a remeshed fluid, before or after
@@ -162,6 +162,8 @@ class CoupledStep:
         grew with the particles' registry: no hydrodynamic force yet)."""
         p = self.dem.particles
         self.forcing.check_resolution(p.x[self.rows], p.radius[self.rows])
+        if self._lubrication[0] > 0 and self.members is not None:
+            self.dem.lubricate(self.members)  # (the others are not, added ones neither)
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """What the particles' registry does not hold: whether a step was taken."""

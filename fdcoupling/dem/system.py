@@ -42,6 +42,9 @@ _STATE_SCALARS = ("time", "_time_build", "step_count", "contacts", "free_flight_
 _ORDER_STATE = ("_order", "_sorted_at")
 #: the DEM's per-particle vectors, kept in the particles' registry
 _PER_PARTICLE = ("force", "torque", "external_force", "external_torque")
+#: the registered fields a run in space order carries (the DEM's own, and which particles
+#: feel the lubrication law: 1.0 or 0.0)
+_CARRIED = _PER_PARTICLE + ("wall_history", "lubricated")
 #: the default Verlet skin, as a fraction of the smallest radius
 SKIN_FRACTION = 0.1
 #: take one DEM step per fluid step while no contact is within reach (few particles)
@@ -211,6 +214,7 @@ class DEM:
         for name in _PER_PARTICLE:  # in the particles' registry: they grow with them
             p.register(name, (3,))
         p.register("wall_history", (self.walls.num_primitives, 3))
+        p.register("lubricated", fill=1.0)
         self.wall_force = np.zeros((len(self.walls), 3))
         self.mesh_pairs = (np.empty(0, np.int64), np.empty(0, np.int64))
         self.mesh_history = np.zeros((0, 3))
@@ -252,16 +256,31 @@ class DEM:
         self.params = params
         self._kernels = make_kernels(models, self.threads > 1)
 
-    def enable_lubrication(self, viscosity: float, cutoff: float, min_gap: float) -> None:
+    def enable_lubrication(self, viscosity: float, cutoff: float, min_gap: float,
+                           rows: np.ndarray | None = None) -> None:
         """Switch the squeeze-film correction on (the coupling does, knowing the fluid and
         its mesh): it acts from the gap ``cutoff`` (m) down and stops growing below
-        ``min_gap`` (m). The neighbour list is rebuilt with the longer reach; the forces
-        of the current step are kept (the correction enters at the next force evaluation).
+        ``min_gap`` (m), between the particles ``rows`` and against the walls (default:
+        every particle, and those added later; with ``rows``, particles added later feel it
+        only once :meth:`lubricate` says so). The neighbour list is rebuilt with the longer
+        reach (for the lubricated particles only); the forces of the current step are kept
+        (the correction enters at the next force evaluation).
         """
         it = dataclasses.replace(self.interactions, viscosity=float(viscosity),
                                  lubrication_range=float(cutoff),
                                  lubrication_min_gap=float(min_gap))
+        p = self.particles
+        if rows is None:
+            p.register("lubricated", fill=1.0)[...] = 1.0
+        else:
+            p.register("lubricated", fill=0.0)[...] = 0.0
         self._set_laws(self.models._replace(lubrication=True), it)
+        self.lubricate(slice(None) if rows is None else rows)
+
+    def lubricate(self, rows) -> None:
+        """Let the particles ``rows`` (the caller's rows) feel the lubrication law too; the
+        neighbour list is rebuilt."""
+        self.particles["lubricated"][rows] = 1.0
         self._rebuild()
 
     def add(self, new: Particles) -> None:
@@ -392,7 +411,15 @@ class DEM:
     # -- the step -------------------------------------------------------------------------
     def _rebuild(self) -> None:
         p = self.particles
-        pi, pj = build_pairs(p.x, p.radius, self.reach)
+        lubricated = p["lubricated"]
+        if self.models.lubrication and not np.all(lubricated):
+            # only lubricated pairs need the film's range: half of it on each such particle
+            # (a pair with one lubricated particle is listed a little early; harmless)
+            laws = self.models._replace(lubrication=False)
+            radius = p.radius + 0.5 * self.interactions.lubrication_range * lubricated
+            pi, pj = build_pairs(p.x, radius, self.skin + self.interactions.reach(laws))
+        else:
+            pi, pj = build_pairs(p.x, p.radius, self.reach)
         keys = pair_keys(p.ids, pi, pj)
         self.pair_history = transfer_history(self.pairs[0], self._keys, self.pair_history,
                                              pi, keys, len(p))
@@ -425,7 +452,8 @@ class DEM:
 
     def _bodies(self) -> Bodies:
         p = self.particles
-        return Bodies(p.x, p.v, p.omega, p.radius, p.mass, p.inertia, p.material, self.charge)
+        return Bodies(p.x, p.v, p.omega, p.radius, p.mass, p.inertia, p.material, self.charge,
+                      p["lubricated"])
 
     def _loads(self) -> Loads:
         return Loads(self.force, self.torque, self.wall_force, self.m_eff, self.gravity,
@@ -506,7 +534,7 @@ class DEM:
 
     def _reorder(self, rows: np.ndarray) -> None:
         """Renumber the DEM's particles: the new row k is the current row ``rows[k]``."""
-        self.particles = self.particles.take(rows, _PER_PARTICLE + ("wall_history",))
+        self.particles = self.particles.take(rows, _CARRIED)
         self.m_eff, self.charge, self._x_build = (np.take(a, rows, axis=0) for a in
                                                   (self.m_eff, self.charge, self._x_build))
         self._renumber(_inverse(rows))
@@ -518,7 +546,7 @@ class DEM:
         for name in ("x", "v", "omega"):
             np.take(getattr(inside, name), back, axis=0, out=getattr(outside, name),
                     mode="clip")  # in place (other layers may hold the arrays); not buffered
-        for name in _PER_PARTICLE + ("wall_history",):
+        for name in _CARRIED:
             np.take(inside[name], back, axis=0, out=outside[name], mode="clip")
         x_build = np.take(self._x_build, back, axis=0)
         self.particles, self.m_eff, self.charge, self._x_build = outside, m_eff, charge, x_build

@@ -225,6 +225,8 @@ def build_coupling(scene, solver, dem, forcing, fields, virtual_mass: float, *,
         return HybridStep(solver, dem, forcing, fields, resolved=resolved, held=held,
                           drag=coupling["drag"], forces=coupling["forces"],
                           virtual_mass=virtual_mass, implicit_drag=numerics["implicit_drag"],
+                          lubrication_range=numerics["lubrication_range"],
+                          lubrication_min_gap=numerics["lubrication_min_gap"],
                           particles=particles if dem is None else None)
     return CoupledStep(solver, dem, forcing, virtual_mass=virtual_mass,
                        implicit_drag=numerics["implicit_drag"],

@@ -388,9 +388,9 @@ def _forcing_line(scene, virtual_mass: float | None, hybrid: bool = False) -> st
               + (f" (auto: {VIRTUAL_MASS_RULE}" + (" resolved" if hybrid else "") + ")"
                  if numerics["virtual_mass"] is None else "")
               + f", implicit drag {numerics['implicit_drag']:g} x Stokes"
-              + (", no lubrication (hybrid: the DEM would add it between unresolved "
-                 "particles too)" if hybrid else
-                 f", lubrication below {numerics['lubrication_range']:g} cell(s)"
+              + (f", lubrication below {numerics['lubrication_range']:g} cell(s)"
+                 + (" between resolved particles and walls (the small ones' drag "
+                    "closure holds their film)" if hybrid else "")
                  if numerics["lubrication_range"] > 0 else ", no lubrication"))
     return (f"{numerics['forcing']}, {numerics['indicator']} indicator"
             + (f", penalty {numerics['penalty']:g}" if numerics["forcing"] == "penalty" else "")

@@ -114,11 +114,13 @@ def test_without_small_particles_the_hybrid_step_is_the_resolved_one():
         forcing = PenaltyForcing(domain.mesh)
         fields = PhaseFields(domain.mesh, 0.1) if hybrid else None
         solver = _solver(domain, forcing, fields)
-        dem = _dem([[0.5, 0.5, 0.9]], 0.375, 1.5)
+        dem = _dem([[0.55, 0.5, 0.9]], 0.375, 1.5)
+        dem.particles.v[0, 0] = 0.05  # closing on the side wall 0.075 away: a film
         if hybrid:
             step = HybridStep(solver, dem, forcing, fields, resolved=np.array([True]))
         else:
-            step = CoupledStep(solver, dem, forcing, lubrication_range=0.0)
+            step = CoupledStep(solver, dem, forcing)
+        assert dem.models.lubrication and dem.interactions.lubrication_range > 0.075
         for _ in range(4):
             step.step()
         runs.append((dem.particles.x.copy(), dem.particles.v.copy(), solver.u.x.array.copy()))

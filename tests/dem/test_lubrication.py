@@ -137,3 +137,35 @@ def test_lubrication_without_its_parameters_is_refused(kw):
     with pytest.raises(InputError, match="lubrication needs"):
         DEM(p, [Material(1e7, 0.3)], gravity=(0, 0, 0), models=LUB,
             interactions=Interactions(**it))
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_only_the_chosen_particles_feel_the_film(threads, monkeypatch):
+    """``rows``: the film acts between two chosen particles and between a chosen one and a
+    wall, not on a pair with another particle (the hybrid step's small ones), also in a
+    run in space order; a particle added later feels it once :meth:`DEM.lubricate` says."""
+    monkeypatch.setattr("fdcoupling.dem.system.SORT_MIN_PARTICLES", 1)
+    gap0, v0 = 0.15 * R, 0.05
+    half = R + gap0 / 2
+    x = [[-half, 0, 0.01], [half, 0, 0.01],  # a chosen pair
+         [-half, 0.01, 0.01], [half, 0.01, 0.01],  # a chosen particle and another
+         [0.02, 0, R + gap0], [0.03, 0, R + gap0]]  # another and a chosen one on the floor
+    p = Particles.create(x, R, RHO)
+    p.v[[0, 2], 0], p.v[[1, 3], 0], p.v[4:, 2] = v0 / 2, -v0 / 2, -v0
+    dem = DEM(p, [Material(1e7, 0.3)], walls=Walls([Plane((0, 0, 0), (0, 0, 1))]),
+              gravity=(0, 0, 0), dt=1e-6, threads=threads, sort_interval=3)
+    dem.enable_lubrication(MU, CUTOFF, MIN_GAP, rows=np.array([0, 1, 2, 5]))
+    start = p.v.copy()
+    dem.run(50)
+    assert len(dem._order) == len(p)  # it ran in space order
+    np.testing.assert_array_equal(p.v[[2, 3, 4]], start[[2, 3, 4]])
+    closing = p.v[0, 0] - p.v[1, 0]
+    assert 0.5 * v0 < closing < (1 - 1e-4) * v0  # slowed, not stopped
+    assert -v0 * (1 - 1e-4) < p.v[5, 2] < -0.5 * v0
+    # a particle poured later: no film until lubricated
+    dem.add(Particles.create([[0.04, 0, R + gap0]], R, RHO, velocities=[[0, 0, -v0]]))
+    dem.run(10)
+    assert p.v[6, 2] == -v0
+    dem.lubricate([6])
+    dem.run(10)
+    assert p.v[6, 2] > -v0

@@ -20,9 +20,9 @@ The fluid's pressure is the dynamic one for both (gravity on the particles, with
 buoyancy), so a large particle's penalty force carries the pressure gradient of the bed
 around it and the small particles resting on it push by contact.
 
-The large particles' squeeze-film lubrication is off: the DEM adds it to every pair (with
-small particles, whose drag closure already holds the fluid's resistance, it would count
-twice); the penalty and the implicit drag near walls and other large particles remain.
+The squeeze-film lubrication below a cell acts between the large particles and between
+them and the walls, as in the resolved step; not on a pair with a small particle, whose
+drag closure already holds the fluid's resistance (it would count twice).
 """
 
 from __future__ import annotations
@@ -31,7 +31,14 @@ import typing
 
 import numpy as np
 
-from fdcoupling.coupling.base import DRAG, IMPLICIT_DRAG, Forcing, RigidBodies
+from fdcoupling.coupling.base import (
+    DRAG,
+    IMPLICIT_DRAG,
+    LUBRICATION_MIN_GAP,
+    LUBRICATION_RANGE,
+    Forcing,
+    RigidBodies,
+)
 from fdcoupling.coupling.step import CoupledStep, StepTimes
 from fdcoupling.coupling.unresolved.fields import PhaseFields
 from fdcoupling.coupling.unresolved.step import UnresolvedStep
@@ -59,15 +66,18 @@ class HybridStep:
             push with); default none.
         drag, forces: the unresolved particles' closures
             (:class:`~fdcoupling.coupling.unresolved.step.UnresolvedStep`).
-        virtual_mass, implicit_drag: the resolved particles' stabilisation
-            (:class:`~fdcoupling.coupling.step.CoupledStep`).
+        virtual_mass, implicit_drag, lubrication_range, lubrication_min_gap: the
+            resolved particles' stabilisation and their lubrication below a cell, between
+            them and against the walls (:class:`~fdcoupling.coupling.step.CoupledStep`).
     """
 
     def __init__(self, solver, dem, forcing: Forcing, fields: PhaseFields, *,
                  resolved: np.ndarray, held: np.ndarray | None = None, drag: str = DRAG,
                  forces: typing.Iterable[str] | None = None,
                  virtual_mass: float | None = None,
-                 implicit_drag: float = IMPLICIT_DRAG, particles=None) -> None:
+                 implicit_drag: float = IMPLICIT_DRAG,
+                 lubrication_range: float = LUBRICATION_RANGE,
+                 lubrication_min_gap: float = LUBRICATION_MIN_GAP, particles=None) -> None:
         if (dem is None) == (particles is None):
             raise InputError("coupling: give a DEM (free particles) or the particles (held "
                              "where they are)")
@@ -94,7 +104,9 @@ class HybridStep:
         self.resolved = self.unresolved = None
         if len(self.large) and dem is not None:
             self.resolved = CoupledStep(solver, dem, forcing, virtual_mass=virtual_mass,
-                                        implicit_drag=implicit_drag, lubrication_range=0.0,
+                                        implicit_drag=implicit_drag,
+                                        lubrication_range=lubrication_range,
+                                        lubrication_min_gap=lubrication_min_gap,
                                         members=self.large)
             self.resolved.times = self.times
         elif len(self.large):

@@ -128,8 +128,8 @@ def scatter_pairs(bodies, pi, pj, listed, first, last, hist, table, params, F, T
     pair order; the pairs ``listed[first:last]``, or with ``listed`` None the pairs
     ``first … last - 1`` (numba compiles that case without the lookup). Returns the number
     in contact."""
-    x, v, w, r, m, mat, q = (bodies.x, bodies.v, bodies.w, bodies.r, bodies.m, bodies.mat,
-                             bodies.q)
+    x, v, w, r, m, mat, q, lw = (bodies.x, bodies.v, bodies.w, bodies.r, bodies.m,
+                                 bodies.mat, bodies.q, bodies.lub)
     y_tab, g_tab, b_tab, mu_tab, mur_tab = (table.y_star, table.g_star, table.beta,
                                             table.friction, table.rolling)
     ncontact = 0
@@ -199,7 +199,7 @@ def scatter_pairs(bodies, pi, pj, listed, first, last, hist, table, params, F, T
                 fx += s * dx
                 fy += s * dy
                 fz += s * dz
-            if lub:
+            if lub and lw[i] * lw[j] > 0.0:
                 vn = ((v[i, 0] - v[j, 0]) * nx + (v[i, 1] - v[j, 1]) * ny
                       + (v[i, 2] - v[j, 2]) * nz)
                 f = lubrication(r_star, m[i] * m[j] / (m[i] + m[j]), dist - rsum, vn,
@@ -295,7 +295,7 @@ def particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params, 
     for blk in numba.prange(nblocks):
         lo, hi = blk * BLOCK, min(n, (blk + 1) * BLOCK)
         block_contacts[blk], block_d2[blk] = particle_block(
-            lo, hi, x, v, w, r, m, mat, inertia, y_tab, g_tab, b_tab, mu_tab, mur_tab,
+            lo, hi, x, v, w, r, m, mat, bodies.lub, inertia, y_tab, g_tab, b_tab, mu_tab, mur_tab,
             planes, cylinders, wall_hist, params, F, T, block_force[blk], m_eff, g, F_ext,
             T_ext, planar, dt, kick, drift, x_build)
     wall_force[:] = 0.0
@@ -307,14 +307,14 @@ def particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params, 
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy")
-def particle_block(lo, hi, x, v, w, r, m, mat, inertia, y_tab, g_tab, b_tab, mu_tab,
+def particle_block(lo, hi, x, v, w, r, m, mat, lw, inertia, y_tab, g_tab, b_tab, mu_tab,
                    mur_tab, planes, cylinders, wall_hist, params, F, T, wall_force, m_eff, g,
                    F_ext, T_ext, planar, dt, kick, drift, x_build):
     """Particles lo … hi - 1 of :func:`particle_blocks`; returns (wall contacts, largest
     squared displacement)."""
     ncontact = 0
     if planes.shape[0] + cylinders.shape[0] > 0:
-        ncontact = block_walls(lo, hi, x, v, w, r, m, mat, y_tab, g_tab, b_tab, mu_tab,
+        ncontact = block_walls(lo, hi, x, v, w, r, m, mat, lw, y_tab, g_tab, b_tab, mu_tab,
                                mur_tab, planes, cylinders, wall_hist, params, F, T,
                                wall_force)
     d2 = 0.0
@@ -334,7 +334,7 @@ def particle_block(lo, hi, x, v, w, r, m, mat, inertia, y_tab, g_tab, b_tab, mu_
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy")
-def block_walls(first, last, x, v, w, r, m, mat, y_tab, g_tab, b_tab, mu_tab, mur_tab,
+def block_walls(first, last, x, v, w, r, m, mat, lw, y_tab, g_tab, b_tab, mu_tab, mur_tab,
                 planes, cylinders, hist, params, F, T, wall_force):
     """The wall contacts of particles first … last - 1; returns how many."""
     nplanes = planes.shape[0]
@@ -373,7 +373,7 @@ def block_walls(first, last, x, v, w, r, m, mat, y_tab, g_tab, b_tab, mu_tab, mu
                 reach = reach or sep < params[i_rup]
             if rep:
                 reach = reach or 2.0 * dist <= 2.0 * r[i] + params[i_rho]
-            if lub:
+            if lub and lw[i] > 0.0:
                 reach = reach or sep < params[i_lcut]
             if not reach:
                 if tangential:
@@ -408,7 +408,7 @@ def block_walls(first, last, x, v, w, r, m, mat, y_tab, g_tab, b_tab, mu_tab, mu
                 fx += s * 2.0 * dist * nx
                 fy += s * 2.0 * dist * ny
                 fz += s * 2.0 * dist * nz
-            if lub:  # a wall: R* = R_i, m* = m_i
+            if lub and lw[i] > 0.0:  # a wall: R* = R_i, m* = m_i
                 vn = (v[i, 0] - vwx) * nx + (v[i, 1] - vwy) * ny + (v[i, 2] - vwz) * nz
                 f = lubrication(r[i], m[i], sep, vn, params[i_mu], params[i_lcut],
                                 params[i_lmin2], params[i_planar] > 0.0, params[i_dt])
@@ -447,9 +447,9 @@ def force_kernel(bodies, pairs, hist, planes, cylinders, wall_hist, table, param
     wall_force[:] = 0.0
     if planes.shape[0] + cylinders.shape[0] > 0:
         n += block_walls(0, F.shape[0], bodies.x, bodies.v, bodies.w, bodies.r, bodies.m,
-                         bodies.mat, table.y_star, table.g_star, table.beta, table.friction,
-                         table.rolling, planes, cylinders, wall_hist, params, F, T,
-                         wall_force)
+                         bodies.mat, bodies.lub, table.y_star, table.g_star, table.beta,
+                         table.friction, table.rolling, planes, cylinders, wall_hist, params,
+                         F, T, wall_force)
     if planar:  # 2D disks: in-plane forces, torque about z
         for i in range(F.shape[0]):
             F[i, 2] = 0.0
@@ -523,7 +523,7 @@ def mesh_kernel(bodies, cand_p, cand_t, verts, tris, tri_info, hist, table, para
                 end += 1
             start = end
             sep = dist[k] - r[i]
-            if sep >= params[i_lcut] or dist[k] <= 0.0:
+            if sep >= params[i_lcut] or dist[k] <= 0.0 or bodies.lub[i] == 0.0:
                 continue
             t = cand_t[k]
             nx = (x[i, 0] - cp[k, 0]) / dist[k]

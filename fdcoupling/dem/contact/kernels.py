@@ -34,7 +34,7 @@ PARAM = {name: i for i, name in enumerate((
 class Bodies(typing.NamedTuple):
     """The particle arrays the kernels read (and the run kernel integrates): positions,
     velocities, angular velocities (n x 3), radii, masses, moments of inertia, material
-    ids and charges (n)."""
+    ids, charges and whether each feels the lubrication law (1.0 or 0.0) (n)."""
 
     x: typing.Any
     v: typing.Any
@@ -44,6 +44,7 @@ class Bodies(typing.NamedTuple):
     inertia: typing.Any
     mat: typing.Any
     q: typing.Any
+    lub: typing.Any
 
 
 class Loads(typing.NamedTuple):
