@@ -455,7 +455,14 @@ class LammpsDEM:
     # -- state (checkpoints) ------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:
         """The particles' registry, the time and held force, and LAMMPS' own restart file
-        (atoms, contact and wall histories) as bytes (collective; complete on rank 0)."""
+        (atoms, contact and wall histories) as bytes (collective; complete on rank 0).
+
+        The system then goes on from the file it wrote, as a restart from it will: reading
+        a restart file does not give back LAMMPS' state exactly (its contact histories come
+        back with fresh neighbour lists: a rubbing pile's paths parted by 4e-8 m in 300
+        fluid steps), so a run restarted from any checkpoint continues as the run that
+        wrote it did, to the bit, only if the writer re-reads too.
+        """
         folder = tempfile.mkdtemp(prefix="fdc-lammps-") if self.comm.rank == 0 else None
         path = Path(self.comm.bcast(folder)) / "dem.restart"
         self._lmp.command(f"write_restart {path}")  # one file, written by rank 0
@@ -473,6 +480,7 @@ class LammpsDEM:
         state.update({"lammps.restart": restart, "dem.time": np.array(self.time),
                       "dem.step_count": np.array(self.step_count),
                       "dem.external_force": self.external_force.copy()})
+        self.load_state_dict(state)
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:

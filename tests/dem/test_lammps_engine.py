@@ -191,3 +191,36 @@ def test_a_restart_lists_neighbours_as_far_as_the_start(shared_tmp):
     start = _contact_range(first, shared_tmp / "first.log")
     assert start == pytest.approx(2 * R + first.skin, rel=1e-6)
     assert _contact_range(again, shared_tmp / "again.log") == start
+
+
+@pytest.mark.mpi
+def test_a_run_goes_on_from_its_checkpoint_as_a_restart_does():
+    """Reading a restart file does not give LAMMPS' state back exactly: in this settled
+    pile pushed sideways (friction 0.5) the paths of a re-read and of the writer going on
+    parted by 6.5e-10 m in 300 advances (measured 2026-12-24, the writer not re-reading).
+    The writer therefore goes on from the file it wrote: the two are then the same to the
+    bit, on any rank count."""
+    rng = np.random.default_rng(4)
+    x = np.array([[i, j, k] for i in range(5) for j in range(4) for k in range(3)], float)
+    x = x * 2.2 * R + [0, 0, 1.2 * R] + rng.uniform(-0.1, 0.1, x.shape) * R
+    walls = Walls([Plane((-R, 0, 0), (1, 0, 0)), Plane((10 * R, 0, 0), (-1, 0, 0)),
+                   Plane((0, -R, 0), (0, 1, 0)), Plane((0, 8 * R, 0), (0, -1, 0)),
+                   Plane((0, 0, 0), (0, 0, 1))])
+
+    def pile():
+        return _lammps(Particles.create(x, R, RHO), walls=walls, comm=MPI.COMM_WORLD,
+                       dt=1e-6)
+
+    writer = pile()
+    push = np.tile([[2e-6, 0.0, 0.0]], (len(x), 1))  # a held sideways force: rubbing
+    for _ in range(300):  # settled into a pile
+        writer.advance(1e-4, external_force=push)
+    reader = pile()
+    reader.load_state_dict(writer.state_dict())
+    for _ in range(300):
+        for dem in (writer, reader):
+            dem.advance(1e-4, external_force=push)
+    assert np.abs(writer.particles.v).max() > 1e-3  # in motion
+    assert writer.contacts > len(x)  # in contact
+    np.testing.assert_array_equal(reader.particles.x, writer.particles.x)
+    np.testing.assert_array_equal(reader.particles.omega, writer.particles.omega)

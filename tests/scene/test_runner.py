@@ -139,12 +139,11 @@ def test_a_poured_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
     """Particles poured into a pile, with contacts, half of them before the checkpoint:
     LAMMPS' restart file carries the atoms and the contact and wall histories, the
     checkpoint the forces of the last step (LAMMPS took them with half-step velocities) and
-    the poured particles' registry; LAMMPS rebuilds its neighbour lists on reading it
-    (measured 2026-12-18 on 1 and 2 ranks: the same to the bit; the settling pile of
-    PILE too, spins within 3e-14 rad/s of 180). The test allows round-off grown by the
-    contacts. Before the engine named the pair style again after reading the file, 12 of
-    212 re-reads stopped here (LAMMPS left the pair's global cut-off unset: "box size <<
-    cutoff"), and on two ranks it hung."""
+    the poured particles' registry; LAMMPS rebuilds its neighbour lists on reading it, and
+    the run that wrote the checkpoint (here at t_end / 2 in both) goes on from the file as
+    the restart does: the same to the bit. Before the engine named the pair style again
+    after reading the file, 12 of 212 re-reads stopped here (LAMMPS left the pair's global
+    cut-off unset: "box size << cutoff"), and on two ranks it hung."""
     doc = scene(POUR, numerics__dem_engine="lammps")
     t_end = doc["numerics"]["t_end"]
     whole, first = shared_tmp / "whole", shared_tmp / "part"
@@ -156,9 +155,7 @@ def test_a_poured_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
     if MPI.COMM_WORLD.rank == 0:
         a, b = tracks(whole), tracks(first)
         assert a.shape == b.shape
-        np.testing.assert_allclose(b[:, 2:5], a[:, 2:5], atol=1e-10)
-        np.testing.assert_allclose(b[:, 5:8], a[:, 5:8], atol=1e-6)
-        np.testing.assert_allclose(b[:, 8:11], a[:, 8:11], atol=1e-3)
+        np.testing.assert_array_equal(b, a)
         assert np.abs(a[:, 5:8]).max() > 0.1  # a pile in motion, not at rest
 
 
