@@ -27,7 +27,8 @@ from fdcoupling._dolfinx import MPI, dolfinx, ufl
 from fdcoupling.coupling.unresolved import drag as closures
 from fdcoupling.dem import DEM, Material, Models, Particles
 
-__all__ = ["BandGradient", "BedMonitor", "lattice_bed", "terminal_velocity"]
+__all__ = ["BandGradient", "BedMonitor", "closure_fluid_fraction", "lattice_bed",
+           "terminal_velocity"]
 
 DIAMETER, PARTICLE_DENSITY = 3.09e-3, 3585.9
 FLUID_DENSITY, KINEMATIC_VISCOSITY = 997.0, 8.379e-7
@@ -43,6 +44,14 @@ def terminal_velocity(drag: str) -> float:
     """U_t of the closure's force balance at eps = 1."""
     return closures.terminal_velocity(drag, DIAMETER, PARTICLE_DENSITY, FLUID_DENSITY,
                                       FLUID_DENSITY * KINEMATIC_VISCOSITY, GRAVITY)
+
+
+def closure_fluid_fraction(drag: str, superficial: float) -> float:
+    """The fluid fraction at which the closure itself balances a homogeneous bed fluidised
+    at ``superficial`` velocity: what the coupling, solved exactly, would give."""
+    return closures.bed_fluid_fraction(drag, superficial, DIAMETER, PARTICLE_DENSITY,
+                                       FLUID_DENSITY, FLUID_DENSITY * KINEMATIC_VISCOSITY,
+                                       GRAVITY)
 
 
 def lattice_bed(n: int, width: float, plate: float, seed: int = 11, *,

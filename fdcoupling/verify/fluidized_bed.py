@@ -47,6 +47,7 @@ from fdcoupling.verify.beds import (
     MATERIAL,
     PARTICLE_DENSITY,
     BedMonitor,
+    closure_fluid_fraction,
     lattice_bed,
     settle,
     terminal_velocity,
@@ -168,6 +169,9 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
         "fluid_fraction_band": Metric(eps_band, reference, **judged),
         # (the particles' mean leans to the denser places of a bed that is not uniform)
         "fluid_fraction_particles": Metric(eps_particles, reference, mode="info"),
+        # the closure's own homogeneous bed, against Richardson-Zaki
+        "fluid_fraction_closure": Metric(closure_fluid_fraction(DRAG, q), reference,
+                                         mode="info"),
         "superficial_velocity": Metric(q, INLET, mode="info", unit="m/s"),
         "bed_height": Metric(height, mode="info", unit="m"),
         "settled_height": Metric(settled, mode="info", unit="m"),

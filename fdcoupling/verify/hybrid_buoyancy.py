@@ -46,7 +46,7 @@ from fdcoupling._dolfinx import MPI
 from fdcoupling.coupling.hybrid import HybridStep, classify
 from fdcoupling.coupling.resolved.locate import local_cell_size
 from fdcoupling.coupling.resolved.penalty import PenaltyForcing
-from fdcoupling.coupling.unresolved.drag import terminal_velocity
+from fdcoupling.coupling.unresolved import drag
 from fdcoupling.coupling.unresolved.fields import PhaseFields
 from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.packing import lattice_at_fraction
@@ -90,11 +90,9 @@ _INTRUDER_LEVELS = {
 
 def fluidisation_velocity(eps: float, small: float = D_SMALL,
                           small_density: float = RHO_SMALL) -> float:
-    """The superficial velocity that fluidises a bed of fluid fraction ``eps``: model A's
-    balance K(eps, s) s = eps (rho_p - rho) g V_p at the interstitial slip s = U / eps."""
-    slip = terminal_velocity(DRAG, small, RHO + eps * (small_density - RHO), RHO, MU,
-                             GRAVITY, eps)
-    return eps * slip
+    """The superficial velocity that fluidises a bed of the small spheres at fluid fraction
+    ``eps`` (the closure's homogeneous balance, model A)."""
+    return drag.fluidisation_velocity(DRAG, eps, small, small_density, RHO, MU, GRAVITY)
 
 
 def run_sphere(comm: MPI.Comm, eps: float, level: Level, density: float | None = None,
@@ -183,7 +181,7 @@ def hybrid_buoyancy(comm: MPI.Comm, level: str = "quick", out: Path | None = Non
         fluid, contact = float(np.mean(late[:, 1])), float(np.mean(late[:, 2]))
         total = fluid + contact + RHO * GRAVITY * volume
         bulk = bulk_density(eps) * GRAVITY * volume
-        drag = 3 * math.pi * MU * D_LARGE * run["superficial"]
+        stokes = 3 * math.pi * MU * D_LARGE * run["superficial"]
         tag = f"eps{eps:g}"
         porous = porous_bound(eps) * GRAVITY * volume
         metrics[f"force_{tag}"] = Metric(total, [bulk, porous], mode="range", unit="N")
@@ -191,7 +189,7 @@ def hybrid_buoyancy(comm: MPI.Comm, level: str = "quick", out: Path | None = Non
         metrics[f"force_over_bulk_{tag}"] = Metric(total / bulk, mode="info")
         metrics[f"fluid_share_{tag}"] = Metric(fluid / bulk, mode="info")
         metrics[f"contact_share_{tag}"] = Metric(contact / bulk, mode="info")
-        metrics[f"drag_share_{tag}"] = Metric(drag / bulk, 0.0, 0.01, mode="abs")
+        metrics[f"drag_share_{tag}"] = Metric(stokes / bulk, 0.0, 0.01, mode="abs")
         notes[tag] = {"superficial_velocity": run["superficial"], "particles": run["particles"],
                       "dt": run["dt"], "classified": run["classified"]}
         rows.append(np.column_stack([np.full(len(hist), eps), hist]))

@@ -3,13 +3,13 @@
 fluid fraction against Richardson & Zaki (1954), U = U_t eps^n.
 
 The particles and liquid of Lethe's fluidised bed (:mod:`fdcoupling.verify.beds`), here
-3 000 of them (the quick level: 1 000) in a 31 x 31 mm column with slip side walls (no
-wall friction on the liquid: the wide bed's behaviour), Di Felice drag, model A,
-diffusion coarse graining of b = 3 d. The bed is settled by the DEM alone on a
-distributor plate 12 mm above the inlet (a DEM wall: the liquid passes it), then
-fluidised at a constant inlet velocity until it has expanded; its fluid fraction is
-measured three ways, averaged over the last third of the run, in the middle half of the
-bed's height:
+12 000 of them in a 61.8 x 61.8 mm column (20 diameters; the quick level: 1 000 in a
+10 d column) with slip side walls (no wall friction on the liquid: the wide bed's
+behaviour), Di Felice drag, model A, diffusion coarse graining of b = 3 d. The bed is
+settled by the DEM alone on a distributor plate 12 mm above the inlet (a DEM wall: the
+liquid passes it), then fluidised at a constant inlet velocity until it has expanded; its
+fluid fraction is measured three ways, averaged over the last third of the run, in the
+middle half of the bed's height:
 
 - from the pressure slope: eps = 1 + (dp/dz) / ((rho_p - rho) g), dp/dz averaged over
   the column's cross-section (Lethe's check);
@@ -17,16 +17,22 @@ bed's height:
 - from the particles: the mean fluid fraction they see there, which weighs each place by
   its particles and leans to the denser places of a bed that is not uniform (reported).
 
-A bed must be tall against the bandwidth: the smoothing reaches about b into the clear
-liquid above it, where its top layers then see a looser bed and less drag and rest on
-the ones below; in a 10 d bed of 1 000 spheres at 0.095 m/s that made the pressure slope
-35 % and the particles' fraction 8 % denser than Richardson-Zaki, in the 33 d bed of
-3 000 +5.8 % and -0.5 %. The quick level's 14 d bed judges the pressure slope and the
-particles (its band, set by a diffuse top, is reported).
-
 and compared with Richardson–Zaki at the superficial velocity that crosses the outlet:
 eps = (U / U_t)^(1/n), U_t of the Di Felice force balance at eps = 1, n = 2.39 for
-Re_t > 500 (no wall term: the walls slip).
+Re_t > 500 (no wall term: the walls slip). Beside it, the fraction at which Di Felice's
+closure itself balances a homogeneous bed (reported): what the closure contributes to the
+difference.
+
+A bed must be tall against the bandwidth, and wide against a diameter. The smoothing
+reaches about b into the clear liquid above the bed, where its top layers then see a
+looser bed and less drag and rest on the ones below: in a 10 d bed of 1 000 spheres at
+0.095 m/s that made the pressure slope 35 % and the particles' fraction 8 % denser than
+Richardson-Zaki, in the 33 d bed of 3 000 +5.8 % and -0.5 %. And no centre comes closer
+to a side wall than a radius, so the layer along the walls is looser and carries more of
+the liquid: in the 10 d column the 33 d bed came out 5 % looser than in the 20 d column of
+the same height (Richardson and Zaki's own wall term, log U_i = log U_t - d / D, says the
+same way). The quick level's 14 d bed in the 10 d column judges the pressure slope and the
+particles (its band, set by a diffuse top, is reported).
 """
 
 from __future__ import annotations
@@ -48,6 +54,7 @@ from fdcoupling.verify.beds import (
     FLUID_DENSITY,
     KINEMATIC_VISCOSITY,
     BedMonitor,
+    closure_fluid_fraction,
     lattice_bed,
     settle,
     terminal_velocity,
@@ -57,8 +64,8 @@ from fdcoupling.verify.report import CaseResult, Metric, write_csv
 __all__ = ["richardson_zaki"]
 
 DRAG = "di-felice"
-#: the column (10 diameters wide), its cells, the coarse graining's bandwidth
-WIDTH, ACROSS, CELL_HEIGHT = 0.0309, 5, 0.006
+#: the cells' height (across: the column's width over ``Level.across``), the bandwidth
+CELL_HEIGHT = 0.006
 BANDWIDTH = 3 * DIAMETER
 #: the distributor plate the bed rests on
 PLATE = 0.012
@@ -66,6 +73,8 @@ PLATE = 0.012
 
 class Level(typing.NamedTuple):
     particles: int
+    width: float  # m, the square column's
+    across: int  # cells across it
     speeds: tuple[float, ...]  # m/s, the inlet's
     dt: float  # s, fluid step
     duration: float  # s
@@ -73,16 +82,18 @@ class Level(typing.NamedTuple):
     judged: tuple[str, ...]  # the fractions judged against Richardson-Zaki (5 %)
 
 
-_LEVELS = {"quick": Level(1000, (0.157,), 0.005, 1.0, 0.15, ("particles", "pressure")),
-           "full": Level(3000, (0.10, 0.157, 0.22), 0.005, 2.0, 0.3, ("pressure", "band"))}
+_LEVELS = {"quick": Level(1000, 0.0309, 5, (0.157,), 0.005, 1.0, 0.15,
+                          ("particles", "pressure")),
+           "full": Level(12000, 0.0618, 10, (0.10, 0.157, 0.22), 0.005, 4.0, 0.3,
+                         ("pressure", "band"))}
 
 
 def _run(comm, level: Level, superficial: float) -> dict:
-    box = (WIDTH, WIDTH, level.height)
-    dem = settle(lattice_bed(level.particles, WIDTH, PLATE),
+    box = (level.width, level.width, level.height)
+    dem = settle(lattice_bed(level.particles, level.width, PLATE),
                  box_walls((0.0, 0.0, PLATE), box), 0.3)
     domain = meshing.box(comm, (0.0, 0.0, 0.0), box,
-                         n=(ACROSS, ACROSS, round(level.height / CELL_HEIGHT)))
+                         n=(level.across, level.across, round(level.height / CELL_HEIGHT)))
     fields = PhaseFields(domain.mesh, DIAMETER, bandwidth=BANDWIDTH)
     # the interstitial velocity of VANS, the superficial one in the clear liquid below the
     # plate (the outlet's flux says what crossed the bed)
@@ -117,7 +128,7 @@ def richardson_zaki(comm: MPI.Comm, level: str = "quick", out: Path | None = Non
     reynolds = u_t * DIAMETER / KINEMATIC_VISCOSITY
     metrics, rows = {}, []
     notes = {"U_t": u_t, "Re_t": reynolds, "n": EXPONENT, "particles": spec.particles,
-             "judged": list(spec.judged)}
+             "column_width": spec.width, "judged": list(spec.judged)}
     dofs = 0
     for u in spec.speeds:
         r = _run(comm, spec, u)
@@ -127,6 +138,8 @@ def richardson_zaki(comm: MPI.Comm, level: str = "quick", out: Path | None = Non
             judged = {"tolerance": 0.05} if way in spec.judged else {"mode": "info"}
             metrics[f"fluid_fraction_{way}_{key}"] = Metric(r[f"eps_{way}"], reference,
                                                             **judged)
+        metrics[f"fluid_fraction_closure_{key}"] = Metric(
+            closure_fluid_fraction(DRAG, r["superficial"]), reference, mode="info")
         metrics[f"superficial_velocity_{key}"] = Metric(r["superficial"], mode="info",
                                                         unit="m/s")
         metrics[f"bed_height_{key}"] = Metric(r["height"], mode="info", unit="m")

@@ -7,8 +7,10 @@ import pytest
 
 from fdcoupling.coupling.unresolved.drag import (
     CLOSURES,
+    bed_fluid_fraction,
     coefficient,
     drag_force,
+    fluidisation_velocity,
     terminal_velocity,
 )
 from fdcoupling.errors import InputError
@@ -126,3 +128,28 @@ def test_the_terminal_velocity_balances_the_buoyant_weight():
         stokes, rel=1e-3)
     with pytest.raises(InputError, match="heavier than the fluid"):
         terminal_velocity("rong", D, RHO, RHO, MU, 9.81)
+
+
+def test_a_fluidised_bed_balances_its_buoyant_weight_at_the_closures_fraction():
+    # model A's homogeneous bed: the drag on each sphere carries eps of its buoyant weight
+    # (the pressure gradient the rest), at the interstitial slip U / eps
+    weight = (2500.0 - RHO) * 9.81 * np.pi * D**3 / 6
+    for name in CLOSURES:
+        u_t = terminal_velocity(name, D, 2500.0, RHO, MU, 9.81)
+        for share in (0.05, 0.3, 0.8):
+            eps = bed_fluid_fraction(name, share * u_t, D, 2500.0, RHO, MU, 9.81)
+            slip = share * u_t / eps
+            drag = coefficient(name, D, eps, slip, RHO, MU) * slip
+            assert drag == pytest.approx(eps * weight, rel=1e-9), (name, share)
+            assert fluidisation_velocity(name, eps, D, 2500.0, RHO, MU, 9.81) == pytest.approx(
+                share * u_t, rel=1e-9)
+    # creeping flow through a bed of Gidaspow's Ergun branch (eps < 0.8): Ergun's viscous
+    # term alone carries the bed, 150 mu U (1 - eps) / (eps^3 d^2) = (rho_p - rho) g
+    mu = 0.1
+    eps = bed_fluid_fraction("gidaspow", 5e-4, D, 2500.0, RHO, mu, 9.81)
+    assert 150 * mu * 5e-4 * (1 - eps) / (eps**3 * D**2) == pytest.approx(1500.0 * 9.81,
+                                                                           rel=1e-3)
+    with pytest.raises(InputError, match="does not fluidise"):
+        bed_fluid_fraction("di-felice", 1.01 * terminal_velocity("di-felice", D, 2500.0, RHO,
+                                                                 MU, 9.81),
+                           D, 2500.0, RHO, MU, 9.81)

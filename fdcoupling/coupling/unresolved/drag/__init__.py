@@ -18,7 +18,8 @@ from scipy.optimize import brentq
 
 from fdcoupling.errors import InputError
 
-__all__ = ["CLOSURES", "coefficient", "drag_force", "particle_reynolds", "terminal_velocity"]
+__all__ = ["CLOSURES", "bed_fluid_fraction", "coefficient", "drag_force", "fluidisation_velocity",
+           "particle_reynolds", "terminal_velocity"]
 
 #: name -> (module, what it is)
 CLOSURES = {
@@ -78,3 +79,27 @@ def terminal_velocity(name: str, d: float, density: float, rho: float, mu: float
     while excess(high) < 0.0:
         high *= 4.0
     return brentq(excess, 0.0, high, xtol=1e-15 * high)
+
+
+def fluidisation_velocity(name: str, eps: float, d: float, density: float, rho: float,
+                          mu: float, gravity: float) -> float:
+    """The superficial velocity U that the closure ``name`` balances in a homogeneous bed of
+    fluid fraction ``eps``: K(eps, s) s = eps (rho_p - rho) g V_p at the interstitial slip
+    s = U / eps (model A; the bed's pressure gradient carries the rest of the weight)."""
+    slip = terminal_velocity(name, d, rho + eps * (density - rho), rho, mu, gravity, eps)
+    return eps * slip
+
+
+def bed_fluid_fraction(name: str, superficial: float, d: float, density: float, rho: float,
+                       mu: float, gravity: float) -> float:
+    """The fluid fraction of a homogeneous bed fluidised at ``superficial`` velocity by the
+    closure ``name``: the inverse of :func:`fluidisation_velocity`, the bed a code solving
+    the closure exactly must reach (what an empirical law such as Richardson-Zaki's is then
+    compared with)."""
+    def excess(eps: float) -> float:
+        return fluidisation_velocity(name, eps, d, density, rho, mu, gravity) - superficial
+
+    if not 0.0 < superficial < fluidisation_velocity(name, 1.0, d, density, rho, mu, gravity):
+        raise InputError(f"coupling: a superficial velocity of {superficial:g} m/s does not "
+                         "fluidise a bed of this closure (0 < U < U_t)")
+    return brentq(excess, 1e-3, 1.0, xtol=1e-14)
