@@ -262,7 +262,9 @@ class Scene:
         if hybrid and self.has_fluid:
             if self.data["numerics"]["forcing"] != "penalty":
                 self._fail("numerics.forcing", "the hybrid modes resolve their large "
-                           "particles with the penalty forcing (\"penalty\")")
+                           "particles with the penalty forcing (\"penalty\"; the direct "
+                           "forcing's force on a sphere in a bed is not yet right: "
+                           "docs/method.md)")
         walls = self.data["walls"]
         if walls is not None:
             if walls["material"] is not None and walls["material"] not in names:

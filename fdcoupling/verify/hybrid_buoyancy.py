@@ -44,6 +44,7 @@ import numpy as np
 from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
 from fdcoupling.coupling.hybrid import HybridStep, classify
+from fdcoupling.coupling.resolved.direct import DirectForcing
 from fdcoupling.coupling.resolved.locate import local_cell_size
 from fdcoupling.coupling.resolved.penalty import PenaltyForcing
 from fdcoupling.coupling.unresolved import drag
@@ -96,12 +97,14 @@ def fluidisation_velocity(eps: float, small: float = D_SMALL,
 
 
 def run_sphere(comm: MPI.Comm, eps: float, level: Level, density: float | None = None,
-               log=None, small: float = D_SMALL, small_density: float = RHO_SMALL) -> dict:
+               log=None, small: float = D_SMALL, small_density: float = RHO_SMALL,
+               forcing: str = "penalty") -> dict:
     """The large sphere in a bed of fluid fraction ``eps``, held (``density`` None) or free
     at that density: the time series of its vertical force (N: fluid, contact), height and
     velocity, and the mean fluid fraction the small spheres within a diameter of its
     surface see. ``small``, ``small_density``: the bed's spheres (the bandwidth is three
-    of their diameters, the coupling interval half their relaxation time).
+    of their diameters, the coupling interval half their relaxation time); ``forcing``:
+    the large sphere's, ``"penalty"`` or ``"direct"``.
 
     Raises:
         InputError: a bed sphere neither resolved nor unresolved on the mesh.
@@ -132,7 +135,7 @@ def run_sphere(comm: MPI.Comm, eps: float, level: Level, density: float | None =
     fields = PhaseFields(domain.mesh, small, bandwidth=bandwidth, fraction_rate=False)
     classes = classify(2 * radius, local_cell_size(domain.mesh, positions, radius),
                        fields.cell_size)
-    forcing = PenaltyForcing(domain.mesh)
+    penalty = PenaltyForcing(domain.mesh) if forcing == "penalty" else None
     superficial = fluidisation_velocity(eps, small, small_density)
     inlet = Velocity("bottom", lambda x, t: np.vstack([np.zeros((2, x.shape[1])),
                                                        np.full(x.shape[1], superficial)]),
@@ -141,10 +144,12 @@ def run_sphere(comm: MPI.Comm, eps: float, level: Level, density: float | None =
     tau = small_density * small**2 / (18 * MU)
     dt = tau / 2
     solver = ProjectionSolver(domain, bcs, density=RHO, viscosity=MU, dt=dt,
-                              extra_terms=forcing.terms,
+                              extra_terms=penalty.terms if penalty is not None else None,
                               volume_averaging=fields.volume_averaging,
                               petsc_options_prefix="fdc_hb_")
-    step = HybridStep(solver, dem, forcing, fields, resolved=classes.resolved,
+    # the direct forcing corrects the solver's tentative velocity: made after it
+    resolved_forcing = penalty if penalty is not None else DirectForcing(solver)
+    step = HybridStep(solver, dem, resolved_forcing, fields, resolved=classes.resolved,
                       held=(np.arange(len(positions)) == 0) & (density is None), drag=DRAG)
     steps = round(level.duration / dt)
     history = []

@@ -3,6 +3,7 @@
 between two particles closer than a cell (as the penalty forcing does)."""
 
 import numpy as np
+import pytest
 from mpi4py import MPI
 
 from fdcoupling import meshing
@@ -48,3 +49,39 @@ def test_no_forcing_between_two_particles_closer_than_a_cell():
     assert np.all(u[between] == 0.0)
     for centre in (a, b):
         assert np.allclose(u[np.linalg.norm(pts - centre, axis=1) < 0.05], 1.0)
+
+
+@pytest.mark.mpi
+def test_in_a_volume_averaged_fluid_the_force_is_the_fluid_momentum_the_correction_moves():
+    """The fluid's momentum is rho eps u there: F = -(rho/dt) int eps du_h dx and
+    T = -(rho/dt) int eps (x - X) x du_h dx for the correction du_h (a fraction that varies
+    across the forcing's band, P1 like the velocity)."""
+    from fdcoupling._dolfinx import dolfinx, ufl
+    from fdcoupling.fluid import VolumeAveraging
+
+    domain = meshing.box(MPI.COMM_WORLD, (0.0, 0.0), (1.0, 1.0), (N, N))
+    eps = dolfinx.fem.Function(dolfinx.fem.functionspace(domain.mesh, ("Lagrange", 1)))
+    eps.interpolate(lambda x: 0.55 + 0.4 * x[0] * x[1])
+    solver = ProjectionSolver(domain, [NoSlip(n) for n in domain.boundary_names], density=2.0,
+                              viscosity=1.0, dt=1e-3, elements="P1/P1",
+                              volume_averaging=VolumeAveraging(eps))
+    forcing = DirectForcing(solver, indicator="smoothed", width=1.0)
+    X = np.array([[0.45, 0.55, 0.0]])
+    forcing.update(RigidBodies(X, np.array([[1.0, -0.5, 0.0]]), np.array([[0, 0, 3.0]]),
+                               np.array([0.2])))
+    solver.u_star.interpolate(lambda x: np.vstack([np.sin(3 * x[1]), x[0] * x[1]]))
+    before = solver.u_star.copy()
+    forcing(solver)
+    du = solver.u_star - before
+    x = ufl.SpatialCoordinate(domain.mesh)
+    scale = -solver.density / solver.dt
+
+    def integral(expr):
+        return MPI.COMM_WORLD.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
+            expr * ufl.dx)), op=MPI.SUM)
+
+    force = [scale * integral(eps * du[k]) for k in range(2)]
+    torque = scale * integral(eps * ((x[0] - X[0, 0]) * du[1] - (x[1] - X[0, 1]) * du[0]))
+    assert abs(force[0]) > 1.0 and abs(torque) > 0.01
+    np.testing.assert_allclose(forcing.force[0, :2], force, rtol=1e-10)
+    assert forcing.torque[0, 2] == pytest.approx(torque, rel=1e-10)

@@ -10,6 +10,7 @@ from mpi4py import MPI
 from fdcoupling import meshing
 from fdcoupling.coupling.base import SMOOTH_COARSE_GRAININGS
 from fdcoupling.coupling.hybrid import HybridStep, classify
+from fdcoupling.coupling.resolved.direct import DirectForcing
 from fdcoupling.coupling.resolved.penalty import PenaltyForcing
 from fdcoupling.coupling.step import CoupledStep
 from fdcoupling.coupling.unresolved.fields import PhaseFields
@@ -107,13 +108,18 @@ def _dem(x, radius, density):
                fluid_density=1.0)
 
 
-def test_without_small_particles_the_hybrid_step_is_the_resolved_one():
+@pytest.mark.parametrize("kind", ["penalty", "direct"])
+def test_without_small_particles_the_hybrid_step_is_the_resolved_one(kind):
     runs = []
     for hybrid in (False, True):
         domain = _sphere_box()
-        forcing = PenaltyForcing(domain.mesh)
         fields = PhaseFields(domain.mesh, 0.1) if hybrid else None
-        solver = _solver(domain, forcing, fields)
+        if kind == "penalty":
+            forcing = PenaltyForcing(domain.mesh)
+            solver = _solver(domain, forcing, fields)
+        else:  # made after the solver: it corrects the tentative velocity
+            solver = _solver(domain, None, fields)
+            forcing = DirectForcing(solver)
         dem = _dem([[0.55, 0.5, 0.9]], 0.375, 1.5)
         dem.particles.v[0, 0] = 0.05  # closing on the side wall 0.075 away: a film
         if hybrid:

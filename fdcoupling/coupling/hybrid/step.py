@@ -10,14 +10,15 @@ advance and the fluid solve:
    step's stabilised held force and torque, the small ones with the unresolved step's
    semi-implicit drag;
 2. the small particles coarse-grained (fluid fraction, exchange coefficient and
-   momentum), kept out of the large particles' balls (the penalty's rigid fluid is not
+   momentum), kept out of the large particles' balls (the forcing's rigid fluid is not
    porous: :meth:`~fdcoupling.coupling.unresolved.fields.PhaseFields.exclude`);
-3. the resolved forcing handed the large particles, the tentative velocity with the
-   penalty and the drag implicit, the large particles' force and torque, the projection;
+3. the resolved forcing handed the large particles, the tentative velocity with the drag
+   implicit (and the penalty, or then the direct forcing's correction), the large
+   particles' force and torque, the projection;
 4. the fluid read back at the small particles (the adjoint of 2) and their force held.
 
 The fluid's pressure is the dynamic one for both (gravity on the particles, with
-buoyancy), so a large particle's penalty force carries the pressure gradient of the bed
+buoyancy), so a large particle's forcing force carries the pressure gradient of the bed
 around it and the small particles resting on it push by contact.
 
 The squeeze-film lubrication below a cell acts between the large particles and between

@@ -12,9 +12,13 @@ exchanges with the particle are exact integrals of the forced velocity field,
     T = -(rho/dt) int (x - X) x du_h dx = -(rho/dt) sum_i (c_i - X m_i) x du_i,
 
 with m_i = int phi_i dx and c_i = int x phi_i dx assembled once (the Lagrange basis
-reproduces 1 and x exactly). Only dofs near the particle are touched; as in the penalty
-forcing, never the dofs a boundary condition fixes, nor those within a cell size of another
-particle's surface (two rigid velocities asked of the same fluid).
+reproduces 1 and x exactly). In a volume-averaged fluid (the hybrid coupling's) the fluid's
+momentum is rho eps u, so the moments are int eps phi_i dx and int eps x phi_i dx,
+assembled again every step (the fraction moves with the small particles; it is 1 inside a
+large particle, less in the forcing's band outside it). Only dofs near the particle are
+touched; as in the penalty forcing, never the dofs a boundary condition fixes, nor those
+within a cell size of another particle's surface (two rigid velocities asked of the same
+fluid).
 """
 
 from __future__ import annotations
@@ -80,17 +84,12 @@ class DirectForcing:
         v = ufl.TestFunction(V)
         x = ufl.SpatialCoordinate(solver.mesh)
         e0 = dolfinx.fem.Constant(solver.mesh, np.eye(gdim)[0].astype(PETSc.ScalarType))
-        forms = [ufl.inner(e0, v) * ufl.dx] + [x[k] * v[0] * ufl.dx for k in range(gdim)]
-        moments = []
-        for form in forms:
-            b = dolfinx.fem.petsc.assemble_vector(dolfinx.fem.form(form))
-            b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-            b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
-            with b.localForm() as loc:
-                moments.append(loc.array.reshape(-1, self.bs)[:, 0].copy())
-            b.destroy()
-        self.m = moments[0]
-        self.c = np.column_stack(moments[1:])
+        averaging = solver.volume_averaging
+        weight = 1.0 if averaging is None else averaging.fraction
+        self._moment_forms = [dolfinx.fem.form(f * weight * ufl.dx) for f in
+                              [ufl.inner(e0, v)] + [x[k] * v[0] for k in range(gdim)]]
+        self._weighted = averaging is not None
+        self._assemble_moments()
         self.bodies: RigidBodies | None = None
         self.neighbours: Neighbours | None = None
         self.force = np.zeros((0, 3))
@@ -99,6 +98,19 @@ class DirectForcing:
         self._owned_tree, self._owned_h = cell_midpoints(solver.mesh)
         self._sums = [np.zeros((0, 3))] * 4
         self._free = ~solver.prescribed_velocity_dofs()
+
+    def _assemble_moments(self) -> None:
+        """m_i and c_i (weighted by the fluid fraction in a volume-averaged fluid)."""
+        moments = []
+        for form in self._moment_forms:
+            b = dolfinx.fem.petsc.assemble_vector(form)
+            b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+            b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+            with b.localForm() as loc:
+                moments.append(loc.array.reshape(-1, self.bs)[:, 0].copy())
+            b.destroy()
+        self.m = moments[0]
+        self.c = np.column_stack(moments[1:])
 
     def terms(self, u, v):
         """No extra momentum terms (the correction acts after the momentum solve)."""
@@ -160,6 +172,8 @@ class DirectForcing:
         bodies = self.bodies
         n = 0 if bodies is None else len(bodies.radius)
         force, torque = np.zeros((n, 3)), np.zeros((n, 3))
+        if n and self._weighted:
+            self._assemble_moments()
         if n:
             u = solver.u_star.x.array.reshape(-1, self.bs)
             idx, owner, chi = self._idx, self._owner, self._chi
