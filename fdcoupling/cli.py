@@ -52,6 +52,10 @@ def _parser() -> argparse.ArgumentParser:
                            help="number of particles instead of the level's (dem-settle)")
             s.add_argument("--engine", choices=ENGINES, default=None,
                            help="the DEM engine (dem-settle, fluidized-bed; default: builtin)")
+            s.add_argument("--start", default=None, metavar="BED",
+                           help="the bed the fluid starts on (goldschmidt: 'lattice', the "
+                                "tutorial's, the default, or 'packed', that lattice settled "
+                                "by the DEM alone, its positions written for a peer)")
     run = sub.add_parser("run", help="run a scene (TOML)")
     run.add_argument("scene", type=Path, help="the scene file (TOML; keys in docs/scenes.md)")
     run.add_argument("--out", type=Path, default=None, help="output folder (default: the "
@@ -187,7 +191,7 @@ def _run_case(comm, registry: dict, name: str, args) -> dict:
         if "case" not in inspect.signature(func).parameters:
             raise _usage(f"{name} has no sub-cases (--case)")
         kwargs["case"] = args.case
-    for option in ("duration", "threads", "particles", "engine"):
+    for option in ("duration", "threads", "particles", "engine", "start"):
         value = getattr(args, option, None)
         if value is None:
             continue
@@ -195,7 +199,7 @@ def _run_case(comm, registry: dict, name: str, args) -> dict:
 
         if option not in inspect.signature(func).parameters:
             raise _usage(f"{name} has no --{option}")
-        if option != "engine" and not value > 0:
+        if option not in ("engine", "start") and not value > 0:
             raise _usage(f"--{option} must be positive, got {value}")
         kwargs[option] = value
     result = func(comm, level=args.level, out=out, **kwargs)

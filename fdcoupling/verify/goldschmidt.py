@@ -29,6 +29,14 @@ pressure drop (the inlet's mean pressure; the dynamic pressure, so its reference
 bed's buoyant weight per cross-section) over the second half of the run. The quick level
 is a 1 000-bead slice (5 x 10 x 20) of the same lattice in a 30 mm wide column for 0.1 s,
 reported, not judged.
+
+The fluid starts on the tutorial's lattice (``start = "lattice"``, as DPMFoam's tutorial
+does), where the beads do not touch for the first 0.01 s, or on that lattice packed by the
+DEM alone (``"packed"``: each bead nudged sideways by up to :data:`NUDGE` diameters, so
+that the lattice's columns do not just stack, settled for the fall plus :data:`SETTLE`,
+then at rest), where every bead is in contact from the first step: the cost of the DEM in
+a dense bed. The packed positions
+are written (``goldschmidt_start.csv``) so that a peer can start from the same bed.
 """
 
 from __future__ import annotations
@@ -46,10 +54,11 @@ from fdcoupling.coupling.unresolved.fields import PhaseFields
 from fdcoupling.coupling.unresolved.step import UnresolvedStep
 from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.walls import box_walls
+from fdcoupling.errors import InputError
 from fdcoupling.fluid import NoSlip, Outflow, ProjectionSolver, Slip, Velocity
 from fdcoupling.verify.report import CaseResult, Metric, cores, write_csv
 
-__all__ = ["bench_goldschmidt", "tutorial_positions"]
+__all__ = ["STARTS", "bench_goldschmidt", "tutorial_positions"]
 
 DIAMETER, PARTICLE_DENSITY = 2.5e-3, 2526.0
 FLUID_DENSITY, KINEMATIC_VISCOSITY = 1.2, 1e-5
@@ -64,6 +73,10 @@ BELOW = 0.025
 #: the tutorial's lattice: spacing and the first centre's height
 SPACING, FIRST = 3e-3, 1.5e-3
 HEIGHT = 0.45
+#: the beds the fluid can start on; the packed one's sideways nudges (diameters) and how
+#: long it settles after its fall (s)
+STARTS = ("lattice", "packed")
+NUDGE, SETTLE = 0.05, 0.2
 # DPMFoam's cost in this scene is measured beside this one by
 # docs/benchmarks/goldschmidt_vs_dpmfoam.py (never a dependency)
 
@@ -94,10 +107,13 @@ def tutorial_positions(lattice: tuple[int, int, int] = (5, 50, 99)) -> np.ndarra
 
 
 def bench_goldschmidt(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
-                      duration: float | None = None) -> CaseResult:
+                      duration: float | None = None, start: str = "lattice") -> CaseResult:
     """Core-seconds per simulated second and the mean pressure drop of the DPMFoam
     tutorial's bed; ``duration``: simulated seconds, if not the level's (a shorter run
-    measures the cost; its pressure drop is then not judged)."""
+    measures the cost; its pressure drop is then not judged); ``start``: the bed the fluid
+    starts on (:data:`STARTS`)."""
+    if start not in STARTS:
+        raise InputError(f"goldschmidt: the start must be one of {STARTS}, got {start!r}")
     spec = _LEVELS[level]
     if duration is not None:
         spec = spec._replace(duration=float(duration),
@@ -105,9 +121,16 @@ def bench_goldschmidt(comm: MPI.Comm, level: str = "quick", out: Path | None = N
     half = np.array([0.0075, spec.width / 2, 0.0])
     lower, upper = -half, half + [0.0, 0.0, HEIGHT]
     x = tutorial_positions(spec.lattice)
+    if start == "packed":
+        x[:, :2] += np.random.default_rng(3).uniform(-NUDGE, NUDGE, (len(x), 2)) * DIAMETER
     particles = Particles.create(x, DIAMETER / 2, PARTICLE_DENSITY)
     dem = DEM(particles, [PARTICLE, WALL], walls=box_walls(lower, upper, material=1),
               gravity=(0.0, 0.0, -GRAVITY), fluid_density=FLUID_DENSITY)
+    if start == "packed":
+        fall = math.sqrt(2 * float(x[:, 2].max()) / GRAVITY)
+        dem.run(round((fall + SETTLE) / dem.dt))
+        particles.v[...] = particles.omega[...] = 0.0  # at rest, as a peer injects them
+        write_csv(comm, out, "goldschmidt_start.csv", particles.x, "x,y,z")
     nx, ny, nz = spec.cells
     below = round(BELOW / (HEIGHT / nz))
     domain = meshing.box(comm, lower - [0.0, 0.0, below * HEIGHT / nz], upper,
@@ -132,14 +155,14 @@ def bench_goldschmidt(comm: MPI.Comm, level: str = "quick", out: Path | None = N
     history = []
     dem_steps = dem.step_count
     comm.barrier()
-    start = time.perf_counter()
+    began = time.perf_counter()
     for _ in range(steps):
         step.step()
         dp = comm.allreduce(dolfinx.fem.assemble_scalar(p_in), op=MPI.SUM) / area
         z = particles.x[:, 2]
         history.append((solver.t, dp, float(np.mean(z)), float(np.quantile(z, 0.99))))
     comm.barrier()
-    wall = time.perf_counter() - start
+    wall = time.perf_counter() - began
     dem_steps = dem.step_count - dem_steps
     history = np.array(history)
     late = history[history[:, 0] > spec.duration / 2]
@@ -155,7 +178,7 @@ def bench_goldschmidt(comm: MPI.Comm, level: str = "quick", out: Path | None = N
     for part, share in step.times.shares().items():
         metrics[f"share_{part}"] = Metric(share, mode="info")
     write_csv(comm, out, "goldschmidt.csv", history, "t,dp,mean_z,z99")
-    notes = {"particles": len(x), "duration": spec.duration, "fluid_steps": steps,
+    notes = {"particles": len(x), "start": start, "duration": spec.duration, "fluid_steps": steps,
              "dem_steps": dem_steps, "dem_dt": dem.dt, "ranks": comm.size,
              "cells": domain.mesh.topology.index_map(3).size_global,
              "weight_Pa": weight, "extremes": fields.extremes._asdict()}

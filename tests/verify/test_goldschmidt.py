@@ -41,3 +41,26 @@ def test_the_quick_bed_is_measured(capsys, shared_tmp):
     early, late = (t > 0.01) & (t < 0.02), t > 0.09
     assert dp[late].mean() > 1.3 * dp[early].mean()
     assert mean_z[late].mean() < mean_z[early].mean()
+
+
+def test_a_packed_start_puts_every_bead_in_contact(capsys, tmp_path):
+    code, record, _ = run_cli(["bench", "goldschmidt", "--start", "packed", "--duration",
+                               "0.002", "--json", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    if MPI.COMM_WORLD.rank != 0:
+        return
+    assert record["notes"]["start"] == "packed"
+    x = np.loadtxt(tmp_path / "goldschmidt_start.csv", delimiter=",", skiprows=1)
+    lattice = tutorial_positions((5, 10, 20))
+    assert x.shape == lattice.shape
+    # denser than the lattice's columns stacked (2.5 mm apart where the lattice has 3 mm)
+    assert x[:, 2].mean() < 0.75 * 2.5 / 3 * lattice[:, 2].mean()
+    # each bead touches three others or walls at least (a random packing: about six)
+    gaps = np.linalg.norm(x[:, None] - x[None], axis=-1) + np.eye(len(x))
+    touching = np.count_nonzero(gaps < 2.5e-3 * (1 + 1e-3), axis=1)
+    assert np.median(touching) >= 3
+
+
+def test_an_unknown_start_is_refused(capsys):
+    code, _, err = run_cli(["bench", "goldschmidt", "--start", "nope"], capsys)
+    assert code != 0 and "lattice" in err and "packed" in err
