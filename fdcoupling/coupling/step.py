@@ -163,7 +163,7 @@ class CoupledStep:
         p = self.dem.particles
         self.forcing.check_resolution(p.x[self.rows], p.radius[self.rows])
         if self._lubrication[0] > 0 and self.members is not None:
-            self.dem.lubricate(self.members)  # (the others are not, added ones neither)
+            self.dem.lubricate(self.members)  # the members only: a poured small one not
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """What the particles' registry does not hold: whether a step was taken."""

@@ -35,8 +35,8 @@ does), where the beads do not touch for the first 0.01 s, or on that lattice pac
 DEM alone (``"packed"``: each bead nudged sideways by up to :data:`NUDGE` diameters, so
 that the lattice's columns do not just stack, settled for the fall plus :data:`SETTLE`,
 then at rest), where every bead is in contact from the first step: the cost of the DEM in
-a dense bed. The packed positions
-are written (``goldschmidt_start.csv``) so that a peer can start from the same bed.
+a dense bed. The packed positions are written (``goldschmidt_start.csv``) so that a peer
+can start from the same bed.
 """
 
 from __future__ import annotations

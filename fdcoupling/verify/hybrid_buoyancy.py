@@ -52,6 +52,7 @@ from fdcoupling.coupling.unresolved.fields import PhaseFields
 from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.packing import lattice_at_fraction
 from fdcoupling.dem.walls import box_walls
+from fdcoupling.errors import InputError
 from fdcoupling.fluid import Outflow, ProjectionSolver, Slip, Velocity
 from fdcoupling.verify.report import CaseResult, Metric, write_csv
 
@@ -107,8 +108,12 @@ def run_sphere(comm: MPI.Comm, eps: float, level: Level, density: float | None =
     the large sphere's, ``"penalty"`` or ``"direct"``.
 
     Raises:
-        InputError: a bed sphere neither resolved nor unresolved on the mesh.
+        InputError: a bed sphere neither resolved nor unresolved on the mesh, or an
+            unknown ``forcing``.
     """
+    if forcing not in ("penalty", "direct"):
+        raise InputError(f"hybrid-buoyancy: forcing must be 'penalty' or 'direct', got "
+                         f"{forcing!r}")
     bandwidth = 3 * small
     plate = 2 * bandwidth
     top = plate + level.bed + 3 * bandwidth

@@ -18,8 +18,8 @@ advance and the fluid solve:
 4. the fluid read back at the small particles (the adjoint of 2) and their force held.
 
 The fluid's pressure is the dynamic one for both (gravity on the particles, with
-buoyancy), so a large particle's forcing force carries the pressure gradient of the bed
-around it and the small particles resting on it push by contact.
+buoyancy), so the force the forcing measures on a large particle carries the pressure
+gradient of the bed around it and the small particles resting on it push by contact.
 
 The squeeze-film lubrication below a cell acts between the large particles and between
 them and the walls, as in the resolved step; not on a pair with a small particle, whose
