@@ -15,8 +15,8 @@ starts from it and is timed on its own.
 
 Measured: core-seconds per simulated second, the share of each part of the coupled step,
 particle-steps per second of the DEM, and the bed's fluid fraction (from the pressure
-slope and from the spheres' volume in the band, judged; from the particles' mean,
-reported: :class:`~fdcoupling.verify.beds.BedMonitor`) averaged over the last 30 % of the
+slope, from the spheres' volume in the band and from the particles' mean, all judged:
+:class:`~fdcoupling.verify.beds.BedMonitor`) averaged over the last 30 % of the
 run, against Richardson-Zaki at the superficial velocity that crosses
 the outlet, n = 2.39 (Re_t > 500), U_t of the Rong balance at eps = 1. The quick level is a
 narrower column (11.3 d) of 2 000 spheres for 0.6 s (not yet steady: its fraction is
@@ -168,7 +168,7 @@ def bench_fluidized_bed(comm: MPI.Comm, level: str = "quick", out: Path | None =
         "fluid_fraction": Metric(eps_pressure, reference, **judged),
         "fluid_fraction_band": Metric(eps_band, reference, **judged),
         # (the particles' mean leans to the denser places of a bed that is not uniform)
-        "fluid_fraction_particles": Metric(eps_particles, reference, mode="info"),
+        "fluid_fraction_particles": Metric(eps_particles, reference, **judged),
         # the closure's own homogeneous bed, against Richardson-Zaki
         "fluid_fraction_closure": Metric(closure_fluid_fraction(DRAG, q), reference,
                                          mode="info"),

@@ -15,7 +15,10 @@ middle half of the bed's height:
   the column's cross-section (Lethe's check);
 - from the band: one minus the spheres' volume there over the band's;
 - from the particles: the mean fluid fraction they see there, which weighs each place by
-  its particles and leans to the denser places of a bed that is not uniform (reported).
+  its particles and leans to the denser places of a bed that is not uniform.
+
+The full level judges all three (the issue names the pressure slope and the particles; the
+band is the volume average Richardson and Zaki's eps is).
 
 and compared with Richardson–Zaki at the superficial velocity that crosses the outlet:
 eps = (U / U_t)^(1/n), U_t of the Di Felice force balance at eps = 1, n = 2.39 for
@@ -85,7 +88,7 @@ class Level(typing.NamedTuple):
 _LEVELS = {"quick": Level(1000, 0.0309, 5, (0.157,), 0.005, 1.0, 0.15,
                           ("particles", "pressure")),
            "full": Level(12000, 0.0618, 10, (0.10, 0.157, 0.22), 0.005, 4.0, 0.3,
-                         ("pressure", "band"))}
+                         ("particles", "pressure", "band"))}
 
 
 def _run(comm, level: Level, superficial: float) -> dict:
