@@ -17,13 +17,14 @@ def tradeoff(path):
         smoothed = r["indicator"] == "smoothed"
         ind = r["indicator"] + (f" ({float(r['width']):g})" if smoothed else "")
         pen = f"{float(r['penalty']):g}" if r["forcing"] == "penalty" else "—"
+        forcing = r["forcing"] + (f" ({r['iterations']} it.)" if r.get("iterations") else "")
         dt = f"{float(r['dt']):.3g}" if r["dt"] else "runner"
         dem = ("—" if not r["dem_dt"] else "free flight" if float(r["dem_dt"]) == 0
                else f"{float(r['dem_dt']):g}")
         sub = f"{float(r['dem_substeps']):.3g}" if r["dem_substeps"] not in ("", "nan") else "—"
         refined = "yes" if r["refined"] == "True" else "no"
         print(f"| {r['case']} | {float(r['d_over_h']):g} | {refined} | {r['elements']} | {ind} "
-              f"| {r['forcing']} | {pen} | {dt} | {dem} | {sub} | {r['dofs']} | {r['steps']} "
+              f"| {forcing} | {pen} | {dt} | {dem} | {sub} | {r['dofs']} | {r['steps']} "
               f"| {float(r['wall_s']):.1f} | {100 * float(r['signed_error']):+.2f} % |")
 
 

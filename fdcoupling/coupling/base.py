@@ -57,6 +57,9 @@ SMOOTHING_WIDTH = 0.5
 QUADRATURE_DEGREE = {2: 6, 3: 4}
 #: the penalty parameter kappa, relative to max(rho / dt, mu / h_min^2)
 PENALTY = 1e4
+#: the direct forcing's corrections per step (1: the explicit forcing; each one more is
+#: first solved again as a source of the momentum equation, at one momentum solve each)
+DIRECT_ITERATIONS = 1
 #: a resolved particle needs at least this many cells across its diameter
 MIN_CELLS_PER_DIAMETER = 4.0
 #: while running, a particle may pass cells down to this fraction of that minimum (gmsh's

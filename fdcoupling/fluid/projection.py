@@ -256,6 +256,8 @@ class ProjectionSolver:
         self.u_n = _fem.Function(V)
         self.u_nm1 = _fem.Function(V)
         self.u_star = _fem.Function(V, name="tentative_velocity")
+        #: what :meth:`repeat_tentative` adds to the tentative velocity as a source
+        self.tentative_increment = _fem.Function(V)
         self.u_ext = _fem.Function(V)
         self.p = _fem.Function(Q, name="pressure")
         self.phi = _fem.Function(Q)
@@ -439,6 +441,9 @@ class ProjectionSolver:
             L_mom += extra_L
         self._a_full = _fem.form(a_const if a_conv is None else a_const + a_conv)
         self._L_mom = _fem.form(L_mom)
+        # repeat_tentative's source, compiled at its first use
+        self._L_increment = (a0 * rho / dt_ * eps_b
+                             * ufl.inner(self.tentative_increment, v) * dx)
         self._a_p = _fem.form(a_p)
         self._L_p = _fem.form(L_p)
         self._a_m = _fem.form(ufl.inner(u, v) * dx)
@@ -529,6 +534,13 @@ class ProjectionSolver:
             raise InputError(f"fluid: dt must be a positive number, got {value}")
         self._dt.value = value
         self._assemble_constant_part()
+
+    @property
+    def time_coefficient(self) -> float:
+        """a0 of this step's BDF formula (3/2, or 1 on a first step): a change du of
+        ``u_star`` after the momentum solve is the momentum rho a0 du / dt per unit volume
+        and time."""
+        return float(self._a[0].value)
 
     @property
     def num_dofs(self) -> int:
@@ -734,6 +746,25 @@ class ProjectionSolver:
             _petsc.apply_lifting(b, [self._a_full], [self._lifting])
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         _petsc.set_bc(b, bcu)
+        self._solve("momentum", b, self.u_star)
+
+    def repeat_tentative(self) -> None:
+        """Solve this step's momentum equation again with the source rho eps a0 / dt du
+        added, du = :attr:`tentative_increment`: a change of ``u_star`` made after the
+        momentum solve (a forcing's) then acts inside the implicit solve, where viscosity
+        and drag spread it over the step as they spread every other force. The matrix and
+        the right-hand side of :meth:`tentative` are kept (one more solve, one vector
+        assembly)."""
+        if not isinstance(self._L_increment, _fem.Form):
+            self._L_increment = _fem.form(self._L_increment)
+            self._b_increment = self.b_mom.duplicate()
+        b = self._b_increment
+        with b.localForm() as loc:
+            loc.set(0.0)
+        _petsc.assemble_vector(b, self._L_increment)
+        b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        b.axpy(1.0, self.b_mom)
+        _petsc.set_bc(b, self._velocity_bcs)
         self._solve("momentum", b, self.u_star)
 
     def _assemble_momentum(self) -> None:

@@ -178,7 +178,8 @@ def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float,
         grad_div=numerics["grad_div"])
     if scene.has_particles and not unresolved and numerics["forcing"] == "direct":
         forcing = DirectForcing(solver, indicator=numerics["indicator"],
-                                width=numerics["smoothing_width"])
+                                width=numerics["smoothing_width"],
+                                iterations=numerics["direct_iterations"])
     if fluid["initial_velocity"] is not None:
         u0 = np.asarray(fluid["initial_velocity"], float)
         solver.set_initial(lambda x: np.tile(u0[:, None], (1, x.shape[1])))

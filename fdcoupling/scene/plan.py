@@ -393,7 +393,8 @@ def _forcing_line(scene, virtual_mass: float | None, hybrid: bool = False) -> st
                     "closure holds their film)" if hybrid else "")
                  if numerics["lubrication_range"] > 0 else ", no lubrication"))
     return (f"{numerics['forcing']}, {numerics['indicator']} indicator"
-            + (f", penalty {numerics['penalty']:g}" if numerics["forcing"] == "penalty" else "")
+            + (f", penalty {numerics['penalty']:g}" if numerics["forcing"] == "penalty" else
+               f", {numerics['direct_iterations']} iteration(s) per step")
             + vm)
 
 

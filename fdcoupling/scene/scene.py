@@ -259,12 +259,6 @@ class Scene:
                        "free or all fixed")
         if "fixed" in motions and not self.has_fluid:
             self._fail("particles.motion", "fixed particles only make sense with a [fluid]")
-        if hybrid and self.has_fluid:
-            if self.data["numerics"]["forcing"] != "penalty":
-                self._fail("numerics.forcing", "the hybrid modes resolve their large "
-                           "particles with the penalty forcing (\"penalty\"; the direct "
-                           "forcing's force on a sphere in a bed is not yet right: "
-                           "docs/method.md)")
         walls = self.data["walls"]
         if walls is not None:
             if walls["material"] is not None and walls["material"] not in names:

@@ -290,6 +290,11 @@ SCHEMA = Section({
         "force_dt": Key("bool", False, doc="run a dt that violates a constraint anyway"),
         "forcing": Key("str", "penalty", choices=("penalty", "direct"),
                        doc="implicit penalty (Brinkman) or explicit direct forcing"),
+        "direct_iterations": Key("int", coupling.DIRECT_ITERATIONS,
+                                 doc="direct forcing: corrections per step, all but the "
+                                 "last fed back into the momentum solve (one solve each; "
+                                 "the drag's error shrinks with them: docs/method.md)",
+                                 low=1, high=100),
         "indicator": Key("str", coupling.INDICATOR, choices=coupling.INDICATORS,
                          doc="solid fraction at quadrature points"),
         "penalty": Key("float", coupling.PENALTY,

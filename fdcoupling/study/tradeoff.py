@@ -8,7 +8,7 @@ Cases: ``stokes-drag-2d`` (translating cylinder in a cylinder, exact drag),
 against Wachs 2009). Knobs: cells per particle diameter on the refined region, with or
 without the local refinement (uniform h everywhere), element pair, indicator (sharp;
 smoothed with its width), forcing (penalty and its parameter; direct at nu dt / h^2 =
-0.5), the coupling step of the moving particles, and the DEM step (in units of the
+0.5 with one and three iterations), the coupling step of the moving particles, and the DEM step (in units of the
 Rayleigh time; 0: free flight) with the DEM sub-steps per fluid step it gave. Each run is
 one CSV row with its cost (dofs, steps, wall and core seconds, the process's peak memory
 so far) and its error.
@@ -28,8 +28,8 @@ from fdcoupling._dolfinx import MPI
 __all__ = ["COLUMNS", "fit_power", "fit_time_step", "matrix", "pareto", "plot", "run_matrix"]
 
 COLUMNS = ("case", "d_over_h", "refined", "elements", "indicator", "width", "forcing",
-           "penalty", "dt", "dem_dt", "dem_substeps", "dofs", "steps", "wall_s", "core_s",
-           "peak_rss_mb", "value", "reference", "signed_error", "error", "note")
+           "penalty", "iterations", "dt", "dem_dt", "dem_substeps", "dofs", "steps", "wall_s",
+           "core_s", "peak_rss_mb", "value", "reference", "signed_error", "error", "note")
 
 #: the settling disk of the study: Wachs (2009) in a 30 d channel (the full verify level's
 #: height and time, coarser meshes); quick: a short fall
@@ -41,7 +41,8 @@ DEM_DT = 0.2
 def matrix(quick: bool) -> list[dict]:
     """The runs of the study (the quick one keeps every case and knob type, tiny sizes)."""
     base = {"refined": True, "elements": "P2/P1", "indicator": "sharp", "width": 0.5,
-            "forcing": "penalty", "penalty": 1e4, "dt": 0.05, "dem_dt": None}
+            "forcing": "penalty", "penalty": 1e4, "iterations": None, "dt": 0.05,
+            "dem_dt": None}
     runs = []
 
     def add(case, **knobs):
@@ -74,7 +75,9 @@ def matrix(quick: bool) -> list[dict]:
         add("stokes-drag-2d", d_over_h=n, penalty=1e5)
     for n in (8, 16):
         h = 0.5 / n
-        add("stokes-drag-2d", d_over_h=n, forcing="direct", dt=0.5 * h * h)
+        for iterations in (1, 3):
+            add("stokes-drag-2d", d_over_h=n, forcing="direct", iterations=iterations,
+                dt=0.5 * h * h)
     for n in (4, 6, 8, 12):
         add("stokes-drag-3d", d_over_h=n, dt=0.1)
     add("stokes-drag-3d", d_over_h=8, dt=0.1, elements="P1/P1")
@@ -136,7 +139,7 @@ def _measure(comm: MPI.Comm, run: dict, quick: bool = False) -> dict:
 
     forcing = {"indicator": run["indicator"], "width": run["width"]}
     if run["forcing"] == "direct":
-        forcing["kind"] = "direct"
+        forcing.update(kind="direct", iterations=run["iterations"])
     else:
         forcing["penalty"] = run["penalty"]
     n = run["d_over_h"]

@@ -199,3 +199,34 @@ def test_a_stalling_momentum_solve_raises_the_ilu_fill(monkeypatch):
     remeshed.take_state(stalled)
     remeshed.step()
     assert remeshed._momentum_fill and levels(remeshed) == {1}
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("averaged", [False, True])
+def test_repeat_tentative_adds_the_increment_as_the_momentum_it_is(averaged):
+    """A liquid at rest with (almost) no viscosity: the momentum matrix is its time term
+    rho eps a0 / dt M alone, so solved again with the source rho eps a0 / dt du the
+    tentative velocity moves by du exactly: BDF2's a0 (1.5 from the second step) and a
+    fluid fraction varying in space are both in the source."""
+    from fdcoupling._dolfinx import dolfinx
+    from fdcoupling.fluid import VolumeAveraging
+
+    domain = meshing.box(MPI.COMM_WORLD, (0.0, 0.0), (1.0, 1.0), (8, 8))
+    averaging = None
+    if averaged:
+        eps = dolfinx.fem.Function(dolfinx.fem.functionspace(domain.mesh, ("Lagrange", 1)))
+        eps.interpolate(lambda x: 0.55 + 0.4 * x[0] * x[1])
+        averaging = VolumeAveraging(eps)
+    solver = ProjectionSolver(domain, [NoSlip(n) for n in domain.boundary_names], density=2.0,
+                              viscosity=1e-12, dt=1e-2, volume_averaging=averaging)
+    for _ in range(2):
+        solver.step()
+    assert solver.time_coefficient == 1.5
+    before = solver.u_star.x.array.copy()
+    assert np.abs(before).max() < 1e-12
+    solver.tentative_increment.interpolate(lambda x: np.vstack(
+        [np.sin(np.pi * x[0]) * np.sin(np.pi * x[1]), -2 * x[0] * (1 - x[0]) * x[1] * (1 - x[1])]))
+    solver.repeat_tentative()
+    change = solver.u_star.x.array - before
+    assert np.abs(solver.tentative_increment.x.array).max() > 0.5
+    np.testing.assert_allclose(change, solver.tentative_increment.x.array, atol=1e-6)

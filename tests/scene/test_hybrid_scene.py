@@ -23,10 +23,13 @@ HYBRID["particles"] = HYBRID["particles"] + [
     {"radius": 0.004, "density": 1150.0, "positions": [[0.01, 0.01, 0.012]]}]
 
 
-def test_auto_classifies_the_particles_and_runs_them_in_one_hybrid_step(shared_tmp):
-    out = shared_tmp / "hybrid"
-    sim = Simulation(Scene.from_dict(HYBRID), out=out, quiet=True)
+@pytest.mark.parametrize("forcing", ["penalty", "direct"])
+def test_auto_classifies_the_particles_and_runs_them_in_one_hybrid_step(forcing, shared_tmp):
+    out = shared_tmp / f"hybrid_{forcing}"
+    sim = Simulation(Scene.from_dict(scene(HYBRID, numerics__forcing=forcing)), out=out,
+                     quiet=True)
     lines = "\n".join(sim.plan().lines())
+    assert f"forcing   {forcing}, sharp indicator" in lines
     assert "coupling.mode = 'auto' -> hybrid" in lines
     assert "1 resolved" in lines and "27 unresolved" in lines
     assert "forcing" in lines and "unresolved: diffusion coarse graining" in lines
@@ -68,7 +71,6 @@ def test_auto_with_one_kind_of_particle_is_that_mode(shared_tmp):
       "domain": {"builder": "box", "lower": [0.0, 0.0, 0.0], "upper": [0.02, 0.02, 0.04],
                  "h": 0.0016}},
      "neither resolved nor unresolved.*refine the mesh to h <= 0.001.*h >= 0.002"),
-    ({"numerics": {**HYBRID["numerics"], "forcing": "direct"}}, "numerics.forcing"),
 ])
 def test_what_the_hybrid_modes_cannot_do_is_refused(changes, message, shared_tmp):
     with pytest.raises(InputError, match=message):

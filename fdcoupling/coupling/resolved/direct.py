@@ -3,13 +3,16 @@
 
 At every velocity dof x_i near a particle (centre X, velocity U, angular velocity w),
 
-    u~_i = (1 - chi_i) u*_i + chi_i (U + w x (x_i - X)),     f = rho (u~ - u*) / dt,
+    u~_i = (1 - chi_i) u*_i + chi_i (U + w x (x_i - X)),     f = rho a0 (u~ - u*) / dt,
 
-with chi the solid fraction of :mod:`.indicator`. The force and torque that the forcing
-exchanges with the particle are exact integrals of the forced velocity field,
+with chi the solid fraction of :mod:`.indicator` and a0 the leading coefficient of the
+step's BDF formula (3/2; 1 on a first step): u* is the unknown of the momentum equation
+rho (a0 u* + a1 u^n + a2 u^{n-1}) / dt = ..., so changing it by du is the force density
+rho a0 du / dt. The force and torque that the forcing exchanges with the particle are
+exact integrals of the forced velocity field,
 
-    F = -(rho/dt) int du_h dx = -(rho/dt) sum_i m_i du_i,
-    T = -(rho/dt) int (x - X) x du_h dx = -(rho/dt) sum_i (c_i - X m_i) x du_i,
+    F = -(rho a0/dt) int du_h dx = -(rho a0/dt) sum_i m_i du_i,
+    T = -(rho a0/dt) int (x - X) x du_h dx = -(rho a0/dt) sum_i (c_i - X m_i) x du_i,
 
 with m_i = int phi_i dx and c_i = int x phi_i dx assembled once (the Lagrange basis
 reproduces 1 and x exactly). In a volume-averaged fluid (the hybrid coupling's) the fluid's
@@ -19,6 +22,17 @@ large particle, less in the forcing's band outside it). Only dofs near the parti
 touched; as in the penalty forcing, never the dofs a boundary condition fixes, nor those
 within a cell size of another particle's surface (two rigid velocities asked of the same
 fluid).
+
+The correction comes after the implicit momentum solve, in which the fluid inside the
+particle was free: it accelerated under the pressure gradient and dragged its neighbours
+along, so the viscous stress at the surface, and the force with it, come out low, by an
+error that shrinks like sqrt(nu dt) / h. ``iterations`` > 1 feeds each correction but the
+last back into the momentum solve as a source
+(:meth:`~fdcoupling.fluid.ProjectionSolver.repeat_tentative`, one solve each), as
+multi-direct forcing does (Luo et al. 2007; Breugem 2012); they converge to the implicit
+limit, slowly (measured: docs/method.md, "The direct forcing's force"). With the smoothed
+indicator they drive every dof of the band towards the rigid velocity, not only its chi
+share.
 """
 
 from __future__ import annotations
@@ -27,6 +41,7 @@ import numpy as np
 
 from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
 from fdcoupling.coupling.base import (
+    DIRECT_ITERATIONS,
     INDICATOR,
     INDICATORS,
     MIN_CELLS_PER_DIAMETER,
@@ -54,8 +69,8 @@ class DirectForcing:
     """The explicit fictitious-domain correction of the tentative velocity.
 
     Right only while viscous diffusion over a step stays within a cell (nu dt / h^2 < 1):
-    the implicit momentum solve otherwise smears the particle before the correction (a
-    measured Stokes drag came out five times too small at nu dt / h^2 = 13). Use
+    the implicit momentum solve otherwise smears the particle before the correction (see
+    the module's notes on the error and on ``iterations``). Use
     :class:`~fdcoupling.coupling.resolved.penalty.PenaltyForcing` (the default) otherwise.
     It holds no fluid of its own inside a particle: the inner fluid's momentum change is
     the rigid body's, rho_f V dU (and rho_f I / rho_p d omega).
@@ -65,10 +80,18 @@ class DirectForcing:
         indicator: ``"sharp"`` or ``"smoothed"``.
         width: half-width of the smoothed band in local mesh sizes.
         min_cells_per_diameter: refuse particles resolved more coarsely than this.
+        iterations: corrections per step; all but the last solved again as a source of
+            the momentum equation (one momentum solve each).
     """
 
     def __init__(self, solver, *, indicator: str = INDICATOR, width: float = SMOOTHING_WIDTH,
-                 min_cells_per_diameter: float = MIN_CELLS_PER_DIAMETER) -> None:
+                 min_cells_per_diameter: float = MIN_CELLS_PER_DIAMETER,
+                 iterations: int = DIRECT_ITERATIONS) -> None:
+        if isinstance(iterations, bool) or not (isinstance(iterations, (int, np.integer))
+                                                and iterations >= 1):
+            raise InputError(f"coupling: the direct forcing's iterations must be an integer "
+                             f">= 1, got {iterations!r}")
+        self.iterations = int(iterations)
         if indicator not in INDICATORS:
             raise InputError(f"coupling: indicator must be one of {INDICATORS}, got {indicator!r}")
         if not width > 0:
@@ -167,21 +190,34 @@ class DirectForcing:
                               f"direct ({self.indicator})")
 
     def measure(self, solver) -> None:
-        """Correct ``solver.u_star`` inside the particles; keep this rank's share of the
-        force and torque: F = -(rho/dt) sum_i m_i du_i, T = -(rho/dt) sum_i (c_i - X m_i) x du_i."""
+        """Correct ``solver.u_star`` inside the particles (solving the momentum equation
+        again between ``iterations``); keep this rank's share of the force and torque:
+        F = -(rho a0/dt) sum_i m_i du_i, T = -(rho a0/dt) sum_i (c_i - X m_i) x du_i, du
+        the sum of the corrections."""
         bodies = self.bodies
         n = 0 if bodies is None else len(bodies.radius)
         force, torque = np.zeros((n, 3)), np.zeros((n, 3))
         if n and self._weighted:
             self._assemble_moments()
         if n:
-            u = solver.u_star.x.array.reshape(-1, self.bs)
             idx, owner, chi = self._idx, self._owner, self._chi
             X = bodies.x[owner, :self.gdim]
             rel = self.locator.points[idx] - X
             rigid = rigid_velocity(bodies.v[owner], bodies.omega[owner], rel)
-            du = chi[:, None] * (rigid - u[idx])
-            scatter_add(u, idx, du)
+            du = np.zeros((len(idx), self.gdim))
+            if self.iterations > 1:
+                pushed = solver.tentative_increment.x.array.reshape(-1, self.bs)
+                pushed[:] = 0.0
+            for k in range(self.iterations):
+                u = solver.u_star.x.array.reshape(-1, self.bs)
+                change = chi[:, None] * (rigid - u[idx])
+                du += change
+                if k + 1 < self.iterations:  # the change as a source of the momentum solve
+                    scatter_add(pushed, idx, change)
+                    solver.tentative_increment.x.scatter_forward()
+                    solver.repeat_tentative()
+                else:
+                    scatter_add(u, idx, change)
             mine = idx < self.locator.num_owned
             du_o, idx_o, own_o = du[mine], idx[mine], owner[mine]
             m = self.m[idx_o]
@@ -189,7 +225,7 @@ class DirectForcing:
             arm = self.c[idx_o] - X[mine] * m[:, None]  # int (x - X) phi_i dx
             add_moments(torque, own_o, arm[:, None, :], du_o[:, None, :])
             solver.u_star.x.scatter_forward()
-        scale = -solver.density / solver.dt
+        scale = -solver.density * solver.time_coefficient / solver.dt
         zero = np.zeros((n, 3))
         self._sums = [force * scale, torque * scale, zero, zero]
 
