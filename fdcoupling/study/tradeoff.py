@@ -7,11 +7,11 @@ Cases: ``stokes-drag-2d`` (translating cylinder in a cylinder, exact drag),
 ``ten-cate`` E1 (u_max against the experiment) and ``settling-disk-2d`` (terminal Re
 against Wachs 2009). Knobs: cells per particle diameter on the refined region, with or
 without the local refinement (uniform h everywhere), element pair, indicator (sharp;
-smoothed with its width), forcing (penalty and its parameter; direct at nu dt / h^2 =
-0.5 with one and three iterations), the coupling step of the moving particles, and the DEM step (in units of the
-Rayleigh time; 0: free flight) with the DEM sub-steps per fluid step it gave. Each run is
-one CSV row with its cost (dofs, steps, wall and core seconds, the process's peak memory
-so far) and its error.
+smoothed with its width), forcing (penalty and its parameter; direct at nu dt / h^2 = 0.5
+with one and three iterations), the coupling step of the moving particles, and the DEM
+step (in units of the Rayleigh time; 0: free flight) with the DEM sub-steps per fluid step
+it gave. Each run is one CSV row with its cost (dofs, steps, wall and core seconds, the
+process's peak memory so far) and its error.
 """
 
 from __future__ import annotations
