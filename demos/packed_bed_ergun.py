@@ -6,7 +6,8 @@
 # are smaller than the fluid cells: the fluid solves the volume-averaged equations with
 # the fluid fraction the particles leave, and each particle feels the Gidaspow drag and
 # the pressure gradient. Below minimum fluidisation the pressure drop follows Ergun's
-# equation; above it the gas carries the bed's weight.
+# equation, applied to the bed's fluid fraction layer by layer; above it the gas carries
+# the bed's weight.
 #
 # Run: `python demos/packed_bed_ergun.py` (about two minutes on one core); the same
 # check at the acceptance size is `fdcoupling verify ergun-packed-bed --level full`.
@@ -25,7 +26,7 @@ from fdcoupling.coupling import PhaseFields, UnresolvedStep
 from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.packing import lattice
 from fdcoupling.dem.walls import Cylinder, Plane, Walls
-from fdcoupling.fluid import NoSlip, Outflow, ProjectionSolver, Velocity
+from fdcoupling.fluid import Outflow, ProjectionSolver, Slip, Velocity
 from fdcoupling.io import FieldWriter, ParticleWriter
 
 matplotlib.use("Agg")
@@ -60,23 +61,28 @@ particles = Particles.create(x, d / 2, rho_p)
 dem = DEM(particles, [material], walls=walls, gravity=(0, 0, -g), fluid_density=rho)
 dem.run(int((math.sqrt(2 * (x[:, 2].max() - plate) / g) + 0.1) / dem.dt))
 
-# The bed's fluid fraction (its middle) and height
+# The bed's fluid fraction in layers of one diameter from the plate to its top: the
+# spheres' exact volume between each layer's planes (spherical caps). The bed is not
+# uniform over its 15 diameters: the layer on the plate and the top ones are looser.
 z = particles.x[:, 2] - plate
 top = z.max() + d / 2
 volume = math.pi * d**3 / 6
-middle = np.count_nonzero((z > 0.2 * top) & (z < 0.8 * top))
-eps = 1 - middle * volume / (math.pi * radius**2 * 0.6 * top)
-length = len(z) * volume / (math.pi * radius**2 * (1 - eps))
+edges = np.append(np.arange(0.0, top - 1e-9 * d, d), top)
+cap = np.clip(edges[:, None] - (z[None, :] - d / 2), 0.0, d)
+below = np.sum(math.pi * cap**2 * (1.5 * d - cap) / 3, axis=1)
+eps = 1 - np.diff(below) / (math.pi * radius**2 * np.diff(edges))
 
 # ## The fluid and the coupling
-# The phase fields are made first (diffusion coarse graining, b = 2 d: the bed is only
-# about 15 d high), the volume-averaged solver takes them, the step joins both.
+# The phase fields are made first (each sphere's volume to the cells it cuts, as CFDEM
+# does: a smoothing bandwidth would spread the 15 d bed's end layers), the volume-averaged
+# solver takes them, the step joins both. The gas slips along the wall: its no-slip layer
+# in a packed bed is far thinner than a cell.
 domain = meshing.tube(comm, radius, height, 0.003)
-fields = PhaseFields(domain.mesh, d, bandwidth=2 * d)
+fields = PhaseFields(domain.mesh, d, coarse_graining="divided-volume")
 speed = [0.002]
 inlet = Velocity("inlet", lambda x, t: np.vstack([np.zeros((2, x.shape[1])),
                                                   np.full(x.shape[1], speed[0])]))
-solver = ProjectionSolver(domain, [inlet, NoSlip("wall"), Outflow("outlet")], density=rho,
+solver = ProjectionSolver(domain, [inlet, Slip("wall"), Outflow("outlet")], density=rho,
                           viscosity=rho * nu, dt=1e-3, elements="P1/P1",
                           volume_averaging=fields.volume_averaging)
 step = UnresolvedStep(solver, dem, fields, drag="gidaspow")
@@ -108,8 +114,11 @@ writer.close()
 if comm.rank == 0:
     t, u, dp, mean_height, lowest = np.array(rows).T
     mu = rho * nu
-    ergun = length * (150 * mu * u * (1 - eps) ** 2 / (eps**3 * d**2)
-                      + 1.75 * rho * u**2 * (1 - eps) / (eps**3 * d))
+    # Ergun's gradient in each layer, times its thickness, summed
+    e, dz = eps[None, :], np.diff(edges)[None, :]
+    ergun = np.sum(dz * (150 * mu * u[:, None] * (1 - e) ** 2 / (e**3 * d**2)
+                         + 1.75 * rho * u[:, None] ** 2 * (1 - e) / (e**3 * d)), axis=1)
+    middle = 1 - np.sum((1 - eps[2:-2]) * dz[0, 2:-2]) / (edges[-3] - edges[2])
     weight = len(z) * (rho_p - rho) * volume * g / area
     np.savetxt(args.out / "pressure_drop.csv", np.column_stack([t, u, dp, ergun, mean_height,
                                                                lowest]),
@@ -117,14 +126,14 @@ if comm.rank == 0:
                comments="")
     fig, ax = plt.subplots(figsize=(5, 3.5))
     ax.plot(u, dp, label="fdcoupling")
-    ax.plot(u, ergun, "--", label=f"Ergun (eps = {eps:.3f}, L = {1e3 * length:.1f} mm)")
+    ax.plot(u, ergun, "--", label=f"Ergun over the bed's layers (middle eps = {middle:.3f})")
     ax.axhline(weight, color="k", lw=0.8, label="bed weight")
     ax.set(xlabel="superficial velocity U (m/s)", ylabel="pressure drop (Pa)",
            ylim=(0, 1.5 * weight))
     ax.legend()
     fig.tight_layout()
     fig.savefig(args.out / "pressure_drop.png", dpi=120)
-    print(f"bed: {len(z)} spheres, eps = {eps:.3f}, L = {1e3 * length:.1f} mm, weight "
+    print(f"bed: {len(z)} spheres, {1e3 * top:.1f} mm high, middle eps = {middle:.3f}, weight "
           f"{weight:.1f} Pa; last: U = {u[-1]:.4f} m/s, dp = {dp[-1]:.1f} Pa; time shares "
           + ", ".join(f"{k} {v:.0%}" for k, v in step.times.shares().items()))
     print(f"output: {args.out}/ (velocity.bp, pressure.bp, fluid_fraction.bp, particles.pvd, "

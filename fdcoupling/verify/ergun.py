@@ -5,21 +5,24 @@ d = 1 mm, rho_p = 2000 kg/m^3, Hertz E = 5 MPa, Poisson 0.45, e = 0.3, friction 
 rho = 10 kg/m^3, nu = 1.5e-4 m^2/s; inlet velocity ramped from 0.002 to 0.02 m/s).
 
 The bed is poured and settled by the DEM alone, as users prepare beds for the peers, onto
-the inlet (a DEM wall there: the coarse graining's no-flux wall keeps the bed's lower edge
-sharp; a bed resting on a plate above the inlet had its lowest layers smoothed into the
-clear gas below, and 16 % less pressure drop). The inlet prescribes the interstitial
-velocity of VANS, the superficial one divided by the bed's fluid fraction. The fluid then
-raises the superficial velocity in plateaus (each held
-until the pressure drop is steady, its last steps sampled) with the particles
-free (Gidaspow drag, diffusion coarse graining of b = 2 d, model A); the superficial
-velocity U is the flux that reaches the outlet. References:
+the inlet (a DEM wall there). The inlet prescribes the interstitial velocity of VANS, the
+superficial one divided by the bed's fluid fraction. The fluid then raises the superficial
+velocity in plateaus (each held until the pressure drop is steady, its last steps
+sampled) with the particles free (Gidaspow drag, model A); the superficial velocity U is
+the flux that reaches the outlet. As in CFDEM's tutorial, the fluid slips along the
+column's wall and the particles' volume goes to the cells they cut (divided-volume coarse
+graining): the wall's no-slip layer in a packed bed is about sqrt(k) thick (0.04 d), far
+below a cell, and the 15-diameter bed's end layers (the looser one on the plate, the top)
+would be spread over a bandwidth by a smoothing one. References:
 
-- below minimum fluidisation, the pressure drop of Ergun (1952) at the bed's measured
-  fluid fraction and height: dp = L [150 mu U (1 - eps)^2 / (eps^3 d^2)
-  + 1.75 rho U^2 (1 - eps) / (eps^3 d)];
+- below minimum fluidisation, the pressure drop of Ergun (1952), applied to the bed's
+  measured fluid fraction in layers of one diameter (:func:`layer_fractions`): dp = sum
+  over the layers of dz [150 mu U (1 - eps)^2 / (eps^3 d^2) + 1.75 rho U^2 (1 - eps) /
+  (eps^3 d)]; beside it Ergun for a homogeneous bed at the fraction of the bed's middle
+  (centres between 20 and 80 % of its height) and the middle's own gradient against it;
 - above it, the bed's buoyant weight per cross-section, N (rho_p - rho) V_p g / A;
-- the minimum fluidisation velocity where the two meet (Ergun at the measured eps, against
-  the intersection of the measured packed-bed line and plateau), with the Wen & Yu (1966)
+- the minimum fluidisation velocity where the two meet (Ergun over the layers against the
+  intersection of the measured packed-bed line and plateau), with the Wen & Yu (1966)
   correlation Re_mf = sqrt(33.7^2 + 0.0408 Ar) - 33.7 beside it.
 
 The quick level is the same column with 3 000 spheres in a narrower tube (R = 8 mm).
@@ -40,11 +43,12 @@ from fdcoupling.coupling.unresolved.step import UnresolvedStep
 from fdcoupling.dem import DEM, Material, Particles
 from fdcoupling.dem.packing import lattice
 from fdcoupling.dem.walls import Cylinder, Plane, Walls
-from fdcoupling.fluid import NoSlip, Outflow, ProjectionSolver, Velocity
+from fdcoupling.fluid import Outflow, ProjectionSolver, Slip, Velocity
 from fdcoupling.verify.beds import BandGradient
 from fdcoupling.verify.report import CaseResult, Metric, cores, write_csv
 
-__all__ = ["ergun_pressure_drop", "ergun_packed_bed", "wen_yu_minimum_fluidisation"]
+__all__ = ["ergun_packed_bed", "ergun_pressure_drop", "layer_fractions",
+           "layered_ergun_pressure_drop", "plot_pressure_drop", "wen_yu_minimum_fluidisation"]
 
 DIAMETER, PARTICLE_DENSITY = 1e-3, 2000.0
 FLUID_DENSITY, KINEMATIC_VISCOSITY = 10.0, 1.5e-4
@@ -55,9 +59,12 @@ HEIGHT = 0.0553
 PLATE = 0.0
 #: the superficial velocity the ramp starts at
 U_START = 0.002
-#: the coarse graining's bandwidth: two diameters (the bed is about 15 diameters high;
-#: the usual 6 d would spread its top and bottom over most of its height)
-BANDWIDTH = 2 * DIAMETER
+#: CFDEM's (``voidFractionModel divided``): each sphere's volume to the cells it cuts
+COARSE_GRAINING = "divided-volume"
+#: the layers in which the bed's measured fluid fraction enters Ergun's law: a diameter, the
+#: scale of a packing's porosity (thinner layers resolve the ordering next to the plate,
+#: which the law does not describe)
+LAYER = DIAMETER
 #: per level: column radius, particles, fluid cell size, fluid step, the superficial
 #: velocity the ramp ends at, its plateaus, the steps each is held (the last three
 #: sampled) and the steps the last is held (its second half averaged)
@@ -71,6 +78,56 @@ def ergun_pressure_drop(velocity, eps: float, length: float) -> np.ndarray:
     u = np.asarray(velocity, dtype=float)
     return length * (150.0 * mu * u * (1 - eps) ** 2 / (eps**3 * DIAMETER**2)
                      + 1.75 * FLUID_DENSITY * u**2 * (1 - eps) / (eps**3 * DIAMETER))
+
+
+def layer_fractions(x: np.ndarray, radius: float, layer: float = LAYER
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The bed's fluid fraction in horizontal layers of thickness ``layer`` from the plate
+    to the top of its highest sphere (the last layer thinner): the spheres' exact volume
+    between each layer's planes (spherical caps) over the column's. Returns the layers'
+    edges and fractions."""
+    r = DIAMETER / 2
+    z = x[:, 2] - PLATE
+    top = float(z.max()) + r
+    edges = np.append(np.arange(0.0, top - 1e-9 * layer, layer), top)
+    cap = np.clip(edges[:, None] - (z[None, :] - r), 0.0, 2 * r)  # below each plane
+    below = np.sum(math.pi * cap**2 * (3 * r - cap) / 3, axis=1)
+    return edges, 1.0 - np.diff(below) / (math.pi * radius**2 * np.diff(edges))
+
+
+def layered_ergun_pressure_drop(velocity, edges: np.ndarray, eps: np.ndarray) -> np.ndarray:
+    """Ergun's pressure drop summed over the bed's layers, each at its own fluid fraction
+    (:func:`layer_fractions`)."""
+    u = np.atleast_1d(np.asarray(velocity, dtype=float))
+    return np.sum(ergun_pressure_drop(u[:, None], eps[None, :], np.diff(edges)[None, :]),
+                  axis=1)
+
+
+def plot_pressure_drop(out: Path, velocity, dp, edges, layers, eps: float, length: float,
+                       weight: float) -> None:
+    """The plateaus' pressure drop against the superficial velocity, with Ergun over the
+    bed's layers, Ergun for the homogeneous bed and the bed's weight
+    (``ergun_packed_bed.png``)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    u = np.linspace(0.0, float(np.max(velocity)), 200)
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.plot(1e3 * u, layered_ergun_pressure_drop(u, edges, layers), "--",
+            label="Ergun over the bed's layers")
+    ax.plot(1e3 * u, ergun_pressure_drop(u, eps, length), ":",
+            label=f"Ergun, homogeneous (eps {eps:.3f}, L {1e3 * length:.1f} mm)")
+    ax.axhline(weight, color="k", lw=0.8, label="bed weight")
+    ax.plot(1e3 * np.asarray(velocity), dp, "o", ms=4, label="fdcoupling (plateaus)")
+    ax.set(xlabel="superficial velocity U (mm/s)", ylabel="pressure drop (Pa)",
+           ylim=(0, 1.4 * weight))
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "ergun_packed_bed.png", dpi=120)
+    plt.close(fig)
 
 
 def wen_yu_minimum_fluidisation() -> float:
@@ -129,19 +186,21 @@ def ergun_packed_bed(comm: MPI.Comm, level: str = "quick", out: Path | None = No
     radius, n, h, dt, u_end, plateaus, hold, final_hold = _LEVELS[level]
     dem = _settled_bed(radius, n)
     eps, length, top = _bed_fraction(dem.particles.x, radius)
+    edges, layers = layer_fractions(dem.particles.x, radius)
     domain = meshing.tube(comm, radius, HEIGHT, h)
     ds = ufl.Measure("ds", domain=domain.mesh, subdomain_data=domain.facet_tags)
     # the faceted cross-section of the mesh (a few % under pi R^2 on coarse meshes)
     area = comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
         1.0 * ds(domain.facet_tag("inlet")))), op=MPI.SUM)
     weight = n * (PARTICLE_DENSITY - FLUID_DENSITY) * math.pi * DIAMETER**3 / 6 * GRAVITY / area
-    u_mf = brentq(lambda u: float(ergun_pressure_drop(u, eps, length)) - weight, 1e-6, 1.0)
+    u_mf = brentq(lambda u: float(layered_ergun_pressure_drop(u, edges, layers)[0]) - weight,
+                  1e-6, 1.0)
 
-    fields = PhaseFields(domain.mesh, DIAMETER, bandwidth=BANDWIDTH)
+    fields = PhaseFields(domain.mesh, DIAMETER, coarse_graining=COARSE_GRAINING)
     speed = [U_START]
     inlet = Velocity("inlet", lambda x, t: np.vstack([np.zeros((2, x.shape[1])),
                                                       np.full(x.shape[1], speed[0])]))
-    solver = ProjectionSolver(domain, [inlet, NoSlip("wall"), Outflow("outlet")],
+    solver = ProjectionSolver(domain, [inlet, Slip("wall"), Outflow("outlet")],
                               density=FLUID_DENSITY,
                               viscosity=FLUID_DENSITY * KINEMATIC_VISCOSITY, dt=dt,
                               elements="P1/P1", volume_averaging=fields.volume_averaging,
@@ -170,16 +229,23 @@ def ergun_packed_bed(comm: MPI.Comm, level: str = "quick", out: Path | None = No
     rows = np.array(rows)
     u, dp, slope = rows[:, 1], rows[:, 2], rows[:, 5]
     below = u < 0.8 * u_mf
-    ergun = ergun_pressure_drop(u, eps, length)
+    ergun = layered_ergun_pressure_drop(u, edges, layers)
+    homogeneous = ergun_pressure_drop(u, eps, length)
     full = level == "full"
+
+    def worst(ratio):  # the signed error of largest size over the packed-bed plateaus
+        errors = ratio[below] - 1.0
+        return float(errors[np.argmax(np.abs(errors))]) if len(errors) else math.nan
+
     metrics = {
-        "dp_ergun_error": Metric(float(np.max(np.abs(dp[below] / ergun[below] - 1.0))),
-                                 tolerance=0.05, mode="max"),
+        "dp_ergun_error": Metric(abs(worst(dp / ergun)), tolerance=0.05, mode="max"),
+        "dp_ergun_signed_error": Metric(worst(dp / ergun), mode="info"),
+        # the bed taken as homogeneous at its middle's fraction (its looser layer on the
+        # plate and its top counted as the middle: Ergun's drop 6.6 % higher)
+        "dp_ergun_homogeneous_error": Metric(worst(dp / homogeneous), mode="info"),
         # inside the bed (centres between 20 and 80 % of its height), as pressure taps in
-        # a bed's middle measure it: without the smoothed top and the inlet's uniform flow
-        "dp_slope_ergun_error": Metric(float(np.max(np.abs(slope[below] * length
-                                                           / ergun[below] - 1.0))),
-                                       mode="info"),
+        # a bed's middle measure it, against Ergun at the middle's fraction
+        "dp_slope_ergun_error": Metric(worst(slope * length / homogeneous), mode="info"),
         "fluid_fraction": Metric(eps, mode="info"),
         "bed_height": Metric(length, mode="info", unit="m"),
         "u_mf_ergun": Metric(u_mf, mode="info", unit="m/s"),
@@ -197,14 +263,18 @@ def ergun_packed_bed(comm: MPI.Comm, level: str = "quick", out: Path | None = No
     u_mf_measured = math.nan
     if np.any(below) and np.isfinite(plateau):
         scale = float(np.mean(dp[below] / ergun[below]))
-        u_mf_measured = brentq(lambda v: scale * float(ergun_pressure_drop(v, eps, length))
-                               - plateau, 1e-6, 1.0)
+        u_mf_measured = brentq(lambda v: scale * float(layered_ergun_pressure_drop(
+            v, edges, layers)[0]) - plateau, 1e-6, 1.0)
     metrics["u_mf"] = Metric(u_mf_measured, u_mf, **({"tolerance": 0.10} | judged),
                              unit="m/s")
-    write_csv(comm, out, "ergun_packed_bed.csv", np.column_stack([rows, ergun]),
-              "t,U,dp,mean_height,U_inlet,dpdz_middle,dp_ergun")
+    write_csv(comm, out, "ergun_packed_bed.csv", np.column_stack([rows, ergun, homogeneous]),
+              "t,U,dp,mean_height,U_inlet,dpdz_middle,dp_ergun,dp_ergun_homogeneous")
+    write_csv(comm, out, "ergun_packed_bed_layers.csv",
+              np.column_stack([edges[:-1], edges[1:], layers]), "z_low,z_high,fluid_fraction")
     write_csv(comm, out, "ergun_packed_bed_history.csv", history,
               "t,U,dp,mean_height,U_inlet,dpdz_middle")
+    if out is not None and comm.rank == 0:
+        plot_pressure_drop(Path(out), u, dp, edges, layers, eps, length, weight)
     times = step.times
     wall = times.dem + times.fluid + times.forcing
     metrics["core_s_per_simulated_s"] = Metric(wall * cores(comm, dem) / solver.t, mode="info",

@@ -172,7 +172,8 @@ def test_ergun_packed_bed(capsys, shared_tmp):
                                str(shared_tmp)], capsys)
     assert code == 0
     _check(record, "ergun-packed-bed", ["dp_ergun_error"])
-    assert (shared_tmp / "ergun_packed_bed.csv").is_file()
+    for name in ("ergun_packed_bed.csv", "ergun_packed_bed_layers.csv", "ergun_packed_bed.png"):
+        assert (shared_tmp / name).is_file()
 
 
 @pytest.mark.slow
