@@ -32,7 +32,7 @@ from fdcoupling.study.verdicts import attempt
 __all__ = ["COLUMNS", "classify", "map_cells", "run_map"]
 
 COLUMNS = ("mode", "sweep", "ratio", "galileo", "reynolds", "dt_over_tau", "cfl", "d_over_h",
-           "gap_over_d", "young", "fluid", "method", "fraction_rate", "size_ratio",
+           "gap_over_d", "young", "fluid", "method", "bandwidth", "fraction_rate", "size_ratio",
            "fluid_fraction", "intruder", "far_h", "verdict", "error", "dofs", "wall_s",
            "detail")
 

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: MIT
 """The stability map's unresolved rows: one sphere smaller than the cells sinking through an
-upflow, over particle size per cell, coarse-graining method, coupling interval, d eps/dt on
-or off, and liquid-like and gas-like density ratios.
+upflow, over particle size per cell, coarse-graining method and bandwidth, coupling
+interval, d eps/dt on or off, and liquid-like and gas-like density ratios.
 
 The liquid enters at half the closure's terminal velocity U_t (its force balance at
 eps = 1), so a correct coupling lets the particle sink at U_t / 2 through the cells (the
@@ -55,13 +55,15 @@ OVERSHOOT = 1e-3
 INFLOW = 0.5
 #: the most fluid steps of a cell (a gas-like particle's tau is many CFL-limited steps)
 MAX_STEPS = 200
+#: the smooth methods' bandwidth, in particle diameters, unless a cell sets it
+BANDWIDTH = 3.0
 
 
 def map_cells(quick: bool) -> list[dict]:
     """The unresolved cells of the map (each a dict of its knobs)."""
     base = {"mode": "unresolved", "fluid": "liquid", "ratio": 1200.0 / 1115.6,
             "d_over_h": 0.5, "method": "diffusion", "dt_over_tau": None,
-            "fraction_rate": True}
+            "fraction_rate": True, "bandwidth": BANDWIDTH}
     cells = []
 
     def add(sweep, **knobs):
@@ -78,6 +80,9 @@ def map_cells(quick: bool) -> list[dict]:
         for rate in (True, False):
             add("unresolved: method, d eps/dt", method=method, d_over_h=1.0,
                 fraction_rate=rate)
+    for method in ("kernel", "diffusion"):
+        for bandwidth in (1.0, 2.0, 6.0):
+            add("unresolved: bandwidth", method=method, d_over_h=1.0, bandwidth=bandwidth)
     for f in (0.25, 1.0, 4.0, 16.0):
         add("unresolved: coupling interval", dt_over_tau=f)
     for ratio in (1.5, 4.0):
@@ -110,7 +115,8 @@ def run_cell(comm: MPI.Comm, cell: dict) -> dict:
 
     def simulate():
         domain = meshing.box(comm, (0.0, 0.0, 0.0), (width, width, height), n=n)
-        options = {"bandwidth": 3 * d} if cell["method"] in SMOOTH_COARSE_GRAININGS else {}
+        options = ({"bandwidth": cell["bandwidth"] * d}
+                   if cell["method"] in SMOOTH_COARSE_GRAININGS else {})
         fields = PhaseFields(domain.mesh, d, coarse_graining=cell["method"],
                              fraction_rate=cell["fraction_rate"], **options)
         inlet = Velocity("bottom", lambda x, t: np.vstack([np.zeros((2, x.shape[1])),
