@@ -15,9 +15,11 @@ def tradeoff(path):
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         smoothed = r["indicator"] == "smoothed"
-        ind = r["indicator"] + (f" ({float(r['width']):g})" if smoothed else "")
+        ind = (r["indicator"] + (f" ({float(r['width']):g})" if smoothed else "")
+               if r["indicator"] else "—")
         pen = f"{float(r['penalty']):g}" if r["forcing"] == "penalty" else "—"
-        forcing = r["forcing"] + (f" ({r['iterations']} it.)" if r.get("iterations") else "")
+        forcing = (r["forcing"] + (f" ({r['iterations']} it.)" if r.get("iterations") else "")
+                   if r["forcing"] else f"unresolved ({r['coarse_graining']})")
         dt = f"{float(r['dt']):.3g}" if r["dt"] else "runner"
         dem = ("—" if not r["dem_dt"] else "free flight" if float(r["dem_dt"]) == 0
                else f"{float(r['dem_dt']):g}")

@@ -4,14 +4,16 @@ on cases with an exact or measured answer.
 
 Cases: ``stokes-drag-2d`` (translating cylinder in a cylinder, exact drag),
 ``stokes-drag-3d`` (sphere with the exact Stokes flow on the box, 6 pi mu R U),
-``ten-cate`` E1 (u_max against the experiment) and ``settling-disk-2d`` (terminal Re
-against Wachs 2009). Knobs: cells per particle diameter on the refined region, with or
-without the local refinement (uniform h everywhere), element pair, indicator (sharp;
-smoothed with its width), forcing (penalty and its parameter; direct at nu dt / h^2 = 0.5
-with one and three iterations), the coupling step of the moving particles, and the DEM
-step (in units of the Rayleigh time; 0: free flight) with the DEM sub-steps per fluid step
-it gave. Each run is one CSV row with its cost (dofs, steps, wall and core seconds, the
-process's peak memory so far) and its error.
+``ten-cate`` E1 (u_max against the experiment), ``settling-disk-2d`` (terminal Re against
+Wachs 2009) and, unresolved, ``single-particle-unresolved`` (one sphere smaller than the
+cells, its settling velocity against its closure's terminal velocity; knobs: diameters per
+cell and coarse-graining method). Knobs: cells per particle diameter on the refined
+region, with or without the local refinement (uniform h everywhere), element pair,
+indicator (sharp; smoothed with its width), forcing (penalty and its parameter; direct at
+nu dt / h^2 = 0.5 with one and three iterations), the coupling step of the moving
+particles, and the DEM step (in units of the Rayleigh time; 0: free flight) with the DEM
+sub-steps per fluid step it gave. Each run is one CSV row with its cost (dofs, steps, wall
+and core seconds, the process's peak memory so far) and its error.
 """
 
 from __future__ import annotations
@@ -28,27 +30,38 @@ from fdcoupling._dolfinx import MPI
 __all__ = ["COLUMNS", "fit_power", "fit_time_step", "matrix", "pareto", "plot", "run_matrix"]
 
 COLUMNS = ("case", "d_over_h", "refined", "elements", "indicator", "width", "forcing",
-           "penalty", "iterations", "dt", "dem_dt", "dem_substeps", "dofs", "steps", "wall_s",
-           "core_s", "peak_rss_mb", "value", "reference", "signed_error", "error", "note")
+           "penalty", "iterations", "coarse_graining", "dt", "dem_dt", "dem_substeps",
+           "dofs", "steps", "wall_s", "core_s", "peak_rss_mb", "value", "reference",
+           "signed_error", "error", "note")
 
 #: the settling disk of the study: Wachs (2009) in a 30 d channel (the full verify level's
 #: height and time, coarser meshes); quick: a short fall
 _DISK = {"full": (30.0, 14.0), "quick": (8.0, 1.0)}
 #: the DEM step of the baseline runs (x the Rayleigh time): the DEM's default
 DEM_DT = 0.2
+#: the unresolved case: one sphere smaller than the cells settling to its closure's
+#: terminal velocity (``verify single-particle-unresolved``), d_over_h its diameters per
+#: cell, at that case's step; simulated seconds per level
+UNRESOLVED = "single-particle-unresolved"
+UNRESOLVED_DT = 0.01
+_UNRESOLVED_DURATION = {"full": 0.8, "quick": 0.3}
 
 
 def matrix(quick: bool) -> list[dict]:
     """The runs of the study (the quick one keeps every case and knob type, tiny sizes)."""
     base = {"refined": True, "elements": "P2/P1", "indicator": "sharp", "width": 0.5,
-            "forcing": "penalty", "penalty": 1e4, "iterations": None, "dt": 0.05,
-            "dem_dt": None}
+            "forcing": "penalty", "penalty": 1e4, "iterations": None,
+            "coarse_graining": None, "dt": 0.05, "dem_dt": None}
     runs = []
 
     def add(case, **knobs):
         moving = {"ten-cate": {"dem_dt": DEM_DT},
                   # the disk crosses the channel: its mesh is uniform (as its verify case)
-                  "settling-disk-2d": {"dem_dt": DEM_DT, "refined": False}}.get(case, {})
+                  "settling-disk-2d": {"dem_dt": DEM_DT, "refined": False},
+                  # unresolved: the verify case's sphere, structured mesh, no forcing
+                  UNRESOLVED: {"refined": False, "elements": "P1/P1", "indicator": None,
+                               "width": None, "forcing": None, "penalty": None,
+                               "dt": UNRESOLVED_DT}}.get(case, {})
         runs.append({"case": case, **base, **moving, **knobs})
 
     if quick:
@@ -62,6 +75,7 @@ def matrix(quick: bool) -> list[dict]:
         add("stokes-drag-3d", d_over_h=4, dt=0.1, elements="P1/P1")
         for dem_dt in (DEM_DT, 0.0):
             add("settling-disk-2d", d_over_h=5, dt=None, dem_dt=dem_dt)
+        add(UNRESOLVED, d_over_h=0.5, coarse_graining="diffusion")
         return runs
     for n in (6, 8, 12, 16, 24, 32):
         add("stokes-drag-2d", d_over_h=n)
@@ -93,6 +107,9 @@ def matrix(quick: bool) -> list[dict]:
     for n in (6, 8, 10):
         add("settling-disk-2d", d_over_h=n, dt=None)
     add("settling-disk-2d", d_over_h=8, dt=None, dem_dt=0.0)
+    for method in ("diffusion", "kernel", "centroid"):
+        for per_cell in (0.1, 0.25, 0.5, 1.0):
+            add(UNRESOLVED, d_over_h=per_cell, coarse_graining=method)
     return runs
 
 
@@ -135,7 +152,7 @@ def _settling_disk(comm: MPI.Comm, run: dict, quick: bool):
 
 
 def _measure(comm: MPI.Comm, run: dict, quick: bool = False) -> dict:
-    from fdcoupling.verify import stokes_drag, ten_cate
+    from fdcoupling.verify import single_particle_unresolved, stokes_drag, ten_cate
 
     forcing = {"indicator": run["indicator"], "width": run["width"]}
     if run["forcing"] == "direct":
@@ -157,6 +174,12 @@ def _measure(comm: MPI.Comm, run: dict, quick: bool = False) -> dict:
             refined=run["refined"])
     elif run["case"] == "settling-disk-2d":
         value, reference, dofs, steps, dem_steps, note = _settling_disk(comm, run, quick)
+    elif run["case"] == UNRESOLVED:
+        duration = _UNRESOLVED_DURATION["quick" if quick else "full"]
+        r = single_particle_unresolved.settle(comm, n, run["coarse_graining"], duration)
+        value, reference = r["velocity"], single_particle_unresolved.terminal_velocity()
+        dofs, steps = r["dofs"], len(r["history"])
+        note = f"lowest fluid fraction {r['min_fluid_fraction']:.3f}"
     else:
         times, vel, sim = ten_cate.settling_sphere(
             comm, "E1", d_over_h=n, elements=run["elements"], dt=run["dt"], t_end=1.5,

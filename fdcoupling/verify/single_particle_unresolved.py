@@ -28,7 +28,7 @@ from fdcoupling.dem.walls import box_walls
 from fdcoupling.fluid import NoSlip, ProjectionSolver
 from fdcoupling.verify.report import CaseResult, Metric, write_csv
 
-__all__ = ["single_particle_unresolved", "terminal_velocity"]
+__all__ = ["settle", "single_particle_unresolved", "terminal_velocity"]
 
 DIAMETER, PARTICLE_DENSITY = 2e-3, 1200.0
 FLUID_DENSITY, KINEMATIC_VISCOSITY = 1115.6, 1.77e-6
@@ -47,7 +47,11 @@ def terminal_velocity() -> float:
                                   FLUID_DENSITY * KINEMATIC_VISCOSITY, GRAVITY)
 
 
-def _run(comm, per_cell: float, method: str, duration: float) -> dict:
+def settle(comm, per_cell: float, method: str, duration: float) -> dict:
+    """The sphere released at rest on a mesh of ``per_cell`` diameters per cell with the
+    coarse graining ``method``: its settling velocity (the mean of the last fifth of
+    ``duration``), the fluid fraction it ends in, the lowest one of the run, cells, dofs
+    and the velocity's history."""
     h = DIAMETER / per_cell
     width = max(WIDTH, 2 * h)
     n = [max(2, round(width / h)), max(2, round(width / h)), max(3, round(HEIGHT / h))]
@@ -85,7 +89,7 @@ def single_particle_unresolved(comm: MPI.Comm, level: str = "quick",
     metrics, notes, dofs = {}, {"terminal_velocity": reference, "diameters_per_cell": ratios}, 0
     for method in methods:
         for ratio in ratios:
-            r = _run(comm, ratio, method, duration)
+            r = settle(comm, ratio, method, duration)
             key = f"{method}_dh{ratio:g}"
             mode = {"mode": "rel", "tolerance": 0.01} if method == "diffusion" else \
                 {"mode": "info"}

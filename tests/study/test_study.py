@@ -14,7 +14,8 @@ SCENES = Path(__file__).parents[2] / "demos" / "scenes"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", ["stokes-drag-2d", "stokes-drag-3d", "settling-disk-2d"])
+@pytest.mark.parametrize("case", ["stokes-drag-2d", "stokes-drag-3d", "settling-disk-2d",
+                                  "single-particle-unresolved"])
 def test_quick_tradeoff_study(capsys, shared_tmp, case):
     code, record, _ = run_cli(["study", "tradeoff", "--quick", "--json", "--case", case,
                                "--out", str(shared_tmp)], capsys)
@@ -41,6 +42,11 @@ def test_quick_tradeoff_study(capsys, shared_tmp, case):
             disk = {r["dem_dt"]: r for r in rows}
             assert disk[0.0]["dem_substeps"] == 1.0
             assert disk[tradeoff.DEM_DT]["dem_substeps"] > 10
+        if case == "single-particle-unresolved":
+            # the sphere settles at its closure's terminal velocity (0.5 diameters per
+            # cell, diffusion: within 2 % after 0.3 s), outside the resolved fits
+            assert rows[0]["coarse_graining"] == "diffusion" and rows[0]["error"] < 0.02
+            assert case not in record["fits"]
 
 
 def test_pareto_front_keeps_only_undominated_runs():
