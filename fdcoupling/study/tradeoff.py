@@ -40,15 +40,17 @@ _DISK = {"full": (30.0, 14.0), "quick": (8.0, 1.0)}
 #: the DEM step of the baseline runs (x the Rayleigh time): the DEM's default
 DEM_DT = 0.2
 #: the unresolved case: one sphere smaller than the cells settling to its closure's
-#: terminal velocity (``verify single-particle-unresolved``), d_over_h its diameters per
-#: cell, at that case's step; simulated seconds per level
+#: terminal velocity (``verify single-particle-unresolved``: its step and, at the full
+#: level, its duration), d_over_h its diameters per cell
 UNRESOLVED = "single-particle-unresolved"
-UNRESOLVED_DT = 0.01
-_UNRESOLVED_DURATION = {"full": 0.8, "quick": 0.3}
+#: the quick level's simulated time of the unresolved case (s)
+UNRESOLVED_QUICK_DURATION = 0.3
 
 
 def matrix(quick: bool) -> list[dict]:
     """The runs of the study (the quick one keeps every case and knob type, tiny sizes)."""
+    from fdcoupling.verify import single_particle_unresolved
+
     base = {"refined": True, "elements": "P2/P1", "indicator": "sharp", "width": 0.5,
             "forcing": "penalty", "penalty": 1e4, "iterations": None,
             "coarse_graining": None, "dt": 0.05, "dem_dt": None}
@@ -61,7 +63,7 @@ def matrix(quick: bool) -> list[dict]:
                   # unresolved: the verify case's sphere, structured mesh, no forcing
                   UNRESOLVED: {"refined": False, "elements": "P1/P1", "indicator": None,
                                "width": None, "forcing": None, "penalty": None,
-                               "dt": UNRESOLVED_DT}}.get(case, {})
+                               "dt": single_particle_unresolved.DT}}.get(case, {})
         runs.append({"case": case, **base, **moving, **knobs})
 
     if quick:
@@ -175,7 +177,7 @@ def _measure(comm: MPI.Comm, run: dict, quick: bool = False) -> dict:
     elif run["case"] == "settling-disk-2d":
         value, reference, dofs, steps, dem_steps, note = _settling_disk(comm, run, quick)
     elif run["case"] == UNRESOLVED:
-        duration = _UNRESOLVED_DURATION["quick" if quick else "full"]
+        duration = UNRESOLVED_QUICK_DURATION if quick else single_particle_unresolved.DURATION
         r = single_particle_unresolved.settle(comm, n, run["coarse_graining"], duration)
         value, reference = r["velocity"], single_particle_unresolved.terminal_velocity()
         dofs, steps = r["dofs"], len(r["history"])
