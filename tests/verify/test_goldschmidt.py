@@ -43,7 +43,7 @@ def test_the_quick_bed_is_measured(capsys, shared_tmp):
     assert mean_z[late].mean() < mean_z[early].mean()
 
 
-def test_a_packed_start_puts_every_bead_in_contact(capsys, tmp_path):
+def test_a_packed_start_settles_the_beads_into_contact(capsys, tmp_path):
     code, record, _ = run_cli(["bench", "goldschmidt", "--start", "packed", "--duration",
                                "0.002", "--json", "--out", str(tmp_path)], capsys)
     assert code == 0
@@ -55,7 +55,8 @@ def test_a_packed_start_puts_every_bead_in_contact(capsys, tmp_path):
     assert x.shape == lattice.shape
     # denser than the lattice's columns stacked (2.5 mm apart where the lattice has 3 mm)
     assert x[:, 2].mean() < 0.75 * 2.5 / 3 * lattice[:, 2].mean()
-    # each bead touches three others or walls at least (a random packing: about six)
+    # the median bead touches three others at least (walls not counted; a random
+    # packing: about six)
     gaps = np.linalg.norm(x[:, None] - x[None], axis=-1) + np.eye(len(x))
     touching = np.count_nonzero(gaps < 2.5e-3 * (1 + 1e-3), axis=1)
     assert np.median(touching) >= 3
