@@ -3,7 +3,7 @@ air) against ``fdcoupling bench goldschmidt`` on the same scene: core-seconds pe
 second over the same window from the same start, one core each, one after the other. The
 start is the tutorial's lattice at rest (``--start lattice``: no bead touches another in
 the first 0.01 s) or that lattice packed by fdcoupling's DEM alone (``--start packed``:
-every bead in contact from the first step; DPMFoam is given the packed positions as its
+the beads in contact from the first step; DPMFoam is given the packed positions as its
 ``kinematicCloudPositions``).
 
 DPMFoam (Debian package `openfoam` + `openfoam-examples`, v1912) runs the tutorial as it

@@ -34,7 +34,7 @@ The fluid starts on the tutorial's lattice (``start = "lattice"``, as DPMFoam's 
 does), where the beads do not touch for the first 0.01 s, or on that lattice packed by the
 DEM alone (``"packed"``: each bead nudged sideways by up to :data:`NUDGE` diameters, so
 that the lattice's columns do not just stack, settled for the fall plus :data:`SETTLE`,
-then at rest), where every bead is in contact from the first step: the cost of the DEM in
+then at rest), where the beads are in contact from the first step: the cost of the DEM in
 a dense bed. The packed positions are written (``goldschmidt_start.csv``) so that a peer
 can start from the same bed.
 """
