@@ -10,11 +10,13 @@ Brute force (:func:`brute_force_pairs`) is the test oracle only.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
-__all__ = ["bin_grid", "brute_force_pairs", "build_pairs", "pair_blocks", "pair_keys",
-           "renumber_pairs", "transfer_history"]
+__all__ = ["bin_grid", "brute_force_pairs", "build_pairs", "pair_block_rows", "pair_blocks",
+           "pair_keys", "renumber_pairs", "transfer_history"]
 
 
 @numba.njit(cache=True)
@@ -203,27 +205,47 @@ def _by_particle(ends, n):
     return start, pairs
 
 
-#: rows per block of :func:`pair_blocks`
-PAIR_BLOCK = 512
 #: at most this share of the pairs is left to the serial pass of :func:`pair_blocks`
 FAR_SHARE = 0.01
+#: each of the two colours of :func:`pair_blocks` holds a multiple of this many blocks when
+#: there are enough rows, so that 2 or 4 threads get equal shares of a colour
+COLOUR_GRAIN = 4
+
+
+def pair_block_rows(pi: np.ndarray, pj: np.ndarray, n: int) -> int:
+    """Rows per block of :func:`pair_blocks`: at least the row distance j - i that all but
+    FAR_SHARE of the pairs stay within (so that their second particle lies in the same or
+    the next block, and the blocks fall into two colours), then widened until each colour
+    holds a multiple of COLOUR_GRAIN blocks (or of 1 when there are fewer). A colour whose
+    blocks do not divide among the threads waits for its largest share: 5 blocks on 2
+    threads take the time of 3. Depends on the pairs alone, not on the thread count."""
+    if n < 2 or len(pi) == 0:
+        return max(n, 1)
+    span = pj - pi
+    keep = min(len(span) - 1, int(math.ceil((1.0 - FAR_SHARE) * len(span))) - 1)
+    least = int(np.partition(span, keep)[keep]) + 1
+    blocks = n // least
+    grain = 2 * COLOUR_GRAIN if blocks >= 2 * COLOUR_GRAIN else 2
+    blocks = max(1, blocks - blocks % grain)
+    return -(-n // blocks)
 
 
 def pair_blocks(pi: np.ndarray, pj: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
     """The pairs in blocks of their first particle's row, for a threaded pair loop without
     write conflicts: (block_start, block_pairs, far, reach). The pairs of block b (rows
-    b PAIR_BLOCK …) are ``block_pairs[block_start[b]:block_start[b + 1]]`` in ascending
-    order; each reaches at most ``reach[0]`` blocks ahead with its second particle (the
-    smallest reach that leaves at most FAR_SHARE of the pairs out), so blocks reach + 1
-    apart share no particle; ``far``: the others, ascending. Particles sorted in space
-    keep the reach to a few blocks."""
-    first = pi // PAIR_BLOCK
-    ahead = pj // PAIR_BLOCK - first
+    b B … with B = :func:`pair_block_rows`) are ``block_pairs[block_start[b]:block_start[b +
+    1]]`` in ascending order; each reaches at most ``reach[0]`` blocks ahead with its second
+    particle (the smallest reach that leaves at most FAR_SHARE of the pairs out: 1 with B
+    from the pairs), so blocks reach + 1 apart share no particle; ``far``: the others,
+    ascending. Particles sorted in space keep B near the rows of one slab of cells."""
+    rows = pair_block_rows(pi, pj, n)
+    first = pi // rows
+    ahead = pj // rows - first
     counts = np.bincount(ahead, minlength=1)
     beyond = len(pi) - np.cumsum(counts)  # pairs reaching farther than each reach
     reach = int(np.argmax(beyond <= FAR_SHARE * len(pi)))
     near = ahead <= reach
-    start, order = _by_particle(first[near], (n + PAIR_BLOCK - 1) // PAIR_BLOCK)
+    start, order = _by_particle(first[near], (n + rows - 1) // rows)
     return (start, np.flatnonzero(near)[order], np.flatnonzero(~near),
             np.array([reach], dtype=np.int64))
 

@@ -6,10 +6,10 @@ parallel loops written so that their result does not depend on the thread count
 (docs/method.md, "DEM"): a run on 2 or 8 threads gives the same trajectory bit for bit;
 one thread runs the serial kernels, whose pair sums differ in the last bits. The default
 is ``OMP_NUM_THREADS`` when it is set (as in LAMMPS and LIGGGHTS), else one thread: on the
-2-core machines measured (docs/performance.md) a second thread gains 1.4x at 5000 and
-1.65x at 50 000 spheres, every MPI rank of a coupled run holds the whole built-in DEM
-(ranks x threads would exceed the cores), and the threaded kernels take twice as long to
-compile.
+2-core machines measured (docs/performance.md) a second thread gains 1.46x at 5000 and
+1.58x at 50 000 spheres (medians of five rounds), every MPI rank of a coupled run holds
+the whole built-in DEM (ranks x threads would exceed the cores), and the threaded kernels
+take twice as long to compile.
 """
 
 from __future__ import annotations

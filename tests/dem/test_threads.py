@@ -5,7 +5,13 @@ import numpy as np
 import pytest
 
 from fdcoupling.dem import DEM, Material, Models, Particles, box_walls
-from fdcoupling.dem.neighbours import FAR_SHARE, PAIR_BLOCK, build_pairs, pair_blocks
+from fdcoupling.dem.neighbours import (
+    COLOUR_GRAIN,
+    FAR_SHARE,
+    build_pairs,
+    pair_block_rows,
+    pair_blocks,
+)
 from fdcoupling.dem.packing import random_in_box
 from fdcoupling.dem.threads import default_threads, max_threads
 from fdcoupling.errors import InputError
@@ -94,16 +100,19 @@ def test_pair_blocks_hold_every_pair_once_and_blocks_a_reach_apart_share_no_part
         x = np.random.default_rng(1).permutation(x)
     pi, pj = build_pairs(x, np.full(len(x), 1e-3), 1e-4)
     start, listed, far, reach = pair_blocks(pi, pj, len(x))
+    rows = pair_block_rows(pi, pj, len(x))
     assert np.array_equal(np.sort(np.r_[listed, far]), np.arange(len(pi)))
     assert len(far) <= FAR_SHARE * len(pi) and np.all(np.diff(far) > 0)
     blocks = len(start) - 1
     touched = []
     for b in range(blocks):
         mine = listed[start[b]:start[b + 1]]
-        assert np.all(np.diff(mine) > 0) and np.all(pi[mine] // PAIR_BLOCK == b)
-        assert np.all(pj[mine] // PAIR_BLOCK - b <= reach[0])
+        assert np.all(np.diff(mine) > 0) and np.all(pi[mine] // rows == b)
+        assert np.all(pj[mine] // rows - b <= reach[0])
         touched.append(set(pi[mine]) | set(pj[mine]))
     for b in range(blocks - reach[0] - 1):
         assert not touched[b] & touched[b + reach[0] + 1]
-    if not shuffled:  # in space order a block's pairs reach the next few blocks only
-        assert reach[0] <= 3 < blocks
+    if not shuffled:  # in space order: two colours of equal shares for 2 or 4 threads
+        assert reach[0] == 1 and blocks % (2 * COLOUR_GRAIN) == 0
+    else:  # in no order no block can go beside another: one block, one colour
+        assert blocks == 1
