@@ -34,8 +34,12 @@ Richardson-Zaki, in the 33 d bed of 3 000 +5.8 % and -0.5 %. And no centre comes
 to a side wall than a radius, so the layer along the walls is looser and carries more of
 the liquid: in the 10 d column the 33 d bed came out 5 % looser than in the 20 d column of
 the same height (Richardson and Zaki's own wall term, log U_i = log U_t - d / D, says the
-same way). The quick level's 14 d bed in the 10 d column judges the pressure slope and the
-particles (its band, set by a diffuse top, is reported).
+same way). The quick level's 14 d bed in the 10 d column judges the particles alone: over
+its last third of a second the pressure slope of so short a bed is one draw of a
+fluctuating bed, +0.3 ... +6.7 % from Richardson-Zaki over nine start beds (the lattice's
+seed) and 1.3 points apart between the serial and the threaded DEM kernels on one bed,
+while the particles' fraction stayed within -2.8 ... -0.1 % (docs/verification.md); the
+slope and the band (set by a diffuse top) are reported.
 """
 
 from __future__ import annotations
@@ -85,8 +89,7 @@ class Level(typing.NamedTuple):
     judged: tuple[str, ...]  # the fractions judged against Richardson-Zaki (5 %)
 
 
-_LEVELS = {"quick": Level(1000, 0.0309, 5, (0.157,), 0.005, 1.0, 0.15,
-                          ("particles", "pressure")),
+_LEVELS = {"quick": Level(1000, 0.0309, 5, (0.157,), 0.005, 1.0, 0.15, ("particles",)),
            "full": Level(12000, 0.0618, 10, (0.10, 0.157, 0.22), 0.005, 4.0, 0.3,
                          ("particles", "pressure", "band"))}
 

@@ -190,5 +190,4 @@ def test_richardson_zaki(capsys, shared_tmp):
     code, record, _ = run_cli(["verify", "richardson-zaki", "--json", "--out", str(shared_tmp)],
                               capsys)
     assert code == 0
-    _check(record, "richardson-zaki", ["fluid_fraction_particles_U0.157",
-                                       "fluid_fraction_pressure_U0.157"])
+    _check(record, "richardson-zaki", ["fluid_fraction_particles_U0.157"])
