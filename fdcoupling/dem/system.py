@@ -343,6 +343,7 @@ class DEM:
         self.mesh_pairs = (state["dem.mesh_pairs_p"].copy(), state["dem.mesh_pairs_t"].copy())
         self.walls.plane_array[...] = state["walls.plane_array"]
         self.walls.vertices[...] = state["walls.vertices"]
+        self._near_wall = self._near_walls(self._x_build)
 
     # -- set-up checks --------------------------------------------------------------------
     def _check_initial(self, tolerance: float, first: int = 0) -> None:
@@ -431,10 +432,22 @@ class DEM:
                                                  self.mesh_history, mp, mkeys, len(p))
             self.mesh_pairs, self._mesh_keys = (mp, mt), mkeys
         self._x_build = p.x.copy()
+        self._near_wall = self._near_walls(p.x)
+        self.wall_history[~self._near_wall] = 0.0  # out of reach: no contact to remember
         self._time_build = self.time
         self.stats.builds += 1
         vmax = float(np.sqrt(np.max(np.sum(p.v**2, axis=1), initial=0.0)))
         self.stats.estimate = self.skin / (2 * vmax * self.dt) if vmax > 0 else math.inf
+
+    def _near_walls(self, x: np.ndarray) -> np.ndarray:
+        """Which particles at ``x`` are within the list's reach of a plane or cylinder: only
+        they can touch one before the next build (a particle moves less than skin / 2
+        until then), so the wall loop skips the others (all are near when walls move)."""
+        n, w = len(x), self.walls
+        if self._moving_walls or not w.num_primitives:
+            return np.full(n, w.num_primitives > 0)
+        gap = w.distances(x) - self.particles.radius[:, None]
+        return np.any(gap < self.reach, axis=1)
 
     @property
     def pairs(self) -> tuple[np.ndarray, np.ndarray]:
@@ -453,7 +466,7 @@ class DEM:
     def _bodies(self) -> Bodies:
         p = self.particles
         return Bodies(p.x, p.v, p.omega, p.radius, p.mass, p.inertia, p.material, self.charge,
-                      p["lubricated"])
+                      p["lubricated"], self._near_wall)
 
     def _loads(self) -> Loads:
         return Loads(self.force, self.torque, self.wall_force, self.m_eff, self.gravity,
@@ -535,8 +548,9 @@ class DEM:
     def _reorder(self, rows: np.ndarray) -> None:
         """Renumber the DEM's particles: the new row k is the current row ``rows[k]``."""
         self.particles = self.particles.take(rows, _CARRIED)
-        self.m_eff, self.charge, self._x_build = (np.take(a, rows, axis=0) for a in
-                                                  (self.m_eff, self.charge, self._x_build))
+        self.m_eff, self.charge, self._x_build, self._near_wall = (
+            np.take(a, rows, axis=0) for a in (self.m_eff, self.charge, self._x_build,
+                                               self._near_wall))
         self._renumber(_inverse(rows))
 
     def _give_back(self, outside: Particles, m_eff: np.ndarray, charge: np.ndarray) -> None:
@@ -549,6 +563,7 @@ class DEM:
         for name in _CARRIED:
             np.take(inside[name], back, axis=0, out=outside[name], mode="clip")
         x_build = np.take(self._x_build, back, axis=0)
+        self._near_wall = np.take(self._near_wall, back, axis=0)
         self.particles, self.m_eff, self.charge, self._x_build = outside, m_eff, charge, x_build
         self._renumber(order)
 

@@ -20,6 +20,7 @@ from fdcoupling.dem import (
 from fdcoupling.dem.contact.cohesion import EPSILON_0
 from fdcoupling.dem.neighbours import bin_grid, brute_force_pairs, build_pairs
 from fdcoupling.dem.packing import random_in_box
+from fdcoupling.dem.threads import max_threads
 from fdcoupling.errors import InputError
 
 from .engines import ENGINES, make
@@ -295,3 +296,39 @@ def test_free_flight_takes_one_step_far_from_walls_and_sub_cycles_near_them():
     before = free > 0.0075
     np.testing.assert_allclose(free[before], sub[before], rtol=1e-12)
     np.testing.assert_allclose(free, sub, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("threads", [1, pytest.param(2, marks=pytest.mark.skipif(
+    max_threads() < 2, reason="numba may use one thread only here"))])
+def test_the_wall_loop_skips_particles_out_of_reach_without_changing_a_bit(monkeypatch,
+                                                                           threads):
+    """Particles farther than the list's reach from every plane and cylinder at a build
+    cannot touch one before the next: skipping them gives the trajectory of the loop over
+    all particles, bit for bit (a bed falling into a cylinder onto a floor, bouncing)."""
+
+    def run() -> DEM:
+        x = random_in_box(600, 1.5e-3, (-0.012, -0.012, 0.0), (0.012, 0.012, 0.08), seed=5)
+        x = x[np.hypot(x[:, 0], x[:, 1]) < 0.0115]
+        v = np.random.default_rng(6).normal(0.0, 0.3, x.shape)
+        walls = Walls([Plane((0, 0, 0), (0, 0, 1))], [Cylinder((0, 0, 0), (0, 0, 1), 0.013)])
+        dem = DEM(Particles.create(x, 1.5e-3, 2500.0, velocities=v),
+                  [Material(5e6, 0.3, 0.5, 0.5)], walls=walls, dt=2e-5, skin=3e-4,
+                  threads=threads, sort_interval=0)
+        skipped = []
+        for _ in range(30):
+            dem.run(100)
+            skipped.append(np.count_nonzero(~dem._near_wall))
+        dem.skipped = min(skipped)
+        return dem
+
+    fast = run()
+    monkeypatch.setattr(DEM, "_near_walls", lambda self, x: np.ones(len(x), bool))
+    every = run()
+    assert fast.skipped > 100 and every.skipped == 0  # many skipped at every sample
+    assert np.count_nonzero(np.linalg.norm(fast.wall_force, axis=1)) == 2  # both walls hit
+    for name in ("x", "v", "omega"):
+        np.testing.assert_array_equal(getattr(fast.particles, name),
+                                      getattr(every.particles, name))
+    np.testing.assert_array_equal(fast.wall_force, every.wall_force)
+    np.testing.assert_array_equal(fast.wall_history, every.wall_history)
+    assert fast.contacts == every.contacts and fast.stats.builds == every.stats.builds

@@ -295,9 +295,9 @@ def particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params, 
     for blk in numba.prange(nblocks):
         lo, hi = blk * BLOCK, min(n, (blk + 1) * BLOCK)
         block_contacts[blk], block_d2[blk] = particle_block(
-            lo, hi, x, v, w, r, m, mat, bodies.lub, inertia, y_tab, g_tab, b_tab, mu_tab, mur_tab,
-            planes, cylinders, wall_hist, params, F, T, block_force[blk], m_eff, g, F_ext,
-            T_ext, planar, dt, kick, drift, x_build)
+            lo, hi, x, v, w, r, m, mat, bodies.lub, bodies.near_wall, inertia, y_tab, g_tab,
+            b_tab, mu_tab, mur_tab, planes, cylinders, wall_hist, params, F, T, block_force[blk],
+            m_eff, g, F_ext, T_ext, planar, dt, kick, drift, x_build)
     wall_force[:] = 0.0
     for blk in range(nblocks):
         for k in range(nwalls):
@@ -307,15 +307,15 @@ def particle_blocks(bodies, pairs, planes, cylinders, wall_hist, table, params, 
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy")
-def particle_block(lo, hi, x, v, w, r, m, mat, lw, inertia, y_tab, g_tab, b_tab, mu_tab,
-                   mur_tab, planes, cylinders, wall_hist, params, F, T, wall_force, m_eff, g,
-                   F_ext, T_ext, planar, dt, kick, drift, x_build):
+def particle_block(lo, hi, x, v, w, r, m, mat, lw, near, inertia, y_tab, g_tab, b_tab,
+                   mu_tab, mur_tab, planes, cylinders, wall_hist, params, F, T, wall_force,
+                   m_eff, g, F_ext, T_ext, planar, dt, kick, drift, x_build):
     """Particles lo … hi - 1 of :func:`particle_blocks`; returns (wall contacts, largest
     squared displacement)."""
     ncontact = 0
     if planes.shape[0] + cylinders.shape[0] > 0:
-        ncontact = block_walls(lo, hi, x, v, w, r, m, mat, lw, y_tab, g_tab, b_tab, mu_tab,
-                               mur_tab, planes, cylinders, wall_hist, params, F, T,
+        ncontact = block_walls(lo, hi, x, v, w, r, m, mat, lw, near, y_tab, g_tab, b_tab,
+                               mu_tab, mur_tab, planes, cylinders, wall_hist, params, F, T,
                                wall_force)
     d2 = 0.0
     for i in range(lo, hi):
@@ -334,14 +334,19 @@ def particle_block(lo, hi, x, v, w, r, m, mat, lw, inertia, y_tab, g_tab, b_tab,
 
 
 @numba.njit(fastmath=_FAST, error_model="numpy")
-def block_walls(first, last, x, v, w, r, m, mat, lw, y_tab, g_tab, b_tab, mu_tab, mur_tab,
-                planes, cylinders, hist, params, F, T, wall_force):
-    """The wall contacts of particles first … last - 1; returns how many."""
+def block_walls(first, last, x, v, w, r, m, mat, lw, near, y_tab, g_tab, b_tab, mu_tab,
+                mur_tab, planes, cylinders, hist, params, F, T, wall_force):
+    """The wall contacts of particles first … last - 1; returns how many. Particles with
+    ``near`` 0 were farther than the list's reach from every plane and cylinder when the
+    list was built: they cannot touch one before the next build and are skipped (their
+    histories were zeroed at the build)."""
     nplanes = planes.shape[0]
     nwalls = nplanes + cylinders.shape[0]
     ncontact = 0
     k_n, dt = params[i_kn], params[i_dt]
     for i in range(first, last):
+        if not near[i]:
+            continue
         for k in range(nwalls):
             if k < nplanes:
                 nx, ny, nz = planes[k, 3], planes[k, 4], planes[k, 5]
@@ -447,9 +452,9 @@ def force_kernel(bodies, pairs, hist, planes, cylinders, wall_hist, table, param
     wall_force[:] = 0.0
     if planes.shape[0] + cylinders.shape[0] > 0:
         n += block_walls(0, F.shape[0], bodies.x, bodies.v, bodies.w, bodies.r, bodies.m,
-                         bodies.mat, bodies.lub, table.y_star, table.g_star, table.beta,
-                         table.friction, table.rolling, planes, cylinders, wall_hist, params,
-                         F, T, wall_force)
+                         bodies.mat, bodies.lub, bodies.near_wall, table.y_star,
+                         table.g_star, table.beta, table.friction, table.rolling, planes,
+                         cylinders, wall_hist, params, F, T, wall_force)
     if planar:  # 2D disks: in-plane forces, torque about z
         for i in range(F.shape[0]):
             F[i, 2] = 0.0

@@ -34,7 +34,9 @@ PARAM = {name: i for i, name in enumerate((
 class Bodies(typing.NamedTuple):
     """The particle arrays the kernels read (and the run kernel integrates): positions,
     velocities, angular velocities (n x 3), radii, masses, moments of inertia, material
-    ids, charges and whether each feels the lubrication law (1.0 or 0.0) (n)."""
+    ids, charges, whether each feels the lubrication law (1.0 or 0.0) and whether it was
+    within the list's reach of a plane or cylinder when the list was built (True or False;
+    the others skip the wall loop until the next build) (n)."""
 
     x: typing.Any
     v: typing.Any
@@ -45,6 +47,7 @@ class Bodies(typing.NamedTuple):
     mat: typing.Any
     q: typing.Any
     lub: typing.Any
+    near_wall: typing.Any
 
 
 class Loads(typing.NamedTuple):
