@@ -570,6 +570,10 @@ class ProjectionSolver:
         self.A_p.zeroEntries()
         _petsc.assemble_matrix(self.A_p, self._a_p, bcs=self._pressure_bcs)
         self.A_p.assemble()
+        # built afresh, as at the start: GAMG set up again over its old hierarchy gave
+        # solutions that differed in the last bits between processes (same matrix and
+        # right-hand side, one thread; 1 run in 3 to 20), which a granular bed amplifies
+        self.ksp_pressure.reset()
         self.ksp_pressure.setOperators(self.A_p)
 
     def _momentum_ksp(self, A: PETSc.Mat) -> PETSc.KSP:
