@@ -336,10 +336,10 @@ def particle_block(lo, hi, x, v, w, r, m, mat, lw, near, inertia, y_tab, g_tab, 
 @numba.njit(fastmath=_FAST, error_model="numpy")
 def block_walls(first, last, x, v, w, r, m, mat, lw, near, y_tab, g_tab, b_tab, mu_tab,
                 mur_tab, planes, cylinders, hist, params, F, T, wall_force):
-    """The wall contacts of particles first … last - 1; returns how many. Particles with
-    ``near`` 0 were farther than the list's reach from every plane and cylinder when the
-    list was built: they cannot touch one before the next build and are skipped (their
-    histories were zeroed at the build)."""
+    """The wall contacts of particles first … last - 1; returns how many. Particles whose
+    ``near`` is False were farther than the list's reach from every plane and cylinder
+    when the list was built: they cannot touch one before the next build and are skipped
+    (their histories were zeroed at the build)."""
     nplanes = planes.shape[0]
     nwalls = nplanes + cylinders.shape[0]
     ncontact = 0
