@@ -572,7 +572,7 @@ class ProjectionSolver:
         self.A_p.assemble()
         # built afresh, as at the start: GAMG set up again over its old hierarchy gave
         # solutions that differed in the last bits between processes (same matrix and
-        # right-hand side, one thread; 1 run in 3 to 20), which a granular bed amplifies
+        # right-hand side, one thread; up to 12 runs in 30), which a granular bed amplifies
         self.ksp_pressure.reset()
         self.ksp_pressure.setOperators(self.A_p)
 
