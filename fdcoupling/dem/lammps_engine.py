@@ -21,7 +21,10 @@ map one to one onto ``pair_style granular`` and ``fix wall/gran granular``:
   :data:`ROLLING_OVERLAP` R*) and its critical dashpot only shape the first instants of a
   roll;
 - ``limit_force`` as ``limit_damping``; planes with axis-aligned normals as ``xplane`` …
-  ``zplane``; cylinders along a coordinate axis as a ``region cylinder`` wall.
+  ``zplane``, two facing planes of one axis and material as one fix (``xplane lo hi``:
+  LAMMPS loops over the particles once per fix and step, which was most of its step in a
+  box of six walls), its load split between them by the side of each contact;
+  cylinders along a coordinate axis as a ``region cylinder`` wall.
 
 LAMMPS mixes each pair's and each wall's coefficients as if both sides were one material,
 so every type pair is given the modulus and Poisson ratio of a material whose self-mixed
@@ -39,6 +42,7 @@ import math
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -57,6 +61,15 @@ __all__ = ["ROLLING_OVERLAP", "LammpsDEM", "check_mappable", "equivalent_materia
 ROLLING_OVERLAP = 1e-3
 _AXES = "xyz"
 _INSTALL = 'the LAMMPS engine needs LAMMPS: pip install "fdcoupling[lammps]"'
+
+
+class _WallFix(NamedTuple):
+    """A ``fix wall/gran`` and the walls it stands for."""
+
+    fix: str  #: its LAMMPS id
+    rows: tuple[int, ...]  #: the walls' rows in ``wall_force``: one, or a low and a high plane
+    axis: int  #: the planes' normal axis
+    split: float  #: contacts above it along ``axis`` are the high plane's
 
 
 def lammps_available() -> bool:
@@ -146,7 +159,7 @@ class LammpsDEM:
         self._lammps = lammps
         self._lmp = None
         self._timestep = None  # the step LAMMPS was last set up with
-        self._wall_fixes: list[tuple[int, str]] = []
+        self._wall_fixes: list[_WallFix] = []
         # LAMMPS talks on a communicator of its own: it does not duplicate the one it is
         # given (a message in flight on ``comm`` reached its exchange of particles, tested)
         self._lammps_comm = comm.Dup()
@@ -271,21 +284,27 @@ class LammpsDEM:
         return law
 
     def _make_walls(self, regions: bool = True,
-                    materials: Sequence[int] | None = None) -> list[tuple[int, str]]:
-        """One ``fix wall/gran`` per wall and particle material (the laws are per pair);
-        ``regions``: define the cylinders' regions (a restart file holds them);
-        ``materials``: those to make them for (default: the particles')."""
+                    materials: Sequence[int] | None = None) -> list[_WallFix]:
+        """The ``fix wall/gran`` of each wall (or pair of facing planes) and particle
+        material (the laws are per pair); ``regions``: define the cylinders' regions (a
+        restart file holds them); ``materials``: those to make them for (default: the
+        particles')."""
         w, lmp = self.walls, self._lmp
         present = np.unique(self.particles.material) if materials is None else materials
         fixes = []
-        for index, row in enumerate(w.plane_array):
-            axis = int(np.argmax(np.abs(row[3:6])))
-            position = repr(float(row[axis]))
-            bounds = f"{position} NULL" if row[3 + axis] > 0 else f"NULL {position}"
+        for rows in self._plane_fixes():
+            planes = w.plane_array[list(rows)]
+            axis = int(np.argmax(np.abs(planes[0, 3:6])))
+            position = [repr(float(row[axis])) for row in planes]
+            if len(rows) == 2:
+                bounds, split = " ".join(position), float(planes[:, axis].mean())
+            else:
+                bounds = (f"{position[0]} NULL" if planes[0, 3 + axis] > 0
+                          else f"NULL {position[0]}")
+                split = math.inf
             style = f"wall/gran granular {{law}} {_AXES[axis]}plane {bounds} contacts"
-            fixes += self._wall_fix(index, int(row[9]), style, present)
+            fixes += self._wall_fix(rows, axis, split, int(planes[0, 9]), style, present)
         for c, row in enumerate(w.cylinder_array):
-            index = len(w.planes) + c
             axis = int(np.argmax(np.abs(row[3:6])))
             across = [a for a in range(3) if a != axis]
             if regions:
@@ -293,17 +312,38 @@ class LammpsDEM:
                             f"{_num(row[across[0]])} {_num(row[across[1]])} {_num(row[6])} "
                             "INF INF side in")
             style = f"wall/gran/region granular {{law}} region cylinder{c} contacts"
-            fixes += self._wall_fix(index, int(row[7]), style, present)
+            fixes += self._wall_fix((len(w.planes) + c,), axis, math.inf, int(row[7]), style,
+                                    present)
         return fixes
 
-    def _wall_fix(self, index: int, material: int, style: str,
-                  present) -> list[tuple[int, str]]:
+    def _plane_fixes(self) -> list[tuple[int, ...]]:
+        """The planes' rows one fix stands for: a low and a high plane of one axis and
+        material, in order, where no particle reaches across (LAMMPS takes the nearer one
+        of the two for each particle); alone the others."""
+        planes = self.walls.plane_array
+        axes = [int(np.argmax(np.abs(row[3:6]))) for row in planes]
+        low = [i for i, row in enumerate(planes) if row[3 + axes[i]] > 0]
+        high = [i for i in range(len(planes)) if i not in low]
+        reach = 2 * float(self.particles.radius.max())
+        pairs, alone = [], []
+        for i in low:
+            match = [j for j in high if axes[j] == axes[i] and planes[j, 9] == planes[i, 9]
+                     and planes[j, axes[j]] - planes[i, axes[i]] > reach]
+            if match:
+                pairs.append((i, match[0]))
+                high.remove(match[0])
+            else:
+                alone.append((i,))
+        return sorted(pairs + alone + [(j,) for j in high])
+
+    def _wall_fix(self, rows: tuple[int, ...], axis: int, split: float, material: int,
+                  style: str, present) -> list[_WallFix]:
         out = []
         for k in present:
-            fix = f"wall{index}_m{k}"
+            fix = f"wall{rows[0]}_m{k}"
             law = self._law(int(k), material, wall=True)
             self._lmp.command(f"fix {fix} material{k} {style.format(law=law)}")
-            out.append((index, fix))
+            out.append(_WallFix(fix, rows, axis, split))
         return out
 
     # -- the particles' arrays ----------------------------------------------------------
@@ -336,13 +376,16 @@ class LammpsDEM:
         pairs = float(np.sum(lmp.numpy.extract_compute("contacts", 1, 1)[:owned]))
         force = np.zeros((len(self.walls), 3))
         touching = 0.0
-        for index, fix in self._wall_fixes:
-            data = lmp.numpy.extract_fix(fix, 1, 2)
+        for wall in self._wall_fixes:
+            data = lmp.numpy.extract_fix(wall.fix, 1, 2)
             if data is None or not owned:
                 continue
             data = data[:owned]
             touching += float(np.sum(data[:, 0]))
-            force[index] -= data[:, 1:4].sum(axis=0)  # on the wall: minus that on particles
+            high = data[:, 4 + wall.axis] > wall.split  # the contact point's side
+            # on the wall: minus the force on the particles
+            force[wall.rows[0]] -= data[~high, 1:4].sum(axis=0)
+            force[wall.rows[-1]] -= data[high, 1:4].sum(axis=0)
         pairs, touching = self.comm.allreduce(np.array([pairs, touching]))  # sums
         self.wall_force = self.comm.allreduce(force)
         self.contacts = int(round(pairs / 2 + touching))

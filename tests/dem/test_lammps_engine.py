@@ -51,6 +51,18 @@ def test_two_materials_collide_as_on_the_builtin_engine():
     assert rebound["lammps"][0] == pytest.approx(rebound["builtin"][0], abs=1e-9)
 
 
+def test_facing_planes_of_one_axis_and_material_share_a_fix():
+    """One ``fix wall/gran`` for a low and a high plane (LAMMPS' loop over the particles
+    once instead of twice); not where a particle reaches both, nor across materials."""
+    p = Particles.create([[0.005, 0.75 * R, 0.005]], R, RHO)  # touches y's two planes
+    walls = Walls([Plane((0, 0, 0), (0, 0, 1)),                 # 0 zmin
+                   Plane((0, 0, 0), (1, 0, 0)), Plane((0.01, 0, 0), (-1, 0, 0)),  # 1, 2 x
+                   Plane((0, 0, 0), (0, 1, 0)), Plane((0, 1.5 * R, 0), (0, -1, 0)),  # 3, 4
+                   Plane((0, 0, 0.01), (0, 0, -1), material=1)])  # 5 zmax, another material
+    dem = _lammps(p, materials=(MAT, MAT), walls=walls, gravity=(0, 0, 0))
+    assert dem._plane_fixes() == [(0,), (1, 2), (3,), (4,), (5,)]
+
+
 def test_advance_subcycles_to_the_fluid_time_with_the_force_held():
     p = Particles.create([[0, 0, 0.5]], R, RHO)
     dem = _lammps(p, dt=1e-5)

@@ -196,6 +196,24 @@ def test_packed_column_at_rest_carries_its_weight(engine):
     assert -dem.wall_force[bottom, 2] > 0.5 * weight
 
 
+@pytest.mark.parametrize("engine", ENGINES)
+def test_each_of_two_facing_walls_carries_the_push_on_its_side(engine):
+    """Three spheres held against xmin, xmax and zmax (LAMMPS runs each axis' two planes
+    as one fix and splits its load by the side of the contact)."""
+    lo, hi = (0, 0, 0), (0.01, 0.01, 0.01)
+    p = Particles.create([[1.2 * R, 5 * R, 3 * R], [8.8 * R, 5 * R, 7 * R],
+                          [5 * R, 5 * R, 8.8 * R]], R, RHO)
+    push = np.array([[-2e-3, 0, 0], [1e-3, 0, 0], [0, 0, 0.5e-3]])
+    dem = make(engine, p, [MAT], walls=box_walls(lo, hi), gravity=(0, 0, 0), dt=1e-6)
+    for _ in range(200):
+        dem.advance(1e-4, external_force=push)
+    assert np.abs(p.v).max() < 1e-4  # at rest against the walls
+    expected = np.zeros((6, 3))
+    for wall, force in (("xmin", push[0]), ("xmax", push[1]), ("zmax", push[2])):
+        expected[dem.walls.names.index(wall)] = force
+    np.testing.assert_allclose(dem.wall_force, expected, rtol=1e-6, atol=1e-12)
+
+
 def test_advance_subcycles_to_the_fluid_time_with_the_force_held():
     p = Particles.create([[0, 0, 0.5]], R, RHO)
     dem = DEM(p, [MAT], dt=1e-5, free_flight=False)
