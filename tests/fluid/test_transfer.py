@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: MIT
 """Functions moved to a re-made mesh (fluid.transfer): copying the coefficients at the
-nodes both meshes share gives DOLFINx's non-matching interpolation over every cell."""
+nodes both meshes share, and evaluating the old functions at the others in the old cells
+located by the k-d tree, gives DOLFINx's non-matching interpolation over every cell."""
 
 import numpy as np
 import pytest
@@ -18,13 +19,22 @@ def _field(x):
                      np.cos(x[2] + x[0])])
 
 
-@pytest.mark.mpi
-@pytest.mark.parametrize(("degree", "shape"), [(2, (3,)), (1, ())])
-def test_the_copy_at_shared_nodes_is_the_full_interpolation(degree, shape):
-    comm = MPI.COMM_WORLD
+def _bisected(comm, centre):
     base = meshing.box(comm, (0, 0, 0), (1, 1, 1), n=(4, 4, 4))
-    old, new = (meshing.refine_locally(base, [meshing.Refinement(c, 0.3, 0.08, 0.2)])
-                for c in ((0.5, 0.5, 0.55), (0.5, 0.5, 0.4)))
+    return meshing.refine_locally(base, [meshing.Refinement(centre, 0.3, 0.08, 0.2)])
+
+
+def _meshed(comm, centre):  # gmsh's mesh anew: no node in common but the corners
+    return meshing.box(comm, (0, 0, 0), (1, 1, 1), h=0.25,
+                       refinements=[meshing.Refinement(centre, 0.3, 0.08, 0.2)])
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("make", [_bisected, _meshed], ids=["bisected", "meshed-anew"])
+@pytest.mark.parametrize(("degree", "shape"), [(2, (3,)), (1, ())])
+def test_the_copy_at_shared_nodes_is_the_full_interpolation(degree, shape, make):
+    comm = MPI.COMM_WORLD
+    old, new = (make(comm, c) for c in ((0.5, 0.5, 0.55), (0.5, 0.5, 0.4)))
     spaces = [dolfinx.fem.functionspace(m.mesh, ("Lagrange", degree, shape))
               for m in (old, new)]
     source = dolfinx.fem.Function(spaces[0])
@@ -42,6 +52,8 @@ def test_the_copy_at_shared_nodes_is_the_full_interpolation(degree, shape):
     full.x.scatter_forward()
     assert np.all(np.isfinite(fast.x.array))
     assert np.allclose(fast.x.array, full.x.array, rtol=0, atol=1e-12)
-    # the shortcut was taken: the meshes share the cells away from both balls (on one
-    # rank and under MPI: a node whose old copy another rank owns is matched there)
+    # DOLFINx's search was left only what this rank's old cells do not hold: nothing on
+    # one rank; under MPI the nodes near the new partition's edges
+    if comm.size == 1:
+        assert interpolated == 0
     assert comm.allreduce(interpolated) < 0.5 * comm.allreduce(cells)
