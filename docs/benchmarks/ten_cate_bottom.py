@@ -4,18 +4,19 @@
         [KEY=VALUE ...]
 
 MESH: ``static`` (default: gmsh's mesh refined to h = d / D_OVER_H along the whole path,
-down to the bottom), ``dynamic`` (the mesh that follows the sphere; KEY=VALUE sets
-:class:`~fdcoupling.coupling.FollowingMesh`'s keywords, ``cells_per_diameter`` defaulting
-to D_OVER_H) or ``bisected`` (the dynamic run's base mesh bisected once along the whole
-path with the zone the dynamic run would give the sphere at each point, never re-made: the
-dynamic run's cells without its remeshing). gmsh's and the bisected meshes do not give the
-same cells for the same number: gmsh's tetrahedra come out with mean edges of about 1.3 h,
-the bisected ones between size / sqrt(2) and sqrt(2) x size, so the script prints the
-median d / mean edge of the cells within 1 d of the sphere's start, the figure to match
-the meshes by. Writes
-results/ten-cate-bottom[-MESH]/ten_cate_CASE_{velocity,gap}.png, a line per 0.2 s and
-at the end one JSON line (u_max, the gap curve every 0.1 s, dofs, remeshes, core-seconds)
-to compare the meshes by.
+down to the bottom), ``dynamic`` (the mesh that follows the sphere, the base bisected;
+KEY=VALUE sets :class:`~fdcoupling.coupling.FollowingMesh`'s keywords,
+``cells_per_diameter`` defaulting to D_OVER_H), ``dynamic-gmsh`` (the same, the box meshed
+anew by gmsh at each remesh) or ``bisected`` (the dynamic run's base mesh bisected once
+along the whole path with the zone the dynamic run would give the sphere at each point,
+never re-made: the dynamic run's cells without its remeshing). gmsh's and the bisected
+meshes do not give the same cells for the same number: gmsh's tetrahedra come out with
+mean edges of about 1.3 h, the bisected ones between size / sqrt(2) and sqrt(2) x size, so
+the script prints the median d / mean edge of the cells within 1 d of the sphere's start,
+the figure to match the meshes by. Writes
+results/ten-cate-bottom[-MESH]/ten_cate_CASE_{velocity,gap}.png, a line per 0.2 s and at
+the end one JSON line (u_max, the gap curve every 0.1 s, dofs, remeshes, core-seconds) to
+compare the meshes by.
 """
 
 import json
@@ -45,8 +46,9 @@ d_over_h = float(sys.argv[1]) if len(sys.argv) > 1 else 6.0
 case = sys.argv[2] if len(sys.argv) > 2 else "E1"
 lubrication = float(sys.argv[3]) if len(sys.argv) > 3 else 1.0  # cells; 0: off
 mesh = sys.argv[4] if len(sys.argv) > 4 else "static"
-if mesh not in ("static", "dynamic", "bisected"):
-    raise SystemExit(f"ten_cate_bottom.py: MESH is static, dynamic or bisected, not {mesh!r}")
+if mesh not in ("static", "dynamic", "dynamic-gmsh", "bisected"):
+    raise SystemExit("ten_cate_bottom.py: MESH is static, dynamic, dynamic-gmsh or bisected, "
+                     f"not {mesh!r}")
 follow = {k: float(v) for k, v in (arg.split("=") for arg in sys.argv[5:])}
 comm = MPI.COMM_WORLD
 start = time.perf_counter()
@@ -78,7 +80,8 @@ if mesh == "bisected":
 times, vel, sim = settling_sphere(comm, case, d_over_h=d_over_h, far_cells_per_d=FAR_CELLS_PER_D,
                                   dt=0.01, t_end=4.0, path_bottom=PATH_BOTTOM,
                                   lubrication_range=lubrication, progress=report,
-                                  follow=follow if mesh == "dynamic" else None,
+                                  follow=follow if mesh.startswith("dynamic") else None,
+                                  remesh="gmsh" if mesh == "dynamic-gmsh" else "bisect",
                                   domain=domain)
 wall = comm.allreduce(time.perf_counter() - start, op=MPI.MAX)
 if comm.rank == 0:

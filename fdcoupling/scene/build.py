@@ -5,6 +5,7 @@ and the coupled step, each from the scene's tables and only when the scene has i
 from __future__ import annotations
 
 import ast
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -78,13 +79,15 @@ def velocity_profile(source: str, key: str, expressions: list[str], dim: int):
     return profile
 
 
-def build_mesh(scene, comm):
-    """The fluid mesh of the scene's ``[domain]`` (refinement balls and path included)."""
+def build_mesh(scene, comm, balls: Sequence = ()):
+    """The fluid mesh of the scene's ``[domain]`` (refinement balls and path included), and
+    ``balls`` (:class:`~fdcoupling.meshing.Refinement`: dynamic refinement's zones) for the
+    domains gmsh generates."""
     from fdcoupling import meshing
 
     d = scene.data["domain"]
     refinements = [meshing.Refinement(r["center"], r["radius"], r["h"], r["transition"] or 0.0)
-                   for r in d["refine"]]
+                   for r in d["refine"]] + list(balls)
     if d["refine_path"] is not None:
         rp = d["refine_path"]
         a, b = np.asarray(rp["start"], float), np.asarray(rp["end"], float)

@@ -404,19 +404,26 @@ def _follow(scene, base, centres: np.ndarray, radius: np.ndarray):
     from fdcoupling.coupling.resolved.adapt import FollowingMesh
 
     a = scene.data["domain"]["adapt"]
+
+    def mesher(balls):  # the scene's own domain, with the zones as size fields
+        return build_mesh(scene, base.mesh.comm, balls)
+
     following = FollowingMesh(base, cells_per_diameter=a["cells_per_diameter"],
                               shell=a["shell"], transition=a["transition"],
-                              trigger=a["trigger"])
+                              trigger=a["trigger"],
+                              mesher=mesher if a["remesh"] == "gmsh" else None)
     return following, following.mesh_around(centres, radius)
 
 
 def _adapt_line(following, h_min: float, cells: int, per_d: float) -> str:
     f = following
     base = f.base.mesh
+    made = ("meshed anew by gmsh" if f.mesher is not None else
+            f"bisected from the {base.topology.index_map(base.topology.dim).size_global} "
+            "cells of the base mesh")
     return (f"dynamic refinement: d/{f.cells_per_diameter:g} to {f.shell:g} d beyond each "
             f"particle, graded over {f.transition:g} d, re-made after {f.trigger * f.shell:g} d "
-            f"of motion, from the {base.topology.index_map(base.topology.dim).size_global} "
-            f"cells of the base mesh (now {cells} cells, finest {h_min:.3g} m; inside the "
+            f"of motion, {made} (now {cells} cells, finest {h_min:.3g} m; inside the "
             f"particles the median cell has d / mean edge {per_d:.2f})")
 
 

@@ -30,6 +30,8 @@ _BUILDER_KEYS = {
     "dfg_channel_3d": (set(), {"h", "h_cylinder"}),
     "file": ({"file"}, {"adapt"}),
 }
+#: the builders gmsh meshes with refinement balls (a remesh can make them anew)
+_GENERATED = ("box", "disk", "tube")
 DEFAULT_MATERIAL = {"young": 1e7, "poisson": 0.3, "restitution": 0.9, "friction": 0.3,
                     "rolling_friction": 0.0}
 
@@ -217,6 +219,10 @@ class Scene:
                            "ones need no fine cells (leave domain.adapt out)")
             if self.data["numerics"]["forcing"] != "penalty":
                 self._fail("domain.adapt", "works with numerics.forcing = \"penalty\"")
+            if d["adapt"]["remesh"] == "gmsh" and d["builder"] not in _GENERATED:
+                self._fail("domain.adapt.remesh", f"\"gmsh\" meshes the domain anew: builder "
+                           f"= {', '.join(map(repr, _GENERATED))}; a {d['builder']!r} domain "
+                           "is re-made by \"bisect\"")
         if not self.has_fluid and not self.has_particles:
             raise InputError(f"{self.source}: the scene has neither [fluid] nor [[particles]]: "
                              "nothing to simulate")

@@ -102,6 +102,10 @@ _ADAPT = Section({
                        adapt.TRANSITION),
     "trigger": Key("float", adapt.TRIGGER, doc="remesh once a particle has moved this fraction "
                    "of its shell", positive=True, high=1.0),
+    "remesh": Key("str", adapt.REMESH, choices=adapt.REMESH_METHODS,
+                  doc="how the mesh is re-made: bisect the base mesh in each zone, or mesh the "
+                  "domain anew with gmsh, the zones as size fields (fewer cells for the same "
+                  "size near the particles; not for builder = \"file\")"),
 }, "dynamic refinement: the mesh (domain.h the coarse base) refined around every resolved "
    "particle and re-made as they move; absent: off", switch=True)
 

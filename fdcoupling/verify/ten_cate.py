@@ -60,7 +60,7 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
                     t_end: float = 1.5, path_bottom: float = 0.05, penalty: float = 1e3,
                     indicator: str = INDICATOR, dem_dt: float = DEM_STEP_FRACTION,
                     lubrication_range: float = LUBRICATION_RANGE, progress=None,
-                    follow: dict | None = None, domain=None):
+                    follow: dict | None = None, remesh: str = "bisect", domain=None):
     """Run the settling sphere; returns (times, velocities (downward), simulation).
 
     ``dem_dt``: the DEM step in units of the sphere's Rayleigh time (0: free flight, one
@@ -70,15 +70,22 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
     :class:`~fdcoupling.coupling.CoupledStep`; ``follow``: dynamic refinement instead of
     the refined path, the keywords of :class:`~fdcoupling.coupling.FollowingMesh`
     (``cells_per_diameter`` defaults to ``d_over_h``) on the base mesh of size
-    D / ``far_cells_per_d``; ``domain``: a mesh of the box to use instead of the refined
-    path (never re-made)."""
+    D / ``far_cells_per_d``, ``remesh``: ``"bisect"`` (that base bisected) or ``"gmsh"``
+    (the box meshed anew by gmsh with the zone's size field); ``domain``: a mesh of the box
+    to use instead of the refined path (never re-made)."""
     fluid = cases()[case]
     h = D / d_over_h
     start = [[BOX[0] / 2, BOX[1] / 2, Z0]]
     following = None
     if follow is not None:
         base = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d)
-        following = FollowingMesh(base, **{"cells_per_diameter": d_over_h, **follow})
+
+        def mesher(balls):
+            return meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d,
+                               refinements=balls)
+
+        following = FollowingMesh(base, **{"cells_per_diameter": d_over_h, **follow},
+                                  mesher=None if remesh == "bisect" else mesher)
         domain = following.mesh_around(np.array(start), np.array([D / 2]))
     elif domain is None:
         domain = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d,

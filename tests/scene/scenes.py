@@ -32,6 +32,9 @@ FOLLOWED_DISK = copy.deepcopy(BOUNCING_DISK)
 FOLLOWED_DISK["domain"] = {"builder": "box", "lower": [0.0, 0.0], "upper": [1.5, 1.5],
                            "h": 0.2, "adapt": {"cells_per_diameter": 4.5, "shell": 0.5,
                                                "trigger": 0.2}}
+#: ... its mesh made anew by gmsh at each remesh (remesh = "gmsh")
+FOLLOWED_DISK_GMSH = copy.deepcopy(FOLLOWED_DISK)
+FOLLOWED_DISK_GMSH["domain"]["adapt"]["remesh"] = "gmsh"
 
 
 def scene(base: dict = BOUNCING_DISK, **changes) -> dict:

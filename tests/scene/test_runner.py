@@ -17,7 +17,7 @@ from mpi4py import MPI
 from fdcoupling.scene import Scene, Simulation
 from fdcoupling.scene.sizes import estimate_cells
 
-from .scenes import BOUNCING_DISK, FOLLOWED_DISK, NEEDS_LAMMPS, scene
+from .scenes import BOUNCING_DISK, FOLLOWED_DISK, FOLLOWED_DISK_GMSH, NEEDS_LAMMPS, scene
 
 SCENES = Path(__file__).parents[2] / "demos" / "scenes"
 serial_only = pytest.mark.skipif(MPI.COMM_WORLD.size > 1, reason="launches its own processes")
@@ -112,8 +112,8 @@ def test_fixed_particle_feels_the_exact_stokes_drag(shared_tmp):
 
 
 @pytest.mark.mpi
-@pytest.mark.parametrize("doc", [BOUNCING_DISK, PILE, POUR, FOLLOWED_DISK],
-                         ids=["coupled", "dem", "poured", "adaptive"])
+@pytest.mark.parametrize("doc", [BOUNCING_DISK, PILE, POUR, FOLLOWED_DISK, FOLLOWED_DISK_GMSH],
+                         ids=["coupled", "dem", "poured", "adaptive", "adaptive-gmsh"])
 def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
     """Interrupted at t_end / 2 and restarted = uninterrupted, to 1e-12 (also on 2 ranks;
     dynamic refinement: the restart re-makes the mesh of the checkpoint)."""
@@ -159,22 +159,24 @@ def test_a_poured_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
         assert np.abs(a[:, 5:8]).max() > 0.1  # a pile in motion, not at rest
 
 
-def test_dynamic_refinement_follows_the_disk_and_matches_the_static_mesh(shared_tmp):
+@pytest.mark.parametrize("doc", [FOLLOWED_DISK, FOLLOWED_DISK_GMSH], ids=["bisect", "gmsh"])
+def test_dynamic_refinement_follows_the_disk_and_matches_the_static_mesh(doc, shared_tmp):
     """domain.adapt: the mesh is re-made as the disk falls (fields in one file per mesh),
     the disk stays resolved, and its fall matches the run on the static path-refined mesh
     of the same size (h 0.1) to a few per cent of the distance fallen."""
     static, followed = shared_tmp / "static", shared_tmp / "followed"
     Simulation(Scene.from_dict(BOUNCING_DISK), out=static, quiet=True).run()
-    sim = Simulation(Scene.from_dict(FOLLOWED_DISK), out=followed, quiet=True)
+    sim = Simulation(Scene.from_dict(doc), out=followed, quiet=True)
     summary = sim.run()
     assert summary["status"] == "completed"
     assert summary["adapt"]["remeshes"] >= 2
     assert 0 < summary["time_shares"]["remesh"] < 1
     line = next(line for line in sim.plan().lines() if "dynamic refinement" in line)
     # what the bisection made of the d/4.5 asked for, measured inside the disk: halvings
-    # end within a factor sqrt(2) of it
+    # end within a factor sqrt(2) of it (gmsh's triangles: closer)
     per_d = float(line.split("d / mean edge ")[1].rstrip(")"))
     assert 4.5 / np.sqrt(2) <= per_d <= 4.5 * np.sqrt(2)
+    assert ("meshed anew by gmsh" in line) == (doc is FOLLOWED_DISK_GMSH)
     if MPI.COMM_WORLD.rank == 0:
         k = summary["adapt"]["remeshes"]
         assert (followed / "velocity.bp").is_dir()

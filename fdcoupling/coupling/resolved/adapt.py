@@ -3,13 +3,15 @@
 coarse base mesh, when a particle nears the edge of its refined zone.
 
 Each particle gets a ball of cells of mean edge d / ``cells_per_diameter`` reaching
-``shell`` diameters beyond its surface, graded to the base size over ``transition`` diameters
-(:func:`fdcoupling.meshing.refine_locally`, edge bisection). The mesh is re-made when a
-particle has moved ``trigger`` x ``shell`` diameters from where it was at the last remesh
-(or particles were added), always from the base mesh, so the cells coarsen again behind
-the particles. The flow moves to the new mesh by interpolation and a projection
-(:meth:`fdcoupling.fluid.ProjectionSolver.take_state`); the solver, the forcing and
-whatever holds them are rebuilt by the caller's ``build``.
+``shell`` diameters beyond its surface, graded to the base size over ``transition``
+diameters (:func:`fdcoupling.meshing.refine_locally`, edge bisection). The mesh is re-made
+when a particle has moved ``trigger`` x ``shell`` diameters from where it was at the last
+remesh (or particles were added), always from the base mesh, so the cells coarsen again
+behind the particles; or, given a ``mesher``, made anew by the mesh generator with the
+balls as size fields (gmsh's graded tetrahedra: fewer cells for the same size near the
+particles than bisection's, docs/performance.md). The flow moves to the new mesh by
+interpolation and a projection (:meth:`fdcoupling.fluid.ProjectionSolver.take_state`); the
+solver, the forcing and whatever holds them are rebuilt by the caller's ``build``.
 """
 
 from __future__ import annotations
@@ -24,7 +26,8 @@ from fdcoupling.errors import InputError
 if typing.TYPE_CHECKING:  # the scene schema reads the defaults without DOLFINx
     from fdcoupling.meshing import Refinement, TaggedMesh
 
-__all__ = ["CELLS_PER_DIAMETER", "SHELL", "TRANSITION", "TRIGGER", "FollowingMesh"]
+__all__ = ["CELLS_PER_DIAMETER", "REMESH", "REMESH_METHODS", "SHELL", "TRANSITION",
+           "TRIGGER", "FollowingMesh"]
 
 #: the refined cells' mean edge around a particle: its diameter over this (d/h)
 CELLS_PER_DIAMETER = 8.0
@@ -34,6 +37,10 @@ SHELL = 1.5
 TRANSITION = 1.0
 #: remesh once a particle has moved this fraction of its shell
 TRIGGER = 0.5
+#: how a scene's mesh is re-made: the base bisected in the balls, or meshed anew by gmsh
+#: with the balls as size fields (a generated domain only: box, disk, tube)
+REMESH = "bisect"
+REMESH_METHODS = ("bisect", "gmsh")
 
 #: build(domain) -> (forcing, solver, *more) on a new mesh; the coupled step's
 #: ``replace_fluid(solver, forcing, *more)`` takes them (a hybrid step: its phase fields)
@@ -50,11 +57,15 @@ class FollowingMesh:
         transition: the grading back to the base size, in diameters.
         trigger: the fraction of ``shell`` a particle may move before the mesh is re-made
             (in (0, 1]: a particle never leaves its zone).
+        mesher: makes the mesh of the base's domain with these refinements from scratch
+            (the base's generator, such as :func:`fdcoupling.meshing.box` with its
+            arguments; collective); None: the base mesh bisected in the balls.
     """
 
     def __init__(self, base: TaggedMesh, *, cells_per_diameter: float = CELLS_PER_DIAMETER,
                  shell: float = SHELL, transition: float = TRANSITION,
-                 trigger: float = TRIGGER) -> None:
+                 trigger: float = TRIGGER,
+                 mesher: Callable[[list[Refinement]], TaggedMesh] | None = None) -> None:
         for name, value, low in (("cells_per_diameter", cells_per_diameter, 1.0),
                                  ("shell", shell, 0.0), ("transition", transition, 0.0)):
             if not (np.isfinite(value) and value > low):
@@ -64,6 +75,7 @@ class FollowingMesh:
         self.base = base
         self.cells_per_diameter, self.shell = float(cells_per_diameter), float(shell)
         self.transition, self.trigger = float(transition), float(trigger)
+        self.mesher = mesher
         self.centres = np.zeros((0, 3))  # where the particles were when the mesh was made
         self.radius = np.zeros(0)
         self.remeshes = 0  # meshes made after the first
@@ -79,11 +91,13 @@ class FollowingMesh:
                 for c, r, di in zip(np.asarray(x, float), radius, d, strict=True)]
 
     def mesh_around(self, x: np.ndarray, radius: np.ndarray) -> TaggedMesh:
-        """The base mesh refined around particles at ``x`` (remembered for :meth:`due`)."""
+        """The base mesh refined around particles at ``x``, or the mesher's mesh
+        (remembered for :meth:`due`)."""
         from fdcoupling.meshing import refine_locally
 
         self.centres, self.radius = np.array(x, float), np.array(radius, float)
-        return refine_locally(self.base, self.refinements(x, radius))
+        balls = self.refinements(x, radius)
+        return refine_locally(self.base, balls) if self.mesher is None else self.mesher(balls)
 
     def due(self, x: np.ndarray, radius: np.ndarray) -> bool:
         """Whether a particle has moved ``trigger`` x ``shell`` diameters since the mesh
