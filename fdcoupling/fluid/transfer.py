@@ -43,8 +43,8 @@ def interpolate_onto(targets: Sequence[dolfinx.fem.Function],
     """Set each target to its source interpolated onto the target's mesh.
 
     The targets share one Lagrange space and the sources another on the old mesh (same
-    element, same domain). Returns this rank's cells interpolated and its cells in all
-    (what the copy saved). Collective.
+    element, same domain). Returns this rank's cells left to DOLFINx's search and its
+    cells in all (what the copy and the location saved). Collective.
     """
     space, old_space = targets[0].function_space, sources[0].function_space
     comm = space.mesh.comm
