@@ -9,11 +9,12 @@ vertices and midpoints of the cells both meshes refined alike), and a Lagrange f
 value at one of its own nodes is its coefficient there: those coefficients are copied,
 and only the cells that hold a new point are interpolated. Under MPI the new mesh is
 partitioned anew: a node whose old copy another rank owns is matched there (one
-all-to-all of the old nodes inside each rank's box of unmatched ones). A mesh made anew
-(gmsh) shares almost no nodes; its new nodes are located in this rank's old cells by a
-k-d tree over their midpoints and barycentric coordinates (affine simplices) and the old
-functions evaluated there, and only what that does not find (another rank's cells, points
-just outside the old mesh) goes through DOLFINx's search.
+all-to-all of the old nodes inside each rank's box of unmatched ones). The new nodes (a
+mesh made anew by gmsh shares almost none) are located in the old cells by a k-d tree
+over their midpoints and barycentric coordinates (affine simplices), on this rank or on
+the ranks whose box of old cells holds them, and the old functions evaluated there; only
+what that does not find (a node just outside the old mesh at a curved boundary) goes
+through DOLFINx's search.
 """
 
 from __future__ import annotations

@@ -17,9 +17,11 @@ from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
 from fdcoupling.coupling import CoupledStep, FollowingMesh, PenaltyForcing
 from fdcoupling.coupling.base import INDICATOR, LUBRICATION_RANGE
+from fdcoupling.coupling.resolved.adapt import REMESH_METHODS
 from fdcoupling.data import load_table
 from fdcoupling.dem import DEM, Material, Particles, box_walls
 from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
+from fdcoupling.errors import InputError
 from fdcoupling.fluid import NoSlip, ProjectionSolver
 from fdcoupling.verify.report import CaseResult, Metric
 
@@ -77,6 +79,9 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
     h = D / d_over_h
     start = [[BOX[0] / 2, BOX[1] / 2, Z0]]
     following = None
+    if remesh not in REMESH_METHODS:
+        raise InputError(f"ten-cate: remesh is one of {', '.join(REMESH_METHODS)}, not "
+                         f"{remesh!r}")
     if follow is not None:
         base = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d)
 
@@ -141,8 +146,6 @@ def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
              case: str = "E1") -> CaseResult:
     """u_max within 3 % of the experiment (full level; the quick level within 3.7 %)."""
     if case not in cases():
-        from fdcoupling.errors import InputError
-
         raise InputError(f"ten-cate: --case must be one of {sorted(cases())}, got {case!r}")
     d_over_h, far, dt, t_end, bottom = _LEVELS[level]
     if level == "full":
