@@ -17,7 +17,7 @@ from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
 from fdcoupling.coupling import CoupledStep, FollowingMesh, PenaltyForcing
 from fdcoupling.coupling.base import INDICATOR, LUBRICATION_RANGE
-from fdcoupling.coupling.resolved.adapt import REMESH_METHODS
+from fdcoupling.coupling.resolved.adapt import REMESH, REMESH_METHODS
 from fdcoupling.data import load_table
 from fdcoupling.dem import DEM, Material, Particles, box_walls
 from fdcoupling.dem.timestep import DEM_STEP_FRACTION, rayleigh_time
@@ -62,7 +62,7 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
                     t_end: float = 1.5, path_bottom: float = 0.05, penalty: float = 1e3,
                     indicator: str = INDICATOR, dem_dt: float = DEM_STEP_FRACTION,
                     lubrication_range: float = LUBRICATION_RANGE, progress=None,
-                    follow: dict | None = None, remesh: str = "bisect", domain=None):
+                    follow: dict | None = None, remesh: str = REMESH, domain=None):
     """Run the settling sphere; returns (times, velocities (downward), simulation).
 
     ``dem_dt``: the DEM step in units of the sphere's Rayleigh time (0: free flight, one
