@@ -1,13 +1,13 @@
 # SPDX-License-Identifier: MIT
 """Dynamic refinement: the mesh that follows the particles."""
 
-import dolfinx
 import numpy as np
 import pytest
 from mpi4py import MPI
 from scene.scenes import FOLLOWED_DISK, scene
 
 from fdcoupling import meshing
+from fdcoupling._dolfinx import dolfinx
 from fdcoupling.coupling import FollowingMesh
 from fdcoupling.errors import InputError
 from fdcoupling.scene import Scene, Simulation
@@ -39,7 +39,7 @@ def _sizes_near(domain, point, reach):
 def test_a_mesher_makes_each_mesh_anew_around_the_particles():
     """With gmsh as the mesher the zone is meshed at its size and the rest at the base's,
     the boundaries named as the base's: behind a particle that moved the cells are the
-    base's again, and the same particles give the same mesh."""
+    base's again, and the same particles give a mesh of as many cells."""
     comm = MPI.COMM_WORLD
 
     def mesher(balls):
