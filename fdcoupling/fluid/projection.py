@@ -934,8 +934,10 @@ class ProjectionSolver:
         local = float(np.max(speed / self._h_cells, initial=0.0)) * self.dt
         return self.comm.allreduce(local, op=MPI.MAX)
 
-    def boundary_force(self, boundary: str) -> np.ndarray:
-        """Force of the fluid on the boundary called ``boundary`` (e.g. an obstacle).
+    def boundary_force(self, boundary: str | Sequence[str]) -> np.ndarray:
+        """Force of the fluid on the boundary called ``boundary`` (e.g. an obstacle), or on
+        several boundaries together (a sequence of names: their shared edges and corners
+        counted once; the sum of each one's force counts them twice).
 
         Computed by the consistent (variational, reaction-force) method: the momentum
         residual tested with a function w that is the unit vector e_k on that boundary and
@@ -947,15 +949,17 @@ class ProjectionSolver:
                 averaging or grad-div stabilisation, nor on a weak slip wall or an
                 outflow with backflow stabilisation (their boundary terms).
         """
+        names = (boundary,) if isinstance(boundary, str) else tuple(boundary)
+        weak = [name for name in names if name in self._weak_boundaries]
         why = self._inconsistent_force or (
-            "the boundary's own weak terms (Nitsche slip or backflow)"
-            if boundary in self._weak_boundaries else None)
+            "the boundary's own weak terms (Nitsche slip or backflow)" if weak else None)
         if why is not None:
             raise InputError(f"fluid: boundary_force({boundary!r}) would not be the "
                              f"consistent force: its residual does not hold {why}")
-        if boundary not in self._force_forms:
+        key = names[0] if len(names) == 1 else frozenset(names)
+        if key not in self._force_forms:
             fdim = self.mesh.topology.dim - 1
-            facets = self.domain.facets(boundary)
+            facets = np.unique(np.concatenate([self.domain.facets(name) for name in names]))
             forms = []
             for k in range(self.gdim):
                 w = _fem.Function(self.V)
@@ -964,10 +968,10 @@ class ProjectionSolver:
                 bc.set(w.x.array)
                 w.x.scatter_forward()
                 forms.append((_fem.form(self._residual(w)), w))
-            self._force_forms[boundary] = forms
+            self._force_forms[key] = forms
         return np.array([
             -self.comm.allreduce(_fem.assemble_scalar(form), op=MPI.SUM)
-            for form, _ in self._force_forms[boundary]
+            for form, _ in self._force_forms[key]
         ])
 
     def _residual(self, w):

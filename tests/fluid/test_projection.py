@@ -58,6 +58,23 @@ def test_couette_wall_force_is_the_exact_shear(elements):
 
 
 @pytest.mark.mpi
+def test_the_walls_together_carry_the_body_force_once():
+    """Liquid at rest under a uniform body force in a closed box: the walls' reaction is the
+    body force's integral, with the corners counted once; the sum of the four walls'
+    forces counts each corner twice."""
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (L, H), (6, 3))
+    f = np.array([0.3, -2.0])
+    solver = ProjectionSolver(domain, [NoSlip(n) for n in domain.boundary_names], density=1.0,
+                              viscosity=MU, dt=0.1, body_force=f)
+    for _ in range(40):  # the pressure settles from zero to f . x (speeds below 1e-4)
+        solver.step()
+    together = solver.boundary_force(domain.boundary_names)
+    assert np.allclose(together, f * L * H, rtol=1e-4)
+    apart = sum(solver.boundary_force(name) for name in domain.boundary_names)
+    assert np.all(np.abs(apart / (f * L * H) - 1) > 0.02)  # 1.11 and 1.06
+
+
+@pytest.mark.mpi
 def test_flow_develops_from_rest_to_poiseuille():
     solver = _channel(elements="P1/P1", dt=0.05)
     for _ in range(200):
