@@ -65,8 +65,8 @@ BISECTED_CELLS = {2: 1.2, 3: 3.0}
 
 def _followed_cells(scene, dim: int, h: float) -> float:
     """The cells domain.adapt adds: a refined ball around every particle (overlaps counted
-    twice: an upper estimate); in the hybrid modes not around those small enough for the
-    base cells h to take unresolved."""
+    twice: an upper estimate), bisected or meshed by gmsh; in the hybrid modes not around
+    those small enough for the base cells h to take unresolved."""
     from fdcoupling.coupling.base import MAX_DIAMETER_PER_CELL
     from fdcoupling.meshing import Refinement
     from fdcoupling.meshing import estimate_cells as cells_of
@@ -75,6 +75,7 @@ def _followed_cells(scene, dim: int, h: float) -> float:
     if a is None:
         return 0.0
     hybrid = scene.data["coupling"]["mode"] in ("hybrid", "auto")
+    per_gmsh_cell = BISECTED_CELLS[dim] if a["remesh"] == "bisect" else 1.0
     total = 0.0
     with np.errstate(all="ignore"):
         for group in scene.data["particles"]:
@@ -84,7 +85,7 @@ def _followed_cells(scene, dim: int, h: float) -> float:
             ball = Refinement((0.0,) * dim, d / 2 + a["shell"] * d, d / a["cells_per_diameter"],
                               a["transition"] * d)
             count = _group_count(group)
-            total += count * BISECTED_CELLS[dim] * cells_of(dim, 0.0, h, balls=[ball])
+            total += count * per_gmsh_cell * cells_of(dim, 0.0, h, balls=[ball])
     return total
 
 
