@@ -628,6 +628,7 @@ class ProjectionSolver:
         if u_prev is None:
             self.u_n.x.array[:] = self.u.x.array
         self._history = u_prev is not None
+        self._tentative_from_flow()
 
     # -- the time step ------------------------------------------------------------------
     def _set_bdf(self, order: int) -> None:
@@ -865,6 +866,7 @@ class ProjectionSolver:
         if fill and fill[0]:
             self._raise_momentum_fill()
         self.t, self.step_count, self._history = float(t), int(steps), bool(history)
+        self._tentative_from_flow()
 
     def take_state(self, source: ProjectionSolver) -> None:
         """Continue the flow of ``source``, a solver of the same problem on another mesh of
@@ -890,6 +892,7 @@ class ProjectionSolver:
         self.t = t
         self._update_profiles()
         self.remove_divergence(self.u)
+        self._tentative_from_flow()
 
     def remove_divergence(self, func: _fem.Function) -> None:
         """Replace the velocity ``func`` by its projection (the increment solve and the
@@ -939,10 +942,11 @@ class ProjectionSolver:
         several boundaries together (a sequence of names: their shared edges and corners
         counted once; the sum of each one's force counts them twice).
 
-        Computed by the consistent (variational, reaction-force) method: the momentum
-        residual tested with a function w that is the unit vector e_k on that boundary and
-        vanishes at every other degree of freedom. Exact for the discrete equations, and
-        more accurate than integrating the traction over the boundary.
+        Computed by the consistent (variational, reaction-force) method: the last step's
+        momentum residual (:meth:`_residual`) tested with a function w that is the unit
+        vector e_k on that boundary and vanishes at every other degree of freedom. Exact
+        for the discrete equations, and more accurate than integrating the traction over
+        the boundary.
 
         Raises:
             InputError: the residual holds the plain equations' terms: not with volume
@@ -975,11 +979,23 @@ class ProjectionSolver:
         ])
 
     def _residual(self, w):
-        """Momentum residual of the current (u, p) tested with w (a UFL form)."""
+        """The last step's momentum residual tested with w (a UFL form): the equation the
+        tentative and the correction solve together, the corrected velocity in the time
+        derivative, the tentative one in the viscous and convective terms (as the momentum
+        solve had it), the new pressure; so the fluid's momentum balance holds at every
+        step, a transient's too (tested)."""
         a0, a1, a2 = self._a
         rho = self.density
-        u, p = self.u, self.p
+        u, us, ue, p = self.u, self.u_star, self.u_ext, self.p
         dudt = (a0 * u + a1 * self.u_n + a2 * self.u_nm1) / self._dt
-        return (rho * ufl.inner(dudt + ufl.dot(ufl.grad(u), u), w)
-                + self.viscosity * ufl.inner(ufl.grad(u), ufl.grad(w))
+        return (rho * ufl.inner(dudt + ufl.dot(ufl.grad(us), ue), w)
+                + 0.5 * rho * ufl.div(ue) * ufl.inner(us, w)
+                + self.viscosity * ufl.inner(ufl.grad(us), ufl.grad(w))
                 - p * ufl.div(w) - ufl.inner(self.body_force, w)) * ufl.dx
+
+    def _tentative_from_flow(self) -> None:
+        """A flow set, loaded or taken over, with no step of its own yet: its tentative and
+        extrapolated velocities are the velocity (what :meth:`boundary_force` reads; the
+        next step overwrites both)."""
+        self.u_star.x.array[:] = self.u.x.array
+        self.u_ext.x.array[:] = self.u.x.array

@@ -4,6 +4,7 @@ import pytest
 from mpi4py import MPI
 
 from fdcoupling import meshing
+from fdcoupling._dolfinx import dolfinx, ufl
 from fdcoupling.errors import InputError, SimulationError
 from fdcoupling.fluid import NoSlip, Outflow, Probe, ProjectionSolver, SolverOptions, Velocity
 
@@ -72,6 +73,30 @@ def test_the_walls_together_carry_the_body_force_once():
     assert np.allclose(together, f * L * H, rtol=1e-4)
     apart = sum(solver.boundary_force(name) for name in domain.boundary_names)
     assert np.all(np.abs(apart / (f * L * H) - 1) > 0.02)  # 1.11 and 1.06
+
+
+@pytest.mark.mpi
+def test_the_walls_reaction_closes_the_momentum_balance_of_every_step():
+    """A body force switched on in a closed box: while the pressure builds up, the liquid
+    moves, and at every step the walls' reaction is the body force less the rate of the
+    liquid's momentum (BDF1, then BDF2); the residual of the end-of-step velocity alone
+    was 0.76 of the body force at the first step, where the balance says 0.89."""
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (L, H), (6, 3))
+    f, dt = np.array([0.3, -2.0]), 0.1
+    solver = ProjectionSolver(domain, [NoSlip(n) for n in domain.boundary_names], density=1.0,
+                              viscosity=MU, dt=dt, body_force=f)
+    forms = [dolfinx.fem.form(solver.u[k] * ufl.dx) for k in range(2)]
+    momentum = [np.zeros(2)]
+    for step in range(6):
+        solver.step()
+        momentum.append(np.array([MPI.COMM_WORLD.allreduce(dolfinx.fem.assemble_scalar(form))
+                                  for form in forms]))
+        rate = (momentum[-1] - momentum[-2] if step == 0
+                else 1.5 * momentum[-1] - 2 * momentum[-2] + 0.5 * momentum[-3]) / dt
+        expected = f * L * H - rate
+        assert np.allclose(solver.boundary_force(domain.boundary_names), expected, rtol=1e-4)
+        if step == 0:
+            assert np.all(np.abs(expected / (f * L * H) - 1) > 0.05)  # a real transient
 
 
 @pytest.mark.mpi
