@@ -9,9 +9,11 @@
 # by the penalty forcing on one uniform mesh (d/h = 4.2 by default, just above the
 # forcing's floor of 4) and collides through the DEM (Hertz–Mindlin, lubrication below a
 # cell). The run reports what a stress test must show: no disk overlaps another by more
-# than the DEM's few per cent of a radius, no velocity blows up, and the cost split
-# between fluid, forcing and DEM. `demos/scenes/sedimentation_disks_2d.toml` is the same
-# case as a scene.
+# than the DEM's few per cent of a radius, no velocity blows up, the budgets of mass (the
+# liquid's net momentum, zero in a closed box) and momentum (the disks' and the liquid's
+# against the impulse of their submerged weight and the walls' load), and the cost split
+# between fluid, forcing and DEM.
+# `demos/scenes/sedimentation_disks_2d.toml` is the same case as a scene.
 #
 # `python demos/sedimentation_disks_2d.py` (504 disks, 1 s: about four minutes on one core),
 # `--rows 4 --t-end 0.1` to try.
@@ -26,6 +28,7 @@ from mpi4py import MPI
 from scipy.spatial import cKDTree
 
 from fdcoupling import meshing
+from fdcoupling._dolfinx import dolfinx, ufl
 from fdcoupling.coupling import CoupledStep, PenaltyForcing
 from fdcoupling.dem import DEM, Material, Particles, box_walls
 from fdcoupling.fluid import NoSlip, ProjectionSolver
@@ -78,20 +81,41 @@ if comm.rank == 0:
 # -
 
 # Time loop: fields and particles every 0.05 s; each step the largest overlap between two
-# disks (relative to the radius), the largest speed and the disks' centre of mass.
+# disks (relative to the radius), the largest speed, the disks' centre of mass and the
+# budgets. Mass: in a closed box an incompressible flow carries no net momentum (the
+# integral of u is minus that of x div u, with u = 0 on the walls), so the integral of
+# rho_f u, against the momentum the disks carry, measures the mass the discrete flow loses
+# or makes; beside it the divergence's L2 norm against the velocity gradient's. Momentum:
+# what the disks and the liquid carry, sum (rho_p - rho_f) V v + integral of rho_f u (the
+# liquid inside a disk moves with it), changes only by the disks' submerged weight and the
+# walls' load: the disks' contacts (the DEM's wall forces) and the liquid's (its consistent
+# reaction force on all four walls at once: their corners counted once). The impulse of
+# weight and load, summed step by step, against the momentum: what the coupling gains or
+# loses.
 
 # +
+u, dx = solver.u, ufl.dx(domain=solver.mesh)
+budget_forms = [dolfinx.fem.form(f) for f in (rho_f * u[1] * dx, ufl.div(u) ** 2 * dx,
+                                              ufl.inner(ufl.grad(u), ufl.grad(u)) * dx)]
+submerged_weight = len(centres) * (rho_p - rho_f) * np.pi * d**2 / 4 * g
+buoyant_mass = (rho_p - rho_f) * np.pi * d**2 / 4
 fields = FieldWriter(comm, args.out, [solver.u, solver.p])
 pwriter = ParticleWriter(args.out) if comm.rank == 0 else None
 every = max(1, int(round(0.05 / args.dt)))
-history = []
+history, impulse = [], 0.0
 while solver.t < args.t_end - 1e-12:
     sim.step()
     x = particles.x[:, :2]
     pairs = cKDTree(x).query_pairs(d, output_type="ndarray")
     gap = np.linalg.norm(x[pairs[:, 0]] - x[pairs[:, 1]], axis=1) - d if len(pairs) else [0.0]
+    budget = comm.allreduce(np.array([dolfinx.fem.assemble_scalar(f) for f in budget_forms]),
+                            op=MPI.SUM)
+    loads = (-solver.boundary_force(domain.boundary_names)[1], -dem.wall_force[:, 1].sum())
+    impulse += (sum(loads) - submerged_weight) * solver.dt
     history.append([solver.t, max(0.0, -np.min(gap)) / (d / 2),
-                    np.abs(particles.v[:, :2]).max(), *x.mean(axis=0)])
+                    np.abs(particles.v[:, :2]).max(), *x.mean(axis=0), budget[0],
+                    buoyant_mass * particles.v[:, 1].sum(), *np.sqrt(budget[1:]),
+                    *np.array(loads) / submerged_weight, impulse])
     if solver.step_count % every == 0:
         fields.write(solver.t)
         if pwriter:
@@ -110,9 +134,20 @@ if comm.rank == 0:
                "max_overlap_over_radius": float(history[:, 1].max()),
                "max_speed_cm_s": float(history[:, 2].max()),
                "centre_of_mass_drop_cm": float(history[0, 4] - history[-1, 4]),
+               "liquid_momentum_over_disks_largest": float(
+                   np.abs(history[:, 5]).max() / np.abs(history[:, 6]).max()),
+               "divergence_over_gradient_largest": float(history[:, 7].max()
+                                                         / history[:, 8].max()),
+               "momentum_budget_error_over_weight_impulse": float(
+                   np.abs(history[:, 5] + history[:, 6] - history[:, 11]).max()
+                   / (submerged_weight * solver.t)),
+               "wall_load_over_submerged_weight_at_end": {"liquid": float(history[-1, 9]),
+                                                          "contacts": float(history[-1, 10])},
                "time_shares": shares, "seconds_per_step": per_step}
     np.savetxt(args.out / "history.csv", history, delimiter=",",
-               header="t,max_overlap_over_radius,max_speed,x_mean,y_mean", comments="")
+               header="t,max_overlap_over_radius,max_speed,x_mean,y_mean,liquid_momentum_y,"
+               "disk_momentum_y,divergence_l2,gradient_l2,liquid_load_over_weight,"
+               "contact_load_over_weight,impulse_y", comments="")
     (args.out / "summary.json").write_text(json.dumps(summary, indent=1))
     import matplotlib
 

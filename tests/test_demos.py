@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: MIT
 """Every demo runs at a reduced size and writes its output; those of the fluid on two ranks
-(mpiexec -n 2), but for the five longest: a second rank doubles their share of CI's cores,
+(mpiexec -n 2), but for the longest ones: a second rank doubles their share of CI's cores,
 while their scenes (and the Stokes-drag runs of the convergence demo) run on two ranks in the
 MPI tests anyway."""
 
@@ -42,6 +42,9 @@ REDUCED = {  # demo: (arguments, outputs, ranks)
     "sedimentation_disks_2d.py": (["--rows", "2", "--t-end", "0.05"],
                                   ["velocity.bp", "particles.pvd", "history.csv",
                                    "summary.json", "sedimentation_disks_2d.png"], 2),
+    "sedimentation_spheres_3d.py": (["--side", "2", "--t-end", "0.02"],
+                                    ["velocity.bp", "particles.pvd", "history.csv",
+                                     "summary.json", "sedimentation_spheres_3d.png"], 1),
     "sedimenting_disk_2d.py": (["--d-over-h", "5", "--t-end", "0.1"],
                                ["velocity.bp", "particles.pvd", "track.csv",
                                 "sedimenting_disk_2d.png"], 2),
