@@ -130,14 +130,18 @@ history = np.array(history)
 if comm.rank == 0:
     shares = sim.times.shares()
     per_step = {k: getattr(sim.times, k) / solver.step_count for k in shares}
+    after = history[:, 0] >= min(0.1, history[-1, 0])
     summary = {"disks": len(centres), "dofs": solver.num_dofs, "steps": solver.step_count,
                "max_overlap_over_radius": float(history[:, 1].max()),
                "max_speed_cm_s": float(history[:, 2].max()),
                "centre_of_mass_drop_cm": float(history[0, 4] - history[-1, 4]),
-               "liquid_momentum_over_disks_largest": float(
-                   np.abs(history[:, 5]).max() / np.abs(history[:, 6]).max()),
-               "divergence_over_gradient_largest": float(history[:, 7].max()
-                                                         / history[:, 8].max()),
+               # after the start (the first 0.1 s: the pressure builds up), against the
+               # momentum of the liquid the disks displace
+               "liquid_momentum_over_displaced_after_start": float(
+                   np.abs(history[after, 5]).max()
+                   / (rho_f / (rho_p - rho_f) * np.abs(history[:, 6]).max())),
+               "divergence_over_gradient_median": float(np.median(history[:, 7]
+                                                                  / history[:, 8])),
                "momentum_budget_error_over_weight_impulse": float(
                    np.abs(history[:, 5] + history[:, 6] - history[:, 11]).max()
                    / (submerged_weight * solver.t)),

@@ -16,8 +16,8 @@
 # impulse of their submerged weight and the walls' load); and the cost split
 # between fluid, forcing, DEM and remeshing.
 #
-# `mpiexec -n 2 python demos/sedimentation_spheres_3d.py` (64 spheres, 4 s), `--side 2
-# --t-end 0.05` to try.
+# `mpiexec -n 2 python demos/sedimentation_spheres_3d.py` (64 spheres, 4 s: about 85
+# minutes on two cores, 10 GB), `--side 2 --t-end 0.05` to try.
 
 # +
 import argparse
@@ -170,6 +170,7 @@ with FieldWriter(comm, args.out, [solver.u, solver.p]) as fields:  # the last me
 # +
 if comm.rank == 0:
     shares = sim.times.shares()
+    after = history[:, 0] >= min(0.1, history[-1, 0])
     summary = {
         "spheres": len(centres), "steps": solver.step_count, "remeshes": following.remeshes,
         "dofs_at_end": solver.num_dofs,
@@ -177,9 +178,12 @@ if comm.rank == 0:
         "max_speed_m_s": float(history[:, 2].max()),
         "centre_of_mass_drop_over_d": float((history[0, 3] - history[-1, 3]) / d),
         "centre_of_mass_largest_rise_over_d": float(max(0.0, np.diff(history[:, 3]).max()) / d),
-        "liquid_momentum_over_spheres_largest": float(
-            np.abs(history[:, 4]).max() / np.abs(history[:, 5]).max()),
-        "divergence_over_gradient_largest": float(history[:, 6].max() / history[:, 7].max()),
+        # after the start (the first 0.1 s: the pressure builds up), against the momentum
+        # of the liquid the spheres displace
+        "liquid_momentum_over_displaced_after_start": float(
+            np.abs(history[after, 4]).max()
+            / (rho_f / (rho_p - rho_f) * np.abs(history[:, 5]).max())),
+        "divergence_over_gradient_median": float(np.median(history[:, 6] / history[:, 7])),
         "momentum_budget_error_over_weight_impulse": float(
             np.abs(history[:, 4] + history[:, 5] - history[:, 10]).max()
             / (submerged_weight * solver.t)),
