@@ -141,6 +141,23 @@ def test_disk_next_to_a_wall_settles_without_oscillating():
     assert (wall_cells & inside).any()
 
 
+@pytest.mark.xfail(strict=True, reason="known defect (docs/method.md): the stabilised update "
+                   "settles at a held force of (F + W) / (1 + dt D / m) where contacts hold a "
+                   "particle still, so it presses with 0.70 of its weight here")
+def test_a_disk_resting_on_the_bottom_presses_with_its_submerged_weight():
+    """A disk put on the bottom of liquid at rest: the bottom carries its submerged weight
+    less the liquid's own (small) hold on it. The implicit drag (dt D / m = 0.39 here, its
+    R / gap growth at the wall) divides the load by 1 + dt D / m: 0.704 of the weight,
+    0.719 x (1 - 0.021) as predicted."""
+    sim, _ = _settling(MPI.COMM_WORLD, d_over_h=6.0, t_end=0.6, x0=np.array([[2.0, 0.4995]]),
+                       viscosity=0.5)
+    p = sim.dem.particles
+    weight = (p.density[0] - 1.0) * np.pi * p.radius[0] ** 2 * 10.0
+    assert np.abs(p.v[0]).max() < 1e-3  # at rest
+    load = -sim.dem.wall_force[:, 1].sum() + sim.hydro_force[0, 1]
+    assert np.isclose(load, weight, rtol=0.02)
+
+
 def test_particle_leaving_the_refined_region_is_stopped():
     """A disk pushed out of its refinement (4 cells per d) into cells of 1.25 per d."""
     from fdcoupling.errors import SimulationError
