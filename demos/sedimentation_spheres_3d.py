@@ -17,7 +17,7 @@
 # between fluid, forcing, DEM and remeshing.
 #
 # `mpiexec -n 2 python demos/sedimentation_spheres_3d.py` (64 spheres, 4 s: about 85
-# minutes on two cores, 10 GB), `--side 2 --t-end 0.05` to try.
+# minutes on two cores), `--side 2 --t-end 0.05` to try.
 
 # +
 import argparse

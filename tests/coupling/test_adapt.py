@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: MIT
 """Dynamic refinement: the mesh that follows the particles."""
 
+import weakref
+
 import numpy as np
 import pytest
 from mpi4py import MPI
@@ -78,7 +80,9 @@ def test_a_neutrally_buoyant_disk_stays_at_rest_across_remeshes(remesh, shared_t
                                                                   monkeypatch):
     """Re-made at every step, the mesh hands on a flow at rest and the held forces: the
     transfer adds no momentum to the fluid or the disk (remeshing on 2 ranks: the restart
-    test of the runner)."""
+    test of the runner); and a replaced solver is freed by the next remesh at the latest
+    (its PETSc matrices sit in reference cycles: 150 MB per remesh of 8 spheres in 3D
+    until Python's collector ran)."""
     doc = scene(FOLLOWED_DISK, numerics__t_end=0.05)
     doc["domain"]["adapt"]["remesh"] = remesh
     doc["particles"][0]["density"] = doc["fluid"]["density"]
@@ -86,8 +90,16 @@ def test_a_neutrally_buoyant_disk_stays_at_rest_across_remeshes(remesh, shared_t
     sim = Simulation(Scene.from_dict(doc), out=shared_tmp / "neutral", quiet=True)
     sim.plan()
     monkeypatch.setattr(sim.following, "due", lambda x, r: True)
+    replaced, remesh_once = [], sim.following.remesh
+
+    def remesh_and_watch(coupled, build):  # the runner drops its own hold after a remesh
+        replaced.append(weakref.ref(coupled.solver))
+        remesh_once(coupled, build)
+        assert len(replaced) < 2 or replaced[-2]() is None
+
+    monkeypatch.setattr(sim.following, "remesh", remesh_and_watch)
     summary = sim.run()
-    assert summary["adapt"]["remeshes"] == sim.steps_done == 5
+    assert summary["adapt"]["remeshes"] == sim.steps_done == 5 == len(replaced)
     assert np.abs(sim.particles.v).max() < 1e-12
     umax = MPI.COMM_WORLD.allreduce(float(np.abs(sim.solver.u.x.array).max()), op=MPI.MAX)
     assert umax < 1e-12

@@ -16,6 +16,7 @@ solver, the forcing and whatever holds them are rebuilt by the caller's ``build`
 
 from __future__ import annotations
 
+import gc
 import typing
 from collections.abc import Callable
 
@@ -127,6 +128,12 @@ class FollowingMesh:
             old = coupled.solver
             coupled.replace_fluid(solver, forcing, *more)
             solver.take_state(old)
+            # the old solver and forcing sit in reference cycles (forms, functions) that
+            # hold their PETSc matrices: collected only when Python's collector runs,
+            # which counts objects, not bytes (64 spheres: 1.5 GB grew to 10 GB over 22
+            # remeshes; 8 spheres: +150 MB per remesh, flat with this)
+            del old
+            gc.collect()
         self.remeshes += 1
 
     def state_dict(self) -> dict[str, np.ndarray]:
