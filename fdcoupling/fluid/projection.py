@@ -954,7 +954,7 @@ class ProjectionSolver:
                 outflow with backflow stabilisation (their boundary terms).
         """
         names = (boundary,) if isinstance(boundary, str) else tuple(boundary)
-        weak = [name for name in names if name in self._weak_boundaries]
+        weak = any(name in self._weak_boundaries for name in names)
         why = self._inconsistent_force or (
             "the boundary's own weak terms (Nitsche slip or backflow)" if weak else None)
         if why is not None:

@@ -83,13 +83,11 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
         raise InputError(f"ten-cate: remesh is one of {', '.join(REMESH_METHODS)}, not "
                          f"{remesh!r}")
     if follow is not None:
-        base = meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d)
-
-        def mesher(balls):
+        def mesher(balls):  # the base (no balls), or the box meshed anew around them
             return meshing.box(comm, (0.0, 0.0, 0.0), BOX, h=D / far_cells_per_d,
                                refinements=balls)
 
-        following = FollowingMesh(base, **{"cells_per_diameter": d_over_h, **follow},
+        following = FollowingMesh(mesher([]), **{"cells_per_diameter": d_over_h, **follow},
                                   mesher=None if remesh == "bisect" else mesher)
         domain = following.mesh_around(np.array(start), np.array([D / 2]))
     elif domain is None:
