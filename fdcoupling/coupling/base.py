@@ -67,6 +67,10 @@ MIN_CELLS_PER_DIAMETER = 4.0
 RUNNING_RESOLUTION = 0.75
 #: the linearised drag taken implicitly in the particle update, in units of the Stokes drag
 IMPLICIT_DRAG = 1.0
+#: the particles' registered velocity and angular velocity the held forces alone would have
+#: given by the end of the last DEM advance (NaN before one): what contacts took off them is
+#: the next update's (the implicit drag acts on the change a particle had)
+HELD_VELOCITY, HELD_OMEGA = "velocity_held", "omega_held"
 #: the gap, in cells of the finest forced mesh size, below which the DEM adds the
 #: squeeze-film force the mesh does not resolve (Nguyen & Ladd 2002); 0: off
 LUBRICATION_RANGE = 1.0

@@ -23,6 +23,8 @@ import time
 import numpy as np
 
 from fdcoupling.coupling.base import (
+    HELD_OMEGA,
+    HELD_VELOCITY,
     IMPLICIT_DRAG,
     LUBRICATION_MIN_GAP,
     LUBRICATION_RANGE,
@@ -67,6 +69,7 @@ class StepTimes:
 _PER_PARTICLE = ("hydro_force", "hydro_torque", "accel_prev", "alpha_prev")
 
 
+
 class CoupledStep:
     """A fluid solver, a DEM system and the forcing between them, advanced together.
 
@@ -105,6 +108,8 @@ class CoupledStep:
     hydro_torque = registered("hydro_torque", "dem.particles")
     _a_prev = registered("accel_prev", "dem.particles")
     _alpha_prev = registered("alpha_prev", "dem.particles")
+    _v_held = registered(HELD_VELOCITY, "dem.particles")
+    _omega_held = registered(HELD_OMEGA, "dem.particles")
     _cell_size = registered("cell_size", "dem.particles")
 
     def __init__(self, solver, dem, forcing: Forcing, *, virtual_mass: float | None = None,
@@ -127,6 +132,8 @@ class CoupledStep:
         p = dem.particles
         for name in _PER_PARTICLE:
             p.register(name, (3,))
+        for name in (HELD_VELOCITY, HELD_OMEGA):
+            p.register(name, (3,), fill=np.nan)
         # the smallest cell under each particle at the last update (the finest of the mesh
         # until the first)
         p.register("cell_size", fill=forcing.h_min)
@@ -217,16 +224,23 @@ class CoupledStep:
     def _stabilised(self):
         """External force and torque for the DEM that realise the stabilised update
 
-            (m + m_v + dt D) (U^{n+1} - U^n) / dt = F^n + W + m_v a^{n-1}
+            (m + m_v + dt D) (U^{n+1} - U^n) / dt = F^n + W + m_v a^{n-1} + D dU^{n-1}
 
         (W the buoyant weight, F^n the hydrodynamic force of the last step, a^{n-1} the
-        acceleration of the step before: virtual mass m_v; D the linearised drag taken
-        implicitly). Neither term changes a steady motion. The DEM divides by the particle
-        mass m; the force given to it makes gravity and the hydrodynamic force act on
-        m + m_v + dt D, while contact forces keep acting on m alone (the DEM's time step and
-        contact dynamics are those of the real particle).
+        acceleration the held forces gave in the step before: virtual mass m_v; D the
+        linearised drag taken implicitly). The DEM divides by the particle mass m; the
+        force given to it makes gravity and the hydrodynamic force act on m + m_v + dt D,
+        while contact forces keep acting on m alone (the DEM's time step and contact
+        dynamics are those of the real particle). dU^{n-1} is what the last advance's
+        velocity change fell short of the held forces' (contacts, lubrication): the drag is
+        implicit in the change the particle had, so a particle held still by contacts
+        presses with F + W, not (F + W) / (1 + dt D / m); without contacts it is zero and
+        the update is the first line's. Neither term changes a steady motion.
+
+        Records the velocities these forces alone give by the end of the advance (the next
+        call's dU).
         """
-        p, rows = self.dem.particles, self.rows
+        p, rows, dt = self.dem.particles, self.rows, self.solver.dt
         first = self._first
         # copies: the step writes the new held force into the registry in place
         held_force, held_torque = self.hydro_force[rows].copy(), self.hydro_torque[rows].copy()
@@ -237,10 +251,15 @@ class CoupledStep:
         a_prev = 0.0 if first else self._a_prev[rows]
         alpha_prev = 0.0 if first else self._alpha_prev[rows]
         rate, spin_rate = (r[:, None] for r in self._drag_rates())
+        short = np.nan_to_num(self._v_held[rows] - p.v[rows])
+        short_spin = np.nan_to_num(self._omega_held[rows] - p.omega[rows])
         weight = self.dem.m_eff[rows, None] * self.dem.gravity[None, :]
-        force = (m * (held_force + vm * m * a_prev) - (vm + rate) * m * weight) / (
-            m * (1.0 + vm + rate))
-        torque = (held_torque + vm * inertia * alpha_prev) / (1.0 + vm + spin_rate)
+        drive = held_force + weight + m * (vm * a_prev + rate * short / dt)
+        force = drive / (1.0 + vm + rate) - weight
+        torque = (held_torque + inertia * (vm * alpha_prev + spin_rate * short_spin / dt)) / (
+            1.0 + vm + spin_rate)
+        self._v_held[rows] = p.v[rows] + dt * (force + weight) / m
+        self._omega_held[rows] = p.omega[rows] + dt * torque / inertia
         return force, torque
 
     def _check_resolution(self) -> None:

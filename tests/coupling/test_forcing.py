@@ -9,6 +9,7 @@ from mpi4py import MPI
 
 from fdcoupling import meshing
 from fdcoupling.coupling import CoupledStep, DirectForcing, PenaltyForcing
+from fdcoupling.coupling.base import HELD_VELOCITY
 from fdcoupling.dem import DEM, Material, Particles, box_walls
 from fdcoupling.errors import InputError
 from fdcoupling.fluid import NoSlip, ProjectionSolver, SolverOptions
@@ -73,6 +74,10 @@ def test_settling_disk_accelerates_then_is_held_back_by_the_fluid():
     assert -vy[-1] < 0.8 * g_reduced * 0.3
     # on the axis: no drift beyond what the unstructured (asymmetric) mesh causes
     assert np.abs(sim.dem.particles.x[0, 0] - 2.0) < 1e-3
+    # without contacts the DEM gave the velocity the held forces alone give: the implicit
+    # drag's correction for what contacts took (test_a_disk_resting_...) stays zero
+    p = sim.dem.particles
+    np.testing.assert_allclose(p[HELD_VELOCITY], p.v, rtol=0, atol=1e-12 * np.abs(vy).max())
     # every part of the step timed once: positive, and together within the run's wall time
     times = sim.times
     assert times.steps == 30 and min(times.dem, times.fluid, times.forcing) > 0
@@ -141,21 +146,18 @@ def test_disk_next_to_a_wall_settles_without_oscillating():
     assert (wall_cells & inside).any()
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (docs/method.md): the stabilised update "
-                   "settles at a held force of (F + W) / (1 + dt D / m) where contacts hold a "
-                   "particle still, so it presses with 0.70 of its weight here")
 def test_a_disk_resting_on_the_bottom_presses_with_its_submerged_weight():
-    """A disk put on the bottom of liquid at rest: the bottom carries its submerged weight
-    less the liquid's own (small) hold on it. The implicit drag (dt D / m = 0.39 here, its
-    R / gap growth at the wall) divides the load by 1 + dt D / m: 0.704 of the weight,
-    0.719 x (1 - 0.021) as predicted."""
+    """A disk put on the bottom of liquid at rest: the bottom and the liquid together carry
+    its submerged weight. The implicit drag (dt D / m = 0.39 here, with its R / gap growth
+    at the wall) acts on the velocity change the disk had, none once it is held: without
+    that the load is the weight over 1 + dt D / m."""
     sim, _ = _settling(MPI.COMM_WORLD, d_over_h=6.0, t_end=0.6, x0=np.array([[2.0, 0.4995]]),
                        viscosity=0.5)
     p = sim.dem.particles
     weight = (p.density[0] - 1.0) * np.pi * p.radius[0] ** 2 * 10.0
     assert np.abs(p.v[0]).max() < 1e-3  # at rest
     load = -sim.dem.wall_force[:, 1].sum() + sim.hydro_force[0, 1]
-    assert np.isclose(load, weight, rtol=0.02)
+    assert np.isclose(load, weight, rtol=0.005)
 
 
 def test_particle_leaving_the_refined_region_is_stopped():

@@ -110,3 +110,28 @@ def test_a_sphere_settles_at_its_closures_terminal_velocity():
     assert -p.v[0, 2] == pytest.approx(terminal, rel=0.01)
     # at terminal velocity the force held for the DEM carries the buoyant weight
     assert step.hydro_force[0, 2] == pytest.approx(weight, rel=0.01)
+
+
+@pytest.mark.parametrize("forces", [None, ("pressure-gradient", "virtual-mass")])
+def test_a_sphere_resting_on_the_bottom_presses_with_its_buoyant_weight(forces):
+    """The drag and added mass taken implicitly act on the velocity change the sphere had:
+    held still by the bottom it presses with its whole buoyant weight, not with that
+    divided by 1 + (dt K + m_a) / m (dt = 0.37 relaxation times here: 0.74 of it, 0.55
+    with the added mass)."""
+    diameter, density, fluid, nu = 2e-3, 1200.0, 1115.6, 1.77e-6
+    weight = (density - fluid) * 9.81 * np.pi * diameter**3 / 6
+    width, height = 0.02, 0.02
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (width, width, height), n=(4, 4, 4))
+    fields = PhaseFields(domain.mesh, diameter)
+    solver = ProjectionSolver(domain, [NoSlip(b) for b in domain.boundary_names],
+                              density=fluid, viscosity=fluid * nu, dt=0.05, elements="P1/P1",
+                              volume_averaging=fields.volume_averaging)
+    p = Particles.create([[0.01, 0.01, 0.999 * diameter / 2]], diameter / 2, density)
+    dem = DEM(p, [Material(1e6)], walls=box_walls((0, 0, 0), (width, width, height)),
+              fluid_density=fluid)
+    step = UnresolvedStep(solver, dem, fields, forces=forces)
+    for _ in range(40):
+        step.step()
+    assert np.abs(p.v[0]).max() < 1e-6
+    load = -dem.wall_force[:, 2].sum() + step.hydro_force[0, 2]
+    assert load == pytest.approx(weight, rel=1e-3)

@@ -33,6 +33,7 @@ import numpy as np
 
 from fdcoupling.coupling.base import (
     DRAG,
+    HELD_VELOCITY,
     MAX_DIAMETER_PER_CELL,
     PARTICLE_FORCES,
     relaxation_time,
@@ -114,6 +115,7 @@ class UnresolvedStep:
             p.register(name, (3,))
         for name in _SCALARS:
             p.register(name, fill=1.0 if name == "fluid_fraction" else 0.0)
+        p.register(HELD_VELOCITY, (3,), fill=np.nan)
         self.times = StepTimes()
         self.replace_fluid(solver, fields)
         self._read()
@@ -194,16 +196,26 @@ class UnresolvedStep:
     def _semi_implicit(self) -> np.ndarray:
         """The external force for the DEM that realises the semi-implicit drag
 
-            (m + m_a + dt K) (v^{n+1} - v^n) / dt = F^n + W
+            (m + m_a + dt K) (v^{n+1} - v^n) / dt = F^n + W + (m_a + dt K) dv^{n-1} / dt
 
         (W the buoyant weight, m_a the virtual mass if asked for): contacts keep acting on
         m alone, and a particle whose relaxation time is below dt relaxes to its slip
-        instead of overshooting it."""
+        instead of overshooting it. dv^{n-1} is what the last advance's velocity change fell
+        short of the held forces' (contacts): drag and added mass act on the change the
+        particle had, so one held still by contacts presses with F + W (reached at the rate
+        (m_a + dt K) / (m + m_a + dt K) per step); without contacts it is zero.
+
+        Records the velocity this force alone gives by the end of the advance (the next
+        call's dv)."""
         p, dt, rows = self.dem.particles, self.solver.dt, self.rows
         m = p.mass[rows, None]
         weight = self.dem.m_eff[rows, None] * self.dem.gravity[None, :]
-        inertia = 1.0 + (dt * self.drag_coefficient[rows, None] + self._added_mass_of(len(m))) / m
-        return (self.hydro_force[rows] + weight) / inertia - weight
+        implicit = dt * self.drag_coefficient[rows, None] + self._added_mass_of(len(m))
+        short = np.nan_to_num(p[HELD_VELOCITY][rows] - p.v[rows])
+        force = (self.hydro_force[rows] + weight + implicit * short / dt) / (
+            1.0 + implicit / m) - weight
+        p[HELD_VELOCITY][rows] = p.v[rows] + dt * (force + weight) / m
+        return force
 
     def _added_mass_of(self, count: int) -> np.ndarray:
         """The virtual mass per particle of the last read (zero for particles added
