@@ -137,7 +137,6 @@ class CoupledStep:
         # the smallest cell under each particle at the last update (the finest of the mesh
         # until the first)
         p.register("cell_size", fill=forcing.h_min)
-        self._first = True  # no accelerations of a last step yet
         self._neighbours: Neighbours | None = None
 
     @property
@@ -173,12 +172,13 @@ class CoupledStep:
             self.dem.lubricate(self.members)  # the members only: a poured small one not
 
     def state_dict(self) -> dict[str, np.ndarray]:
-        """What the particles' registry does not hold: whether a step was taken."""
-        return {"first": np.array(self._first)}
+        """What the particles' registry does not hold: nothing (the held forces, the last
+        accelerations and the held velocities are per particle)."""
+        return {}
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        """Restore :meth:`state_dict`."""
-        self._first = bool(state["first"])
+        """Restore :meth:`state_dict` (a checkpoint's ``first`` of earlier versions is not
+        needed: the registry's zero accelerations are a first step's)."""
 
     # -- the stabilised particle update -------------------------------------------------
     def _neighbourhood(self) -> Neighbours:
@@ -227,8 +227,10 @@ class CoupledStep:
             (m + m_v + dt D) (U^{n+1} - U^n) / dt = F^n + W + m_v a^{n-1} + D dU^{n-1}
 
         (W the buoyant weight, F^n the hydrodynamic force of the last step, a^{n-1} the
-        acceleration the held forces gave in the step before: virtual mass m_v; D the
-        linearised drag taken implicitly). The DEM divides by the particle mass m; the
+        acceleration the held forces gave in the step before, zero before the first, so
+        that the virtual mass m_v's impulses sum to its last step's, m_v a^N dt, and give
+        the particles no momentum the fluid did not; D the linearised drag taken
+        implicitly). The DEM divides by the particle mass m; the
         force given to it makes gravity and the hydrodynamic force act on m + m_v + dt D,
         while contact forces keep acting on m alone (the DEM's time step and contact
         dynamics are those of the real particle). dU^{n-1} is what the last advance's
@@ -241,15 +243,14 @@ class CoupledStep:
         call's dU).
         """
         p, rows, dt = self.dem.particles, self.rows, self.solver.dt
-        first = self._first
         # copies: the step writes the new held force into the registry in place
         held_force, held_torque = self.hydro_force[rows].copy(), self.hydro_torque[rows].copy()
-        if (self.virtual_mass == 0 or first) and self.implicit_drag == 0:
+        if self.virtual_mass == 0 and self.implicit_drag == 0:
             return held_force, held_torque
         m, inertia = p.mass[rows, None], p.inertia[rows, None]
-        vm = 0.0 if first else self.virtual_mass * self.solver.density / p.density[rows, None]
-        a_prev = 0.0 if first else self._a_prev[rows]
-        alpha_prev = 0.0 if first else self._alpha_prev[rows]
+        vm = self.virtual_mass * self.solver.density / p.density[rows, None]
+        # zero before the first step and for particles added since: released unaccelerated
+        a_prev, alpha_prev = self._a_prev[rows], self._alpha_prev[rows]
         rate, spin_rate = (r[:, None] for r in self._drag_rates())
         short = np.nan_to_num(self._v_held[rows] - p.v[rows])
         short_spin = np.nan_to_num(self._omega_held[rows] - p.omega[rows])
@@ -330,7 +331,6 @@ class CoupledStep:
         weight = self.dem.m_eff[rows, None] * self.dem.gravity[None, :]
         self._a_prev[rows] = (force + weight) / p.mass[rows, None]
         self._alpha_prev[rows] = torque / p.inertia[rows, None]
-        self._first = False
         if p.dim == 2:
             self.hydro_force[:, 2] = 0.0
             self.hydro_torque[:, :2] = 0.0

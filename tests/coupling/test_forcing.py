@@ -36,7 +36,7 @@ def test_without_retraction_the_body_is_too_large():
 
 
 def _settling(comm, d_over_h=5.0, t_end=0.3, x0=None, rtol=None, viscosity=0.05, dt=0.01,
-              **coupling):
+              density=1.5, each_step=None, **coupling):
     d, width, height = 1.0, 4.0, 6.0
     h = d / d_over_h
     x0 = np.array([[width / 2, height - 2]]) if x0 is None else x0
@@ -50,7 +50,7 @@ def _settling(comm, d_over_h=5.0, t_end=0.3, x0=None, rtol=None, viscosity=0.05,
     solver = ProjectionSolver(domain, [NoSlip(n) for n in ("left", "right", "bottom", "top")],
                               density=1.0, viscosity=viscosity, dt=dt,
                               extra_terms=forcing.terms, options=options)
-    p = Particles.create(x0, d / 2, 1.5, dim=2)
+    p = Particles.create(x0, d / 2, density, dim=2)
     dem = DEM(p, [Material(1e5, 0.3)], walls=box_walls((0, 0), (width, height)),
               gravity=(0.0, -10.0), fluid_density=1.0)
     sim = CoupledStep(solver, dem, forcing, **coupling)
@@ -58,6 +58,8 @@ def _settling(comm, d_over_h=5.0, t_end=0.3, x0=None, rtol=None, viscosity=0.05,
     while solver.t < t_end - 1e-12:
         sim.step()
         vy.append(p.v[0, 1])
+        if each_step is not None:
+            each_step(sim)
     return sim, np.array(vy)
 
 
@@ -158,6 +160,35 @@ def test_a_disk_resting_on_the_bottom_presses_with_its_submerged_weight():
     assert np.abs(p.v[0]).max() < 1e-3  # at rest
     load = -sim.dem.wall_force[:, 1].sum() + sim.hydro_force[0, 1]
     assert np.isclose(load, weight, rtol=0.005)
+
+
+def test_a_released_disk_gets_no_momentum_the_liquid_did_not_lose():
+    """The momentum of disk and liquid in a closed box, (rho_p - rho_f) V v + integral of
+    rho_f u, against the impulse of the submerged weight and the walls' load (the liquid's
+    reaction on all walls at once), at density ratio 1.01 with virtual mass 16: the
+    stabilisation's impulses sum to its last step's, m_v a dt, which vanishes as the disk
+    nears its terminal velocity (0.42 steps of its weight at 1 s). With the virtual mass left
+    out of the first step the disk kept m_v times that step's acceleration: 14 steps."""
+    from fdcoupling._dolfinx import dolfinx, ufl
+
+    density, dt = 1.01, 0.01
+    budget = {"impulse": 0.0, "error": []}
+
+    def account(sim):
+        solver, p = sim.solver, sim.dem.particles
+        if "form" not in budget:
+            budget["form"] = dolfinx.fem.form(solver.density * solver.u[1]
+                                              * ufl.dx(domain=solver.mesh))
+        weight = float(sim.dem.m_eff[0] * sim.dem.gravity[1])
+        load = -solver.boundary_force(("left", "right", "bottom", "top"))[1]
+        budget["impulse"] += (load + weight) * dt
+        liquid = solver.mesh.comm.allreduce(dolfinx.fem.assemble_scalar(budget["form"]))
+        buoyant = (density - 1.0) * np.pi / 4 * p.v[0, 1]
+        budget["error"].append((buoyant + liquid - budget["impulse"]) / (-weight * dt))
+
+    _settling(MPI.COMM_WORLD, t_end=1.0, viscosity=0.5, density=density, virtual_mass=16.0,
+              each_step=account)
+    assert abs(budget["error"][-1]) < 1.0  # steps of the submerged weight's impulse
 
 
 def test_particle_leaving_the_refined_region_is_stopped():
