@@ -88,28 +88,36 @@ def test_bad_set_ups_are_refused_with_what_to_change():
         UnresolvedStep(solver, None, model_b, particles=p.copy(), forces=["pressure-gradient"])
 
 
+#: Lethe's unresolved sedimentation: d = 2 mm, rho_p = 1200 in rho = 1115.6, nu = 1.77e-6
+SPHERE, DENSITY, FLUID, NU = 2e-3, 1200.0, 1115.6, 1.77e-6
+WEIGHT = (DENSITY - FLUID) * 9.81 * np.pi * SPHERE**3 / 6
+
+
+def _one_sphere(height, dt, z0, forces=None):
+    """Lethe's sphere at height z0 in a closed 0.02 m wide column of 4 cells across."""
+    width = 0.02
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (width, width, height),
+                         n=(4, 4, round(4 * height / width)))
+    fields = PhaseFields(domain.mesh, SPHERE)
+    solver = ProjectionSolver(domain, [NoSlip(b) for b in domain.boundary_names],
+                              density=FLUID, viscosity=FLUID * NU, dt=dt, elements="P1/P1",
+                              volume_averaging=fields.volume_averaging)
+    p = Particles.create([[width / 2, width / 2, z0]], SPHERE / 2, DENSITY)
+    dem = DEM(p, [Material(1e6)], walls=box_walls((0, 0, 0), (width, width, height)),
+              fluid_density=FLUID)
+    return p, dem, UnresolvedStep(solver, dem, fields, forces=forces)
+
+
 @pytest.mark.mpi
 def test_a_sphere_settles_at_its_closures_terminal_velocity():
-    # Lethe's unresolved sedimentation: d = 2 mm, rho_p = 1200 in rho = 1115.6, nu = 1.77e-6
-    diameter, density, fluid, nu = 2e-3, 1200.0, 1115.6, 1.77e-6
-    weight = (density - fluid) * 9.81 * np.pi * diameter**3 / 6
-    terminal = terminal_velocity("di-felice", diameter, density, fluid, fluid * nu, 9.81)
-    width, height = 0.02, 0.04
-    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (width, width, height), n=(4, 4, 8))
-    fields = PhaseFields(domain.mesh, diameter)
-    solver = ProjectionSolver(domain, [NoSlip(b) for b in domain.boundary_names],
-                              density=fluid, viscosity=fluid * nu, dt=0.02, elements="P1/P1",
-                              volume_averaging=fields.volume_averaging)
-    p = Particles.create([[0.01, 0.01, 0.035]], diameter / 2, density)
-    dem = DEM(p, [Material(1e6)], walls=box_walls((0, 0, 0), (width, width, height)),
-              fluid_density=fluid)
-    step = UnresolvedStep(solver, dem, fields)
-    assert step.relaxation_time == pytest.approx(density * diameter**2 / (18 * fluid * nu))
+    terminal = terminal_velocity("di-felice", SPHERE, DENSITY, FLUID, FLUID * NU, 9.81)
+    p, _, step = _one_sphere(0.04, 0.02, 0.035)
+    assert step.relaxation_time == pytest.approx(DENSITY * SPHERE**2 / (18 * FLUID * NU))
     for _ in range(20):
         step.step()
     assert -p.v[0, 2] == pytest.approx(terminal, rel=0.01)
     # at terminal velocity the force held for the DEM carries the buoyant weight
-    assert step.hydro_force[0, 2] == pytest.approx(weight, rel=0.01)
+    assert step.hydro_force[0, 2] == pytest.approx(WEIGHT, rel=0.01)
 
 
 @pytest.mark.parametrize("forces", [None, ("pressure-gradient", "virtual-mass")])
@@ -118,20 +126,9 @@ def test_a_sphere_resting_on_the_bottom_presses_with_its_buoyant_weight(forces):
     held still by the bottom it presses with its whole buoyant weight, not with that
     divided by 1 + (dt K + m_a) / m (dt = 0.37 relaxation times here: 0.74 of it, 0.55
     with the added mass)."""
-    diameter, density, fluid, nu = 2e-3, 1200.0, 1115.6, 1.77e-6
-    weight = (density - fluid) * 9.81 * np.pi * diameter**3 / 6
-    width, height = 0.02, 0.02
-    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (width, width, height), n=(4, 4, 4))
-    fields = PhaseFields(domain.mesh, diameter)
-    solver = ProjectionSolver(domain, [NoSlip(b) for b in domain.boundary_names],
-                              density=fluid, viscosity=fluid * nu, dt=0.05, elements="P1/P1",
-                              volume_averaging=fields.volume_averaging)
-    p = Particles.create([[0.01, 0.01, 0.999 * diameter / 2]], diameter / 2, density)
-    dem = DEM(p, [Material(1e6)], walls=box_walls((0, 0, 0), (width, width, height)),
-              fluid_density=fluid)
-    step = UnresolvedStep(solver, dem, fields, forces=forces)
+    p, dem, step = _one_sphere(0.02, 0.05, 0.999 * SPHERE / 2, forces)
     for _ in range(40):
         step.step()
     assert np.abs(p.v[0]).max() < 1e-6
     load = -dem.wall_force[:, 2].sum() + step.hydro_force[0, 2]
-    assert load == pytest.approx(weight, rel=1e-3)
+    assert load == pytest.approx(WEIGHT, rel=1e-3)
