@@ -69,7 +69,6 @@ class StepTimes:
 _PER_PARTICLE = ("hydro_force", "hydro_torque", "accel_prev", "alpha_prev")
 
 
-
 class CoupledStep:
     """A fluid solver, a DEM system and the forcing between them, advanced together.
 
@@ -230,14 +229,14 @@ class CoupledStep:
         acceleration the held forces gave in the step before, zero before the first, so
         that the virtual mass m_v's impulses sum to its last step's, m_v a^N dt, and give
         the particles no momentum the fluid did not; D the linearised drag taken
-        implicitly). The DEM divides by the particle mass m; the
-        force given to it makes gravity and the hydrodynamic force act on m + m_v + dt D,
-        while contact forces keep acting on m alone (the DEM's time step and contact
-        dynamics are those of the real particle). dU^{n-1} is what the last advance's
-        velocity change fell short of the held forces' (contacts, lubrication): the drag is
-        implicit in the change the particle had, so a particle held still by contacts
-        presses with F + W, not (F + W) / (1 + dt D / m); without contacts it is zero and
-        the update is the first line's. Neither term changes a steady motion.
+        implicitly). The DEM divides by the particle mass m; the force given to it makes
+        gravity and the hydrodynamic force act on m + m_v + dt D, while contact forces keep
+        acting on m alone (the DEM's time step and contact dynamics are those of the real
+        particle). dU^{n-1} is what the last advance's velocity change fell short of the
+        held forces' (contacts, lubrication): the drag is implicit in the change the
+        particle had, so a particle held still by contacts presses with F + W, not
+        (F + W) / (1 + dt D / m); without contacts it is zero. Neither term changes a
+        steady motion.
 
         Records the velocities these forces alone give by the end of the advance (the next
         call's dU).
