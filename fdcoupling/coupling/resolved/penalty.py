@@ -118,6 +118,9 @@ class PenaltyForcing:
         self.h = cell_sizes(mesh)
         self.h_min = finest_cell_size(mesh)
         self.midpoints = mid = self.qx.mean(axis=1)
+        # each cell's farthest quadrature point from its midpoint: a cell whose midpoint
+        # lies farther than that outside the indicator's support carries nothing
+        self._reach = np.linalg.norm(self.qx - mid[:, None, :], axis=2).max(axis=1, initial=0.0)
         self.tree = cKDTree(mid)
         self.h_max = float(self.h.max()) if ncells else 0.0
         self._dofs = self.chi.function_space.dofmap.list  # (ncells, nq)
@@ -190,7 +193,15 @@ class PenaltyForcing:
         n = len(bodies.radius)
         centres = bodies.x[:, : self.gdim]
         cells, owner = ball_members(self.tree, centres, bodies.radius + margin)
-        cells = cells.astype(np.int32)  # dolfinx's cell index type (Expression.eval)
+        # the ball (its margin the coarsest cell) is mostly cells no point of which the
+        # indicator reaches: keep those whose midpoint is within its support (the retracted
+        # radius, plus the smoothing band) and their own reach, before the per-point work
+        h = self.h[cells]
+        support = bodies.radius[owner] - self.retraction * h + self._reach[cells] + (
+            self.width * h if self.indicator == "smoothed" else 0.0)
+        near = np.linalg.norm(self.midpoints[cells] - centres[owner], axis=1) < (
+            support * (1.0 + 1e-9))
+        cells, owner = cells[near].astype(np.int32), owner[near]  # int32: Expression.eval
         rel = self.qx[cells] - centres[owner][:, None, :]
         h = self.h[cells][:, None]
         radius = bodies.radius[owner][:, None] - self.retraction * h
