@@ -946,7 +946,9 @@ class ProjectionSolver:
         momentum residual (:meth:`_residual`) tested with a function w that is the unit
         vector e_k on that boundary and vanishes at every other degree of freedom. Exact
         for the discrete equations, and more accurate than integrating the traction over
-        the boundary.
+        the boundary. The residual is assembled only over the cells that hold one of the
+        boundary's degrees of freedom (w is zero on every other cell), so its cost is the
+        boundary's, not the mesh's.
 
         Raises:
             InputError: the residual holds the plain equations' terms: not with volume
@@ -962,28 +964,36 @@ class ProjectionSolver:
                              f"consistent force: its residual does not hold {why}")
         key = names[0] if len(names) == 1 else frozenset(names)
         if key not in self._force_forms:
-            fdim = self.mesh.topology.dim - 1
+            tdim = self.mesh.topology.dim
             facets = np.unique(np.concatenate([self.domain.facets(name) for name in names]))
-            forms = []
+            tests = []
             for k in range(self.gdim):
                 w = _fem.Function(self.V)
-                dofs = _fem.locate_dofs_topological(self.V.sub(k), fdim, facets)
+                dofs = _fem.locate_dofs_topological(self.V.sub(k), tdim - 1, facets)
                 bc = _fem.dirichletbc(PETSc.ScalarType(1.0), dofs, self.V.sub(k))
                 bc.set(w.x.array)
-                w.x.scatter_forward()
-                forms.append((_fem.form(self._residual(w)), w))
+                w.x.scatter_forward()  # a ghost's value too: its owner may see the facet alone
+                tests.append(w)
+            # the owned cells where some w is not zero (an owner's value included)
+            nodes = np.any([w.x.array.reshape(-1, self.gdim)[:, k] != 0.0
+                            for k, w in enumerate(tests)], axis=0)
+            owned = self.mesh.topology.index_map(tdim).size_local
+            cells = np.flatnonzero(nodes[self.V.dofmap.list[:owned]].any(axis=1))
+            dx = ufl.Measure("dx", domain=self.mesh,
+                             subdomain_data=[(1, cells.astype(np.int32))], subdomain_id=1)
+            forms = [(_fem.form(self._residual(w, dx)), w) for w in tests]
             self._force_forms[key] = forms
         return np.array([
             -self.comm.allreduce(_fem.assemble_scalar(form), op=MPI.SUM)
             for form, _ in self._force_forms[key]
         ])
 
-    def _residual(self, w):
-        """The last step's momentum residual tested with w (a UFL form): the equation the
-        tentative and the correction solve together, the corrected velocity in the time
-        derivative, the tentative one in the viscous and convective terms (as the momentum
-        solve had it), the new pressure; so the fluid's momentum balance holds at every
-        step, a transient's too (tested)."""
+    def _residual(self, w, dx=ufl.dx):
+        """The last step's momentum residual tested with w (a UFL form, over the cells of
+        dx): the equation the tentative and the correction solve together, the corrected
+        velocity in the time derivative, the tentative one in the viscous and convective
+        terms (as the momentum solve had it), the new pressure; so the fluid's momentum
+        balance holds at every step, a transient's too (tested)."""
         a0, a1, a2 = self._a
         rho = self.density
         u, us, ue, p = self.u, self.u_star, self.u_ext, self.p
@@ -991,7 +1001,7 @@ class ProjectionSolver:
         return (rho * ufl.inner(dudt + ufl.dot(ufl.grad(us), ue), w)
                 + 0.5 * rho * ufl.div(ue) * ufl.inner(us, w)
                 + self.viscosity * ufl.inner(ufl.grad(us), ufl.grad(w))
-                - p * ufl.div(w) - ufl.inner(self.body_force, w)) * ufl.dx
+                - p * ufl.div(w) - ufl.inner(self.body_force, w)) * dx
 
     def _tentative_from_flow(self) -> None:
         """A flow set, loaded or taken over, with no step of its own yet: its tentative and

@@ -100,6 +100,30 @@ def test_the_walls_reaction_closes_the_momentum_balance_of_every_step():
 
 
 @pytest.mark.mpi
+def test_the_boundary_force_needs_only_the_cells_next_to_the_boundary():
+    """The residual tested with the boundary's unit vectors, assembled over the cells that
+    hold one of their degrees of freedom, equals its assembly over the whole mesh (on
+    several ranks: a cell whose boundary degree of freedom another rank located too)."""
+    domain = meshing.box(MPI.COMM_WORLD, (0, 0), (L, H), (9, 5))
+
+    def lid(x, t=0.0):
+        return np.vstack([np.sin(np.pi * x[0] / L) * x[1] / H, np.zeros_like(x[0])])
+
+    bcs = [Velocity("top", lid, False), NoSlip("bottom"), NoSlip("left"), NoSlip("right")]
+    solver = ProjectionSolver(domain, bcs, density=1.0, viscosity=MU, dt=0.1,
+                              body_force=np.array([0.3, -2.0]))
+    for _ in range(3):
+        solver.step()
+    for names in ("bottom", ("left", "top")):
+        force = solver.boundary_force(names)
+        key = names if isinstance(names, str) else frozenset(names)
+        whole = np.array([-MPI.COMM_WORLD.allreduce(dolfinx.fem.assemble_scalar(
+            dolfinx.fem.form(solver._residual(w)))) for _, w in solver._force_forms[key]])
+        assert np.allclose(force, whole, rtol=1e-12, atol=1e-14)
+        assert np.all(np.abs(whole) > 1e-3)
+
+
+@pytest.mark.mpi
 def test_flow_develops_from_rest_to_poiseuille():
     solver = _channel(elements="P1/P1", dt=0.05)
     for _ in range(200):
