@@ -5,7 +5,8 @@ tumble and final positions depend on.
 
 Each VARIANT is ``NAME[+NAME...][@D_OVER_H]`` (names applied in turn, default d/h 8) and
 runs to t = 3 s, by default with the ``[domain.adapt]`` defaults on a base of 4 h, as in
-``verify dkt-2d-adaptive``:
+``verify dkt-2d-adaptive``, but re-made by bisection (``remesh = "bisect"``: the method the
+study's tables in docs/verification.md were measured with, the default before "auto"):
 
 - ``cfl``: the runner's CFL time step for that d/h (the resolution study's runs);
 - ``dt``: the time step of d/h = 16's CFL step (0.0053 s) at any d/h, so that a resolution
@@ -22,6 +23,7 @@ runs to t = 3 s, by default with the ``[domain.adapt]`` defaults on a base of 4 
 - ``offset-F``: the upper disk released F diameters left of the lower one's axis (the
   case's 0.001 cm is F = 0.005): what seeds the tumble;
 - ``static``: the static path-refined mesh of ``verify dkt-2d`` instead of the following one;
+- ``gmsh``: the following mesh meshed anew by gmsh at each remesh (the default remesh);
 - ``uhlmann``: the pair of Uhlmann (2005, J. Comput. Phys. 209:448, after Glowinski et
   al.): density ratio 1.5 in a channel 8 d wide (48 d long, twice his), released 4 d and
   6 d below the top, d / 250 either side of the axis, to t = 0.45 s (u_ref =
@@ -65,6 +67,7 @@ def repulsion(doc: dict, cells: float, d_over_h: float) -> None:
 def scene(variant: str, d_over_h: float) -> dict:
     """The scene of ``variant``: names joined by ``+`` apply in turn."""
     doc = adaptive_scene(d_over_h, T_END, None)  # the CFL step unless a variant sets one
+    doc["domain"]["adapt"]["remesh"] = "bisect"
     for name in variant.split("+"):
         change(doc, name, d_over_h)
     return doc
@@ -93,6 +96,8 @@ def change(doc: dict, name: str, d_over_h: float) -> None:
         doc["numerics"]["t_end"] = UHLMANN_T_END
     elif name == "static":
         doc["domain"] = dkt_scene(d_over_h)["domain"]
+    elif name == "gmsh":
+        doc["domain"]["adapt"]["remesh"] = "gmsh"
     elif name.startswith("offset-"):
         upper, lower = doc["particles"][0]["positions"]
         upper[0] = lower[0] - float(name.removeprefix("offset-")) * D

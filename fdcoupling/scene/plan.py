@@ -411,7 +411,7 @@ def _follow(scene, base, centres: np.ndarray, radius: np.ndarray):
     following = FollowingMesh(base, cells_per_diameter=a["cells_per_diameter"],
                               shell=a["shell"], transition=a["transition"],
                               trigger=a["trigger"],
-                              mesher=mesher if a["remesh"] == "gmsh" else None)
+                              mesher=mesher if scene.remesh == "gmsh" else None)
     return following, following.mesh_around(centres, radius)
 
 

@@ -127,6 +127,17 @@ class Scene:
         return p if p.is_absolute() else self.base / p
 
     @property
+    def remesh(self) -> str | None:
+        """How domain.adapt re-makes the mesh, "auto" resolved: "gmsh" for a domain gmsh
+        generates (box, disk, tube), "bisect" for one it cannot (None: no domain.adapt)."""
+        adapt = self.data["domain"]["adapt"]
+        if adapt is None:
+            return None
+        if adapt["remesh"] != "auto":
+            return adapt["remesh"]
+        return "gmsh" if self.data["domain"]["builder"] in _GENERATED else "bisect"
+
+    @property
     def hash(self) -> str:
         """SHA-256 of the validated scene (defaults filled)."""
         text = json.dumps(self.data, sort_keys=True, default=str)

@@ -105,7 +105,8 @@ _ADAPT = Section({
     "remesh": Key("str", adapt.REMESH, choices=adapt.REMESH_METHODS,
                   doc="how the mesh is re-made: bisect the base mesh in each zone, or mesh the "
                   "domain anew with gmsh, the zones as size fields (fewer cells for the same "
-                  "size near the particles; not for builder = \"file\")"),
+                  "size near the particles; not for builder = \"file\"); auto: gmsh for a "
+                  "box, disk or tube, bisect for a mesh file"),
 }, "dynamic refinement: the mesh (domain.h the coarse base) refined around every resolved "
    "particle and re-made as they move; absent: off", switch=True)
 

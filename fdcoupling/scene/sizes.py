@@ -75,7 +75,7 @@ def _followed_cells(scene, dim: int, h: float) -> float:
     if a is None:
         return 0.0
     hybrid = scene.data["coupling"]["mode"] in ("hybrid", "auto")
-    per_gmsh_cell = BISECTED_CELLS[dim] if a["remesh"] == "bisect" else 1.0
+    per_gmsh_cell = BISECTED_CELLS[dim] if scene.remesh == "bisect" else 1.0
     total = 0.0
     with np.errstate(all="ignore"):
         for group in scene.data["particles"]:

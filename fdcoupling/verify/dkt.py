@@ -150,17 +150,17 @@ def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> Cas
 
 
 #: level -> (d/h, t_end) of the static-against-dynamic comparison (the quick level stops
-#: after the kiss, at 1.29 s and 1.35 s)
+#: after the kiss, at 1.29 s and 1.31 s)
 _ADAPTIVE_LEVELS = {"quick": (5.0, 1.45), "full": (10.0, 3.0)}
 #: the dynamic run's base mesh: this many times the refined size, the static mesh's
-#: background (4 h): two bisections of gmsh's triangles (mean edges h) reach h exactly, and
-#: the two meshes differ only in where they are fine
+#: background (4 h), so that the two meshes differ only in where they are fine (and, where
+#: the mesh is re-made by bisection, two bisections of gmsh's triangles reach h exactly)
 _BASE_FACTOR = 4.0
 #: level -> the largest kiss and tumble time differences, in time steps: the issue's one
-#: step at the full level; the quick level (d/h = 5, coarse far from the disks) kisses four
-#: steps later on the dynamic mesh (docs/verification.md) and is guarded at 1.5 times that;
-#: it ends before the tumble
-_ADAPTIVE_TOLERANCE = {"quick": (6.0, None), "full": (1.0, 1.0)}
+#: step at the full level; two at the quick level (d/h = 5, coarse far from the disks,
+#: where the dynamic mesh made anew by gmsh kisses one step early: docs/verification.md),
+#: which ends before the tumble
+_ADAPTIVE_TOLERANCE = {"quick": (2.0, None), "full": (1.0, 1.0)}
 
 
 def adaptive_scene(d_over_h: float, t_end: float, dt: float | None) -> dict:

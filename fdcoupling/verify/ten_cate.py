@@ -73,8 +73,9 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
     the refined path, the keywords of :class:`~fdcoupling.coupling.FollowingMesh`
     (``cells_per_diameter`` defaults to ``d_over_h``) on the base mesh of size
     D / ``far_cells_per_d``, ``remesh``: ``"bisect"`` (that base bisected) or ``"gmsh"``
-    (the box meshed anew by gmsh with the zone's size field); ``domain``: a mesh of the box
-    to use instead of the refined path (never re-made)."""
+    (the box meshed anew by gmsh with the zone's size field; ``"auto"`` too, the box being
+    generated); ``domain``: a mesh of the box to use instead of the refined path (never
+    re-made)."""
     fluid = cases()[case]
     h = D / d_over_h
     start = [[BOX[0] / 2, BOX[1] / 2, Z0]]

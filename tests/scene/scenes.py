@@ -31,10 +31,10 @@ BOUNCING_DISK = {
 FOLLOWED_DISK = copy.deepcopy(BOUNCING_DISK)
 FOLLOWED_DISK["domain"] = {"builder": "box", "lower": [0.0, 0.0], "upper": [1.5, 1.5],
                            "h": 0.2, "adapt": {"cells_per_diameter": 4.5, "shell": 0.5,
-                                               "trigger": 0.2}}
-#: ... its mesh made anew by gmsh at each remesh (remesh = "gmsh")
+                                               "trigger": 0.2, "remesh": "bisect"}}
+#: ... its mesh made anew by gmsh at each remesh (the default for a box: remesh = "auto")
 FOLLOWED_DISK_GMSH = copy.deepcopy(FOLLOWED_DISK)
-FOLLOWED_DISK_GMSH["domain"]["adapt"]["remesh"] = "gmsh"
+del FOLLOWED_DISK_GMSH["domain"]["adapt"]["remesh"]
 
 
 def scene(base: dict = BOUNCING_DISK, **changes) -> dict:

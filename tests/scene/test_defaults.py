@@ -16,6 +16,7 @@ from fdcoupling.coupling import (
 )
 from fdcoupling.coupling.base import QUADRATURE_DEGREE
 from fdcoupling.dem import DEM, Interactions, Material, Models
+from fdcoupling.errors import InputError
 from fdcoupling.fluid import ProjectionSolver, SolverOptions
 from fdcoupling.scene.schema import SCHEMA
 from fdcoupling.scene.validation import default
@@ -82,3 +83,25 @@ def test_an_absent_section_validates_to_its_defaults():
     assert data["models"] == {k: default("models", k) for k in SCHEMA.keys["models"].keys}
     assert data["output"]["plots"] is True
     assert data["reference"] is None  # has required keys: absent means no reference
+
+
+def test_the_default_remesh_makes_a_generated_domain_anew_and_bisects_a_mesh_file(tmp_path):
+    """remesh = "auto": gmsh where it generates the domain (a box here), bisection of the
+    base for a mesh file, which gmsh cannot make anew."""
+    import copy
+
+    from fdcoupling.scene import Scene
+
+    from .scenes import FOLLOWED_DISK_GMSH
+
+    generated = Scene.from_dict(FOLLOWED_DISK_GMSH)
+    assert generated.data["domain"]["adapt"]["remesh"] == "auto"
+    assert generated.remesh == "gmsh"
+    from_file = copy.deepcopy(FOLLOWED_DISK_GMSH)
+    from_file["domain"] = {"builder": "file", "file": "box.msh",
+                           "adapt": from_file["domain"]["adapt"]}
+    (tmp_path / "box.msh").touch()  # read only when the mesh is built
+    assert Scene.from_dict(from_file, base=tmp_path).remesh == "bisect"
+    from_file["domain"]["adapt"]["remesh"] = "gmsh"
+    with pytest.raises(InputError, match="domain.adapt.remesh"):
+        Scene.from_dict(from_file, base=tmp_path)

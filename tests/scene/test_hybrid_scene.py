@@ -172,11 +172,12 @@ def test_a_hybrid_scene_pours_its_small_particles_and_restarts_where_it_stopped(
 
 
 #: HYBRID on its 4 mm base mesh with spheres of 1 mm, the large sphere (3000 kg/m^3: it
-#: falls 1 mm in 0.02 s) followed by the refined mesh (d / 5 to half a diameter beyond
-#: it, re-made after 0.2 mm)
+#: falls 1 mm in 0.02 s) followed by the refined mesh (about d / 5 to half a diameter
+#: beyond it, re-made after 0.2 mm; meshed anew by gmsh, whose tetrahedra come out at about
+#: 1.3 times the size asked for: d / 6.5 asked)
 #: (numerics.force_dt: the step's CFL bound takes the sphere's terminal velocity, 0.8 m/s,
 #: where it reaches 0.1 m/s in the run)
-ADAPTIVE = scene(HYBRID, domain__adapt={"cells_per_diameter": 5.0, "shell": 0.5,
+ADAPTIVE = scene(HYBRID, domain__adapt={"cells_per_diameter": 6.5, "shell": 0.5,
                                         "transition": 0.5, "trigger": 0.05},
                  numerics__dt=0.005, numerics__force_dt=True)
 del ADAPTIVE["domain"]["refine"]
@@ -202,7 +203,7 @@ def test_a_hybrid_scene_refines_around_its_resolved_particle_as_it_moves(shared_
     whole, half = shared_tmp / "hybrid_adapt", shared_tmp / "hybrid_adapt_half"
     sim = Simulation(Scene.from_dict(ADAPTIVE), out=whole, quiet=True)
     lines = "\n".join(sim.plan().lines())
-    assert "1 resolved (5 cells per diameter" in lines and "27 unresolved" in lines
+    assert "1 resolved (6.5 cells per diameter" in lines and "27 unresolved" in lines
     assert "dynamic refinement" in lines
     summary = sim.run()
     assert summary["adapt"]["remeshes"] >= 2

@@ -39,9 +39,11 @@ TRANSITION = 1.0
 #: remesh once a particle has moved this fraction of its shell
 TRIGGER = 0.5
 #: how a scene's mesh is re-made: the base bisected in the balls, or meshed anew by gmsh
-#: with the balls as size fields (a generated domain only: box, disk, tube)
-REMESH = "bisect"
-REMESH_METHODS = ("bisect", "gmsh")
+#: with the balls as size fields (a generated domain only: box, disk, tube); "auto": gmsh
+#: where the domain is generated (as many cells or fewer for the same size near the
+#: particles, half or fewer in 3D, and closer to a static gmsh mesh), bisection otherwise
+REMESH = "auto"
+REMESH_METHODS = ("auto", "bisect", "gmsh")
 
 #: build(domain) -> (forcing, solver, *more) on a new mesh; the coupled step's
 #: ``replace_fluid(solver, forcing, *more)`` takes them (a hybrid step: its phase fields)
