@@ -36,6 +36,10 @@ def test_particles_are_classified_by_their_size_against_the_cells():
     lines = classes.lines(np.array([1.0, 0.1, 0.1]))
     assert lines == ["d = 0.1: 2 unresolved (1 smallest cells per diameter, <= 2)",
                      "d = 1: 1 resolved (5 cells per diameter or more, >= 4)"]
+    # on a following mesh the resolved ones get the size it is asked for, not yet measured
+    followed = classify(d, np.array([0.2, 0.2, 0.2]), smallest_cell=0.1, refined=8.0)
+    assert followed.resolved.tolist() == [True, False, False]
+    assert followed.lines(d)[-1] == "d = 1: 1 resolved (d / 8 asked of the following mesh, >= 4)"
 
 
 def test_a_particle_between_the_modes_is_refused_with_both_ways_out():

@@ -203,7 +203,8 @@ def test_a_hybrid_scene_refines_around_its_resolved_particle_as_it_moves(shared_
     whole, half = shared_tmp / "hybrid_adapt", shared_tmp / "hybrid_adapt_half"
     sim = Simulation(Scene.from_dict(ADAPTIVE), out=whole, quiet=True)
     lines = "\n".join(sim.plan().lines())
-    assert "1 resolved (6.5 cells per diameter" in lines and "27 unresolved" in lines
+    assert "1 resolved (d / 6.5 asked of the following mesh" in lines
+    assert "27 unresolved" in lines
     assert "dynamic refinement" in lines
     summary = sim.run()
     assert summary["adapt"]["remeshes"] >= 2

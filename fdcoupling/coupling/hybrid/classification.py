@@ -31,6 +31,9 @@ class Classification(typing.NamedTuple):
     cells_per_diameter: np.ndarray
     #: diameter over the smallest cell's equivalent size (the unresolved step's)
     diameter_per_cell: np.ndarray
+    #: the resolved ones' cells per diameter are what a following mesh is asked for, not
+    #: measured (it lands within a factor sqrt(2), gmsh's tetrahedra at about 1 / 1.3)
+    asked: bool = False
 
     def lines(self, diameter: np.ndarray) -> list[str]:
         """What ``check`` prints: per particle size, how many of each and why."""
@@ -40,9 +43,11 @@ class Classification(typing.NamedTuple):
             res = self.resolved[mine]
             parts = []
             if res.any():
-                parts.append(f"{int(res.sum())} resolved "
-                             f"({self.cells_per_diameter[mine][res].min():.3g} cells per "
-                             f"diameter or more, >= {MIN_CELLS_PER_DIAMETER:g})")
+                least = self.cells_per_diameter[mine][res].min()
+                parts.append(f"{int(res.sum())} resolved ("
+                             + (f"d / {least:.3g} asked of the following mesh" if self.asked
+                                else f"{least:.3g} cells per diameter or more")
+                             + f", >= {MIN_CELLS_PER_DIAMETER:g})")
             if not res.all():
                 parts.append(f"{int((~res).sum())} unresolved "
                              f"({self.diameter_per_cell[mine][~res].max():.3g} smallest "
@@ -67,7 +72,8 @@ def classify(diameter: np.ndarray, local_cell: np.ndarray, smallest_cell: float,
     dpc = d / float(smallest_cell)
     if refined is not None:
         resolved = dpc > max_diameter_per_cell
-        return Classification(resolved, np.where(resolved, float(refined), cpd), dpc)
+        return Classification(resolved, np.where(resolved, float(refined), cpd), dpc,
+                              asked=True)
     resolved = cpd >= min_cells_per_diameter
     between = ~resolved & (dpc > max_diameter_per_cell)
     if np.any(between):
