@@ -22,6 +22,7 @@
 # +
 import argparse
 import json
+import resource
 import time
 from pathlib import Path
 
@@ -91,6 +92,7 @@ dem = DEM(particles, [material], walls=box_walls((0.0, 0.0, 0.0), box),
           gravity=(0.0, 0.0, -g), fluid_density=rho_f)
 sim = CoupledStep(solver, dem, forcing)
 sim.following = following
+del forcing  # sim holds the mesh's forcing: a remesh replaces it (and frees the old one)
 submerged_weight = len(centres) * (rho_p - rho_f) * np.pi * d**3 / 6 * g
 if comm.rank == 0:
     print(f"{len(centres)} spheres in a {width * 1e3:.0f} x {width * 1e3:.0f} x "
@@ -165,9 +167,10 @@ with FieldWriter(comm, args.out, [solver.u, solver.p]) as fields:  # the last me
     fields.write(solver.t)
 # -
 
-# Results: the stress-test figures, the budgets, the cost split.
+# Results: the stress-test figures, the budgets, the cost split, the peak memory.
 
 # +
+peak_mb = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, op=MPI.MAX)
 if comm.rank == 0:
     shares = sim.times.shares()
     after = history[:, 0] >= min(0.1, history[-1, 0])
@@ -191,7 +194,8 @@ if comm.rank == 0:
                                                    "contacts": float(history[-1, 9])},
         "time_shares": shares,
         "seconds_per_step": {k: getattr(sim.times, k) / solver.step_count for k in shares},
-        "wall_seconds": time.perf_counter() - start, "ranks": comm.size}
+        "wall_seconds": time.perf_counter() - start, "ranks": comm.size,
+        "peak_memory_mb_per_rank": peak_mb}
     np.savetxt(args.out / "history.csv", history, delimiter=",",
                header="t,max_overlap_over_radius,max_speed,z_mean,liquid_momentum_z,"
                "sphere_momentum_z,divergence_l2,gradient_l2,liquid_load_over_weight,"

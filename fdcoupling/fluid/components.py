@@ -83,6 +83,13 @@ class ComponentSystems:
         for M, rows in zip(self.matrices[::-1], self._rows[::-1], strict=True):
             M.zeroRowsColumns(rows, diag=1.0)
 
+    def destroy(self) -> None:
+        """Destroy the solvers, the copies of the matrix and the work vectors (not the
+        matrix given: its owner destroys it)."""
+        for obj in (*self.ksps, *self.matrices[1:], self._b, self._x):
+            obj.destroy()
+        self.ksps, self.matrices = [], self.matrices[:1]
+
     def solve(self, b: PETSc.Vec, x: PETSc.Vec,
               solve_one: Callable[[PETSc.KSP, PETSc.Vec, PETSc.Vec], None]) -> None:
         """x from the blocked right-hand side b, one component after the other

@@ -467,6 +467,7 @@ class ProjectionSolver:
 
         self._options, self._prefix = options, prefix
         self._momentum_fill = False  # True once a stalled momentum solve raised ILU(0)'s fill
+        self._freed = False  # True once free_linear_algebra destroyed the matrices
 
         self._components = fixed is not None and grad_div == 0.0 and not weak_slips and (
             extra_a is None or getattr(extra_terms, "componentwise", False))
@@ -723,6 +724,9 @@ class ProjectionSolver:
     def tentative(self) -> None:
         """Steps 1 of the scheme: move the history on, t += dt, and solve the momentum
         equation for the tentative velocity ``u_star`` (with ``extra_terms``)."""
+        if self._freed:
+            raise RuntimeError("fluid: this solver's linear algebra was freed (a remeshed "
+                               "run's replaced solver); step the solver that replaced it")
         # history: u^{n-1} <- u^n, u^n <- u^{n+1} (skipped on a first step set by set_initial)
         if self.step_count > 0:
             self.u_nm1.x.array[:] = self.u_n.x.array
@@ -893,6 +897,21 @@ class ProjectionSolver:
         self._update_profiles()
         self.remove_divergence(self.u)
         self._tentative_from_flow()
+
+    def free_linear_algebra(self) -> None:
+        """Destroy the matrices, preconditioners and Krylov solvers now; the flow, time
+        and counters stay for :meth:`take_state`, but the solver cannot step again. A
+        remesh frees the solver it replaces before the new one is built: otherwise both
+        hold their matrices and factorisations at once, and the process keeps that peak
+        (docs/performance.md)."""
+        for obj in (self._momentum, self._correction, self.ksp_pressure, self.A, self.A_const,
+                    self.A_p, self.M, self.b_mom, self.b_p, self.b_c, self._nullspace):
+            if obj is not None:
+                obj.destroy()
+        for prefix, options in self._pending_options.values():  # never set up
+            _forget_options(prefix, options)
+        self._pending_options = {}
+        self._freed = True
 
     def remove_divergence(self, func: _fem.Function) -> None:
         """Replace the velocity ``func`` by its projection (the increment solve and the

@@ -113,6 +113,7 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
               dt=(dem_dt or DEM_STEP_FRACTION) * rayleigh, free_flight=dem_dt == 0)
     sim = CoupledStep(solver, dem, forcing, lubrication_range=lubrication_range)
     sim.following = following
+    del forcing, solver, domain  # sim holds them: a remesh replaces them and frees these
     times, vel, gap = [0.0], [0.0], [(Z0 - D / 2) / D]
     while sim.solver.t < t_end - 1e-12:
         if following is not None:

@@ -80,9 +80,11 @@ def test_a_neutrally_buoyant_disk_stays_at_rest_across_remeshes(remesh, shared_t
                                                                   monkeypatch):
     """Re-made at every step, the mesh hands on a flow at rest and the held forces: the
     transfer adds no momentum to the fluid or the disk (remeshing on 2 ranks: the restart
-    test of the runner); and a replaced solver is freed by the next remesh at the latest
-    (its PETSc matrices sit in reference cycles: 150 MB per remesh of 8 spheres in 3D
-    until Python's collector ran)."""
+    test of the runner); a replaced solver's matrices are destroyed before the new mesh's
+    are built (else the process holds both at once: 64 spheres in 3D grew 0.5 GB per
+    remesh); and the replaced solver is freed by the next remesh at the latest (it sits
+    in reference cycles: 150 MB per remesh of 8 spheres in 3D until Python's collector
+    ran)."""
     doc = scene(FOLLOWED_DISK, numerics__t_end=0.05)
     doc["domain"]["adapt"]["remesh"] = remesh
     doc["particles"][0]["density"] = doc["fluid"]["density"]
@@ -94,7 +96,12 @@ def test_a_neutrally_buoyant_disk_stays_at_rest_across_remeshes(remesh, shared_t
 
     def remesh_and_watch(coupled, build):  # the runner drops its own hold after a remesh
         replaced.append(weakref.ref(coupled.solver))
-        remesh_once(coupled, build)
+
+        def build_once_freed(domain):
+            assert coupled.solver.A.handle == coupled.solver.ksp_pressure.handle == 0
+            return build(domain)
+
+        remesh_once(coupled, build_once_freed)
         assert len(replaced) < 2 or replaced[-2]() is None
 
     monkeypatch.setattr(sim.following, "remesh", remesh_and_watch)

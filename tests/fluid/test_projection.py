@@ -194,10 +194,15 @@ def test_boundary_condition_on_unknown_tag_is_refused():
 def test_state_moves_to_a_refined_mesh_exactly_where_the_space_holds_it():
     """Poiseuille flow (quadratic velocity, linear pressure) lies in P2/P1 on any mesh: on a
     locally refined one (a remesh) take_state keeps it exactly, with t and the step count,
-    and the flow goes on unchanged."""
+    and the flow goes on unchanged; from a solver whose linear algebra was freed first (as
+    a remesh does), which refuses to step again."""
     solver = _channel()
     solver.set_initial(u0=_poiseuille, p0=lambda x: 8 * MU * U_MAX / H**2 * (L - x[0]))
     for _ in range(3):
+        solver.step()
+    solver.free_linear_algebra()
+    assert solver.A.handle == solver.A_p.handle == solver.ksp_pressure.handle == 0
+    with pytest.raises(RuntimeError, match="freed"):
         solver.step()
     fine = meshing.refine_locally(solver.domain, [meshing.Refinement((1.2, 0.4), 0.2, 0.03,
                                                                      0.2)])

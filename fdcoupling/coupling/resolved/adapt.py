@@ -125,15 +125,17 @@ class FollowingMesh:
         onto it; the wall time goes to the step's ``times.remesh``."""
         with coupled.times.timing("remesh"):
             p, rows = coupled.dem.particles, coupled.rows
+            old = coupled.solver
+            # its flow is all the new solver takes: its matrices go before the new ones
+            # come (never both at once; 27 spheres in 3D peaked at 1.76 GB, now 1.39)
+            old.free_linear_algebra()
             domain = self.mesh_around(p.x[rows], p.radius[rows])
             forcing, solver, *more = build(domain)
-            old = coupled.solver
             coupled.replace_fluid(solver, forcing, *more)
             solver.take_state(old)
-            # the old solver and forcing sit in reference cycles (forms, functions) that
-            # hold their PETSc matrices: collected only when Python's collector runs,
-            # which counts objects, not bytes (64 spheres: 1.5 GB grew to 10 GB over 22
-            # remeshes; 8 spheres: +150 MB per remesh, flat with this)
+            # the old solver and forcing sit in reference cycles (forms, functions):
+            # collected only when Python's collector runs, which counts objects, not
+            # bytes (8 spheres: +150 MB per remesh without this)
             del old
             gc.collect()
         self.remeshes += 1
