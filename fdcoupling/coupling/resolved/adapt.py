@@ -127,7 +127,7 @@ class FollowingMesh:
             p, rows = coupled.dem.particles, coupled.rows
             old = coupled.solver
             # its flow is all the new solver takes: its matrices go before the new ones
-            # come (never both at once; 27 spheres in 3D peaked at 1.76 GB, now 1.39)
+            # come (never both at once: docs/performance.md, memory across remeshes)
             old.free_linear_algebra()
             domain = self.mesh_around(p.x[rows], p.radius[rows])
             forcing, solver, *more = build(domain)
