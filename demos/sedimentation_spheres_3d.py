@@ -22,7 +22,6 @@
 # +
 import argparse
 import json
-import resource
 import time
 from pathlib import Path
 
@@ -36,6 +35,7 @@ from fdcoupling.coupling import CoupledStep, FollowingMesh, PenaltyForcing
 from fdcoupling.dem import DEM, Material, Particles, box_walls
 from fdcoupling.fluid import NoSlip, ProjectionSolver
 from fdcoupling.io import FieldWriter, ParticleWriter
+from fdcoupling.scene.sizes import peak_memory_mb
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--side", type=int, default=4, help="spheres along each edge (4: 64)")
@@ -170,7 +170,7 @@ with FieldWriter(comm, args.out, [solver.u, solver.p]) as fields:  # the last me
 # Results: the stress-test figures, the budgets, the cost split, the peak memory.
 
 # +
-peak_mb = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, op=MPI.MAX)
+peak_mb = peak_memory_mb(comm)
 if comm.rank == 0:
     shares = sim.times.shares()
     after = history[:, 0] >= min(0.1, history[-1, 0])

@@ -10,10 +10,11 @@ from __future__ import annotations
 
 import json
 import platform
-import resource
 import time
 
 import numpy as np
+
+from fdcoupling.scene.sizes import peak_memory_mb
 
 __all__ = ["RunOutput"]
 
@@ -136,8 +137,7 @@ class RunOutput:
         sim, comm = self.sim, self.comm
         if self.fields is not None:
             self.fields.close()
-        peak = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-                              op=_op("MAX"))
+        peak = peak_memory_mb(comm)
         summary = None
         if comm.rank == 0:
             if self.tracks is not None:
@@ -259,8 +259,3 @@ class RunOutput:
             fig.savefig(self.out / f"particles_{kind}.png", dpi=110)
             plt.close(fig)
 
-
-def _op(name: str):
-    from mpi4py import MPI
-
-    return getattr(MPI, name)

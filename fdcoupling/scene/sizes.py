@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import os
+import resource
 import socket
 
 import numpy as np
@@ -20,7 +21,7 @@ import numpy as np
 from fdcoupling.errors import InputError
 
 __all__ = ["JAMMING", "LIMITS", "check_particles", "check_sizes", "check_steps",
-           "count_particles", "estimate_cells", "machine_memory"]
+           "count_particles", "estimate_cells", "machine_memory", "peak_memory_mb"]
 
 #: the default limits (scene section ``[limits]``): beyond them a run takes more than days
 #: on a workstation or is a typing error (h = 1e-5 for 1e-3)
@@ -149,6 +150,12 @@ def machine_memory() -> float:
     except (OSError, ValueError):
         pass
     return total
+
+
+def peak_memory_mb(comm) -> float:
+    """The largest peak resident size among the ranks of ``comm``, in MB: what a run
+    needed of a machine per rank (Linux reports it in kB)."""
+    return max(comm.allgather(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0))
 
 
 def _check_memory(scene, comm, cells: float, dim: int | None, particles: float) -> None:

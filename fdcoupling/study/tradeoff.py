@@ -19,7 +19,6 @@ and core seconds, the process's peak memory so far) and its error.
 from __future__ import annotations
 
 import csv
-import resource
 import time
 from pathlib import Path
 
@@ -190,7 +189,9 @@ def _measure(comm: MPI.Comm, run: dict, quick: bool = False) -> dict:
         dofs, steps = sim.solver.num_dofs, sim.solver.step_count
         dem_steps = sim.dem.step_count
     wall = comm.allreduce(time.perf_counter() - start, op=MPI.MAX)
-    peak = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, op=MPI.MAX)
+    from fdcoupling.scene.sizes import peak_memory_mb
+
+    peak = peak_memory_mb(comm)
     signed = value / reference - 1.0
     return {**run, "dem_substeps": dem_steps / steps if dem_steps else float("nan"),
             "dofs": dofs, "steps": steps, "wall_s": wall, "core_s": wall * comm.size,

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import subprocess
 import sys
 import time
@@ -60,8 +59,9 @@ def measure(comm: MPI.Comm, d_over_h: float, steps: int) -> dict:
     _, _, sim = settling_sphere(comm, "E1", d_over_h=d_over_h, dt=DT,
                                 t_end=(WARM_UP + steps) * DT, progress=tick)
     walls = np.diff(stamps)[WARM_UP:]
-    peak_mb = comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-                             op=MPI.MAX)
+    from fdcoupling.scene.sizes import peak_memory_mb
+
+    peak_mb = peak_memory_mb(comm)
     times = sim.times
     total = times.dem + times.fluid + times.forcing
     return {"ranks": comm.size, "dofs": sim.solver.num_dofs, "steps": len(walls),

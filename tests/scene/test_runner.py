@@ -15,7 +15,7 @@ import pytest
 from mpi4py import MPI
 
 from fdcoupling.scene import Scene, Simulation
-from fdcoupling.scene.sizes import estimate_cells
+from fdcoupling.scene.sizes import estimate_cells, peak_memory_mb
 
 from .scenes import BOUNCING_DISK, FOLLOWED_DISK, FOLLOWED_DISK_GMSH, NEEDS_LAMMPS, scene
 
@@ -402,3 +402,16 @@ def test_pouring_inserts_particles_at_the_rate_without_overlap(shared_tmp):
         # contacts, no interpenetration (impacts of this soft material overlap by ~5 %)
         assert dist.min() > 2 * 1.5e-3 * 0.9
         assert x[:, 2].min() > 1.5e-3 * 0.9  # nothing through the floor
+
+
+@pytest.mark.mpi
+def test_the_peak_memory_is_the_largest_rank_s_in_mb():
+    """peak_memory_mb (summaries, benches, the 3D demo): in MB, where Linux reports kB, of
+    the order of what this rank holds now (the kernel updates the peak lazily), and the
+    same number on every rank."""
+    with open("/proc/self/status") as status:
+        now_mb = next(int(line.split()[1]) for line in status if line.startswith("VmRSS")) / 1024
+    peak = peak_memory_mb(MPI.COMM_WORLD)
+    everywhere = MPI.COMM_WORLD.allgather(peak)
+    assert 0.5 * now_mb <= peak < 100 * now_mb  # kB would be 1024 times it, bytes 1/1024
+    assert everywhere == [peak] * MPI.COMM_WORLD.size
