@@ -898,6 +898,22 @@ class ProjectionSolver:
         self.remove_divergence(self.u)
         self._tentative_from_flow()
 
+    def snapshot(self) -> dict:
+        """The flow between two steps (this rank's velocity history and pressure, t, step
+        count, BDF order), kept in memory: :meth:`rewind` to it takes a step again, as a
+        strongly coupled step does while its particles' load converges."""
+        state: dict = {k: getattr(self, k).x.array.copy() for k in _STATE}
+        state["scalars"] = (self.t, self.step_count, self._history)
+        return state
+
+    def rewind(self, snapshot: dict) -> None:
+        """Go back to a :meth:`snapshot` of this solver (the solves' iteration counts keep
+        the work done since)."""
+        for k in _STATE:
+            getattr(self, k).x.array[:] = snapshot[k]
+        self.t, self.step_count, self._history = snapshot["scalars"]
+        self._tentative_from_flow()
+
     def free_linear_algebra(self) -> None:
         """Destroy the matrices, preconditioners and Krylov solvers now; the flow, time
         and counters stay for :meth:`take_state`, but the solver cannot step again. A

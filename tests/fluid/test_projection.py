@@ -301,3 +301,24 @@ def test_repeat_tentative_adds_the_increment_as_the_momentum_it_is(averaged):
     change = solver.u_star.x.array - before
     assert np.abs(solver.tentative_increment.x.array).max() > 0.5
     np.testing.assert_allclose(change, solver.tentative_increment.x.array, atol=1e-6)
+
+
+@pytest.mark.mpi
+def test_a_rewound_step_is_taken_again_to_the_bit():
+    """A strongly coupled step's passes: rewound to its snapshot, the solver takes the same
+    steps again (same flow, t, step count and BDF order) and keeps counting its work."""
+    solver = _channel(elements="P1/P1", dt=0.05)
+    solver.step()  # a first step: BDF1; the snapshot below is BDF2 with a history
+    snapshot = solver.snapshot()
+    runs = []
+    for _ in range(2):
+        for _ in range(2):
+            solver.step()
+        runs.append([solver.u.x.array.copy(), solver.p.x.array.copy(), solver.t,
+                     solver.step_count, solver.iterations["momentum"]])
+        solver.rewind(snapshot)
+        assert (solver.t, solver.step_count) == (0.05, 1)
+    for first, again in zip(runs[0][:4], runs[1][:4], strict=True):
+        np.testing.assert_array_equal(first, again)
+    assert np.abs(runs[0][0]).max() > 0.1  # the flow moved on in those steps
+    assert runs[1][4] > runs[0][4] > 0  # the passes' solves are counted, not undone
