@@ -18,6 +18,8 @@ __all__ = [
     "BANDWIDTH_DIAMETERS",
     "COARSE_GRAINING",
     "COARSE_GRAININGS",
+    "COUPLING_ITERATIONS",
+    "COUPLING_TOLERANCE",
     "DRAG",
     "FRACTION_RATE",
     "IMPLICIT_DRAG",
@@ -67,6 +69,12 @@ MIN_CELLS_PER_DIAMETER = 4.0
 RUNNING_RESOLUTION = 0.75
 #: the linearised drag taken implicitly in the particle update, in units of the Stokes drag
 IMPLICIT_DRAG = 1.0
+#: the most times a resolved step is taken per time step while its particles' load
+#: converges (1: the partitioned step, the particles moved by the last step's load)
+COUPLING_ITERATIONS = 1
+#: a strongly coupled step has converged when the load the fluid gives differs from the one
+#: the particles moved with by this much of the load and the submerged weight
+COUPLING_TOLERANCE = 1e-3
 #: the particles' registered velocity and angular velocity the held forces alone would have
 #: given by the end of the last DEM advance (NaN before one): what contacts took off them is
 #: the next update's (the implicit drag acts on the change a particle had)

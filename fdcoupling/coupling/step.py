@@ -23,6 +23,8 @@ import time
 import numpy as np
 
 from fdcoupling.coupling.base import (
+    COUPLING_ITERATIONS,
+    COUPLING_TOLERANCE,
     HELD_OMEGA,
     HELD_VELOCITY,
     IMPLICIT_DRAG,
@@ -93,6 +95,13 @@ class CoupledStep:
             (:mod:`fdcoupling.dem.contact.lubrication`); 0: off.
         lubrication_min_gap: the gap below which that force stops growing (roughness), in
             units of the smallest particle diameter.
+        coupling_iterations: the most times a step is taken while the particles' load
+            converges (:meth:`_converged_step`); 1: the partitioned step, whose particles
+            move with the last step's load. Dense packings near density ratio 1, whose
+            added mass outweighs the virtual mass, need more than one.
+        coupling_tolerance: a step has converged when the load the fluid gives at its end
+            differs from the one the particles moved with by this much of the load and
+            the submerged weight.
         members: the indices of the DEM's particles this step resolves (the hybrid step's
             large ones, :class:`~fdcoupling.coupling.hybrid.HybridStep`); None: all. The
             others are not forced, feel no lubrication and do not count in the
@@ -115,6 +124,8 @@ class CoupledStep:
                  implicit_drag: float = IMPLICIT_DRAG,
                  lubrication_range: float = LUBRICATION_RANGE,
                  lubrication_min_gap: float = LUBRICATION_MIN_GAP,
+                 coupling_iterations: int = COUPLING_ITERATIONS,
+                 coupling_tolerance: float = COUPLING_TOLERANCE,
                  members: np.ndarray | None = None) -> None:
         if not isinstance(forcing, Forcing):
             raise InputError(f"coupling: {type(forcing).__name__} is not a Forcing "
@@ -125,6 +136,18 @@ class CoupledStep:
             virtual_mass = auto_virtual_mass(dem.particles.density[self.rows], solver.density)
         self.virtual_mass = float(virtual_mass)
         self.implicit_drag = float(implicit_drag)
+        if not (int(coupling_iterations) == coupling_iterations and coupling_iterations >= 1):
+            raise InputError(f"coupling: coupling_iterations must be a whole number >= 1, got "
+                             f"{coupling_iterations}")
+        if not (np.isfinite(coupling_tolerance) and coupling_tolerance > 0):
+            raise InputError(f"coupling: coupling_tolerance must be a positive number, got "
+                             f"{coupling_tolerance}")
+        self.coupling_iterations = int(coupling_iterations)
+        self.coupling_tolerance = float(coupling_tolerance)
+        #: fluid passes taken (several per strongly coupled step), steps that stopped at
+        #: ``coupling_iterations`` unconverged, and the last strongly coupled pass's load
+        #: residual (relative: :meth:`_converged_step`)
+        self.passes, self.unconverged_steps, self.residual = 0, 0, 0.0
         self._lubrication = (lubrication_range, lubrication_min_gap)
         self._attach(solver, forcing)
         self.times = StepTimes()
@@ -247,10 +270,9 @@ class CoupledStep:
         if self.virtual_mass == 0 and self.implicit_drag == 0:
             return held_force, held_torque
         m, inertia = p.mass[rows, None], p.inertia[rows, None]
-        vm = self.virtual_mass * self.solver.density / p.density[rows, None]
+        vm, rate, spin_rate = self._added_inertia()
         # zero before the first step and for particles added since: released unaccelerated
         a_prev, alpha_prev = self._a_prev[rows], self._alpha_prev[rows]
-        rate, spin_rate = (r[:, None] for r in self._drag_rates())
         short = np.nan_to_num(self._v_held[rows] - p.v[rows])
         short_spin = np.nan_to_num(self._omega_held[rows] - p.omega[rows])
         weight = self.dem.m_eff[rows, None] * self.dem.gravity[None, :]
@@ -261,6 +283,13 @@ class CoupledStep:
         self._v_held[rows] = p.v[rows] + dt * (force + weight) / m
         self._omega_held[rows] = p.omega[rows] + dt * torque / inertia
         return force, torque
+
+    def _added_inertia(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """m_v / m, dt D / m and dt D_r / I of the stabilised update, per particle (n x 1)."""
+        p, rows = self.dem.particles, self.rows
+        vm = self.virtual_mass * self.solver.density / p.density[rows, None]
+        rate, spin_rate = (r[:, None] for r in self._drag_rates())
+        return vm, rate, spin_rate
 
     def _check_resolution(self) -> None:
         """Stop when a particle has moved into cells too coarse for the forcing."""
@@ -295,12 +324,75 @@ class CoupledStep:
         return self._stabilised()
 
     def step(self) -> None:
-        """One coupled step of length ``solver.dt``."""
+        """One coupled step of length ``solver.dt`` (taken again until the particles' load
+        converges where ``coupling_iterations`` > 1)."""
+        if self.coupling_iterations > 1:
+            self._converged_step()
+            return
         before = self.bodies()
         with self.times.timing("dem"):
             force, torque = self._stabilised()
             self.dem.advance(self.solver.dt, force, torque)                # 1. DEM
         self.fluid_step(before, force, torque)
+        self.passes += 1
+
+    def _converged_step(self) -> None:
+        """The step taken again until the load the fluid gives at its end is the one the
+        particles moved with, a fixed point (docs/method.md, "Strong coupling"). The first
+        pass is the partitioned step. Each further pass starts the DEM and the fluid again
+        from the step's start, with the load moved towards the fluid's by the stabilised
+        update's own relaxation, 1 / (1 + m_v / m + dt D / m) per particle, times Aitken's
+        factor (Irons & Tuck 1969; Kuettler & Wall 2008, Comput. Mech. 43:61), which finds
+        the step length of the slowest or diverging mode (a packing's collective added
+        mass). What converges is m (U^{n+1} - U^n) / dt = F^{n+1} + W + contacts: the
+        virtual mass and the linearised drag shape only the path to it."""
+        solver, dem, rows, dt = self.solver, self.dem, self.rows, self.solver.dt
+        p = dem.particles
+        with self.times.timing("dem"):
+            start = dem.state_dict()
+            before = self.bodies()
+            force, torque = self._stabilised()
+        flow = solver.snapshot()
+        n, steps = len(force), self.times.steps
+        vm, rate, spin_rate = self._added_inertia()
+        relax = np.concatenate([np.broadcast_to(1.0 / (1.0 + vm + rate), force.shape),
+                                np.broadcast_to(1.0 / (1.0 + vm + spin_rate), torque.shape)])
+        weight = dem.m_eff[rows, None] * dem.gravity[None, :]
+        largest = float(p.radius[rows].max()) if n else 0.0  # the torques' lever
+        load, factor, last = np.concatenate([force, torque]), 1.0, None
+        for k in range(self.coupling_iterations):
+            if k:
+                with self.times.timing("dem"):
+                    dem.load_state_dict(start)
+                solver.rewind(flow)
+            with self.times.timing("dem"):
+                dem.advance(dt, load[:n], load[n:])
+            self.fluid_step(before, load[:n], load[n:])
+            self.passes += 1
+            given = np.concatenate([self.hydro_force[rows], self.hydro_torque[rows]])
+            residual = given - load
+            scale = np.linalg.norm(given[:n]) + np.linalg.norm(weight)
+            self.residual = max(
+                np.linalg.norm(residual[:n]) / max(scale, 1e-300),
+                np.linalg.norm(residual[n:]) / max(np.linalg.norm(given[n:]) + largest * scale,
+                                                   1e-300))
+            if self.residual <= self.coupling_tolerance:
+                break
+            if k == self.coupling_iterations - 1:
+                self.unconverged_steps += 1
+                break
+            move = relax * residual
+            if last is not None:  # Aitken: the secant along the last two moves
+                change = move - last
+                squared = float(np.vdot(change, change))
+                if squared > 0:
+                    factor = -factor * float(np.vdot(last, change)) / squared
+            last = move
+            load = load + factor * move
+        self.times.steps = steps + 1
+        # the velocities the final load alone gives (contacts aside): the next update's dU
+        self._v_held[rows] = before.v + dt * (load[:n] + weight) / p.mass[rows, None]
+        self._omega_held[rows] = before.omega + dt * load[n:] / p.inertia[rows, None]
 
     def fluid_step(self, before: RigidBodies, force: np.ndarray, torque: np.ndarray) -> None:
         """2-7 after the DEM advanced with the external ``force`` and ``torque`` of

@@ -11,7 +11,7 @@ from fdcoupling import meshing
 from fdcoupling.coupling import CoupledStep, DirectForcing, PenaltyForcing
 from fdcoupling.coupling.base import HELD_VELOCITY
 from fdcoupling.dem import DEM, Material, Particles, box_walls
-from fdcoupling.errors import InputError
+from fdcoupling.errors import InputError, SimulationError
 from fdcoupling.fluid import NoSlip, ProjectionSolver, SolverOptions
 from fdcoupling.verify.stokes_drag import exact_2d, stokes_drag_2d_run
 
@@ -191,10 +191,59 @@ def test_a_released_disk_gets_no_momentum_the_liquid_did_not_lose():
     assert abs(budget["error"][-1]) < 1.0  # steps of the submerged weight's impulse
 
 
+def _light_disk(comm, **coupling):
+    """A disk of density ratio 0.5 rising from rest for 0.2 s: its added mass (about one
+    displaced liquid mass, twice its own) outweighs it. Each step: the velocity change
+    against the load the fluid gave at the step's end, relative to that load and the
+    submerged weight (the strong coupling's residual)."""
+    mismatch, last_v = [], [np.zeros(3)]
+
+    def compare(sim):
+        p, dt = sim.dem.particles, sim.solver.dt
+        weight = sim.dem.m_eff[0] * sim.dem.gravity
+        moved = p.mass[0] * (p.v[0] - last_v[0]) / dt  # no contacts: m dU/dt = load + W
+        given = sim.hydro_force[0] + weight
+        mismatch.append(np.linalg.norm(moved - given) / (np.linalg.norm(sim.hydro_force[0])
+                                                         + np.linalg.norm(weight)))
+        last_v[0] = p.v[0].copy()
+
+    sim, vy = _settling(comm, t_end=0.2, density=0.5, each_step=compare, **coupling)
+    return sim, vy, np.array(mismatch)
+
+
+@pytest.mark.mpi
+def test_a_strongly_coupled_step_moves_the_particle_with_the_load_at_its_end():
+    """Strong coupling (coupling_iterations > 1) takes each step again until the particle
+    moved with the load the fluid gives at the step's end, m (U^{n+1} - U^n) / dt =
+    F^{n+1} + W to the tolerance, whatever the virtual mass: with none the partitioned step
+    blows up here, and with the default (4 at this density ratio) it moves the disk with
+    loads up to a sixth off the fluid's after the first step."""
+    comm = MPI.COMM_WORLD
+    strong, vy, mismatch = _light_disk(comm, coupling_iterations=20)
+    assert strong.unconverged_steps == 0 and strong.times.steps == 20
+    assert np.all(mismatch <= strong.coupling_tolerance * (1 + 1e-9))
+    assert 2 * 20 <= strong.passes <= 10 * 20  # the first pass alone does not converge
+    # the same fixed point without the stabilisation: the virtual mass only shapes the path
+    bare, vy_bare, mismatch_bare = _light_disk(comm, coupling_iterations=20, virtual_mass=0.0)
+    assert np.all(mismatch_bare <= bare.coupling_tolerance * (1 + 1e-9))
+    np.testing.assert_allclose(vy_bare, vy, rtol=0, atol=2e-3 * np.abs(vy).max())
+    assert np.all(np.diff(vy) > 0)  # rises ever faster in the first 0.2 s
+    # the partitioned step: its load lags (stabilised), or it blows up (bare)
+    _, vy_partitioned, mismatch_partitioned = _light_disk(comm)
+    assert mismatch_partitioned[1:].max() > 50 * strong.coupling_tolerance
+    with pytest.raises((InputError, SimulationError)):
+        _light_disk(comm, virtual_mass=0.0)
+
+
+def test_strong_coupling_s_bad_settings_are_refused():
+    with pytest.raises(InputError, match="coupling_iterations must be a whole number >= 1"):
+        _settling(MPI.COMM_WORLD, t_end=0.01, coupling_iterations=0)
+    with pytest.raises(InputError, match="coupling_tolerance must be a positive number"):
+        _settling(MPI.COMM_WORLD, t_end=0.01, coupling_iterations=3, coupling_tolerance=0.0)
+
+
 def test_particle_leaving_the_refined_region_is_stopped():
     """A disk pushed out of its refinement (4 cells per d) into cells of 1.25 per d."""
-    from fdcoupling.errors import SimulationError
-
     with pytest.raises(SimulationError, match=r"cells per diameter.*refine the mesh along"):
         _settling(MPI.COMM_WORLD, d_over_h=5.0, t_end=3.0, x0=np.array([[2.0, 4.6]]))
 
