@@ -235,4 +235,6 @@ def build_coupling(scene, solver, dem, forcing, fields, virtual_mass: float, *,
     return CoupledStep(solver, dem, forcing, virtual_mass=virtual_mass,
                        implicit_drag=numerics["implicit_drag"],
                        lubrication_range=numerics["lubrication_range"],
-                       lubrication_min_gap=numerics["lubrication_min_gap"])
+                       lubrication_min_gap=numerics["lubrication_min_gap"],
+                       coupling_iterations=numerics["coupling_iterations"],
+                       coupling_tolerance=numerics["coupling_tolerance"])

@@ -188,6 +188,11 @@ class RunOutput:
             summary["signal"] = signum
         if sim.coupled is not None:
             summary["time_shares"] = sim.coupled.times.shares()
+            if getattr(sim.coupled, "coupling_iterations", 1) > 1:  # strongly coupled
+                steps = max(sim.coupled.times.steps, 1)
+                summary["strong_coupling"] = {
+                    "passes_per_step": sim.coupled.passes / steps,
+                    "unconverged_steps": sim.coupled.unconverged_steps}
         if sim.following is not None:
             steps, after = (float(np.median(w)) if w else None for w in sim.step_walls)
             simulated = sim.time - (self.restart_time or 0.0)

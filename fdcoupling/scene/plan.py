@@ -391,7 +391,10 @@ def _forcing_line(scene, virtual_mass: float | None, hybrid: bool = False) -> st
               + (f", lubrication below {numerics['lubrication_range']:g} cell(s)"
                  + (" between resolved particles and walls (the small ones' drag "
                     "closure holds their film)" if hybrid else "")
-                 if numerics["lubrication_range"] > 0 else ", no lubrication"))
+                 if numerics["lubrication_range"] > 0 else ", no lubrication")
+              + (f", strongly coupled (up to {numerics['coupling_iterations']} passes per "
+                 f"step, to {numerics['coupling_tolerance']:g} of the load)"
+                 if numerics["coupling_iterations"] > 1 else ""))
     return (f"{numerics['forcing']}, {numerics['indicator']} indicator"
             + (f", penalty {numerics['penalty']:g}" if numerics["forcing"] == "penalty" else
                f", {numerics['direct_iterations']} iteration(s) per step")
@@ -483,6 +486,10 @@ def make_plan(scene, comm, out: Path) -> Plan:
                            f"{mode}: " + "; ".join(classes)))
         plan.mode = mode
         unresolved, hybrid = mode == "unresolved", mode == "hybrid"
+        if scene.has_fluid and numerics["coupling_iterations"] > 1 and mode != "resolved":
+            _fail(scene, "numerics.coupling_iterations", f"strong coupling is the resolved "
+                  f"mode's; this scene's mode is {mode} (its drag is semi-implicit already): "
+                  "leave it at 1")
         if plan.fixed.any() and not plan.fixed.all():
             _check_held(scene, plan)
         if numerics["dem_engine"] == "lammps" and not plan.fixed.all():

@@ -317,6 +317,17 @@ SCHEMA = Section({
         "implicit_drag": Key("float", coupling.IMPLICIT_DRAG,
                              doc="linearised drag taken implicitly in the particle "
                              "update (x the Stokes drag); 0: explicit", low=0.0, high=100.0),
+        "coupling_iterations": Key("int", coupling.COUPLING_ITERATIONS,
+                                   doc="resolved mode: the most passes of a step while the "
+                                   "particles' load converges (strong coupling); 1: the "
+                                   "partitioned step, the particles moved by the last step's "
+                                   "load (dense packings near density ratio 1 need more)",
+                                   low=1, high=100),
+        "coupling_tolerance": Key("float", coupling.COUPLING_TOLERANCE,
+                                  doc="strong coupling: converged when the fluid's load and "
+                                  "the one the particles moved with differ by this much of "
+                                  "the load and the submerged weight", positive=True,
+                                  high=0.5),
         "lubrication_range": Key("float", coupling.LUBRICATION_RANGE,
                                  doc="gap (in cells of the finest mesh size) "
                                  "below which the DEM adds the squeeze-film force the mesh "

@@ -78,6 +78,13 @@ def test_what_the_hybrid_modes_cannot_do_is_refused(changes, message, shared_tmp
                    quiet=True).plan()
 
 
+@pytest.mark.parametrize("base", [HYBRID, UNRESOLVED_SETTLING], ids=["hybrid", "unresolved"])
+def test_strong_coupling_is_refused_outside_the_resolved_mode(base, shared_tmp):
+    bad = scene(base, numerics__coupling_iterations=3)
+    with pytest.raises(InputError, match="numerics.coupling_iterations.*resolved mode's"):
+        Simulation(Scene.from_dict(bad), out=shared_tmp / "bad", quiet=True).plan()
+
+
 def test_a_hybrid_scene_holds_its_fixed_resolved_particle_among_free_ones(shared_tmp):
     """The large sphere fixed (an immersed body, as a tube in a fluidised bed): the DEM
     holds it where it is while the small ones settle, and its fluid force is recorded."""

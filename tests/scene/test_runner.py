@@ -112,8 +112,10 @@ def test_fixed_particle_feels_the_exact_stokes_drag(shared_tmp):
 
 
 @pytest.mark.mpi
-@pytest.mark.parametrize("doc", [BOUNCING_DISK, PILE, POUR, FOLLOWED_DISK, FOLLOWED_DISK_GMSH],
-                         ids=["coupled", "dem", "poured", "adaptive", "adaptive-gmsh"])
+@pytest.mark.parametrize("doc", [BOUNCING_DISK, PILE, POUR, FOLLOWED_DISK, FOLLOWED_DISK_GMSH,
+                                 scene(numerics__coupling_iterations=6)],
+                         ids=["coupled", "dem", "poured", "adaptive", "adaptive-gmsh",
+                              "strongly-coupled"])
 def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
     """Interrupted at t_end / 2 and restarted = uninterrupted, to 1e-12 (also on 2 ranks;
     dynamic refinement: the restart re-makes the mesh of the checkpoint)."""
@@ -336,6 +338,28 @@ def test_a_dem_only_run_answers_sigterm_within_a_fraction_of_a_second_and_ignore
     assert latency < 3.0, f"answered after {latency:.1f} s"
     assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
     assert (out / "checkpoint" / "checkpoint.json").is_file()
+
+
+@pytest.mark.mpi
+def test_a_strongly_coupled_scene_says_so_and_counts_its_passes(shared_tmp):
+    """numerics.coupling_iterations > 1: check names the strong coupling, the summary gives
+    the passes per step, and the disk falls as in the partitioned run (the same fall,
+    within the partitioned step's lag of a few per cent)."""
+    runs = {}
+    for iterations in (1, 6):
+        doc = scene(numerics__t_end=0.1, numerics__coupling_iterations=iterations)
+        doc["output"] = {"fields_every": 0.0, "checkpoint_every": 0.0}
+        sim = Simulation(Scene.from_dict(doc), out=shared_tmp / f"strong{iterations}",
+                         quiet=True)
+        named = "strongly coupled (up to 6 passes per step" in "\n".join(sim.plan().lines())
+        assert named == (iterations > 1)
+        runs[iterations] = (sim.run(), tracks(shared_tmp / f"strong{iterations}"))
+    summary, rows = runs[6]
+    assert "strong_coupling" not in runs[1][0]
+    assert summary["strong_coupling"]["unconverged_steps"] == 0
+    assert 1.5 <= summary["strong_coupling"]["passes_per_step"] <= 6
+    vy, vy_partitioned = rows[-1, 6], runs[1][1][-1, 6]
+    assert vy < 0 and np.isclose(vy, vy_partitioned, rtol=0.05)
 
 
 @serial_only
