@@ -39,8 +39,10 @@ parser.add_argument("--rows", type=int, default=21, help="rows of 24 disks (21: 
 parser.add_argument("--d-over-h", type=float, default=4.2, help="cells per diameter")
 parser.add_argument("--t-end", type=float, default=1.0)
 parser.add_argument("--dt", type=float, default=0.01)
-parser.add_argument("--virtual-mass", type=float, default=16.0,
-                    help="added-mass stabilisation in rho_f V (the coupling's default: 1 here)")
+parser.add_argument("--coupling-iterations", type=int, default=10,
+                    help="most passes per step while the disks' load converges (1: partitioned)")
+parser.add_argument("--virtual-mass", type=float, default=None,
+                    help="added-mass stabilisation in rho_f V (default: the coupling's, 1 here)")
 parser.add_argument("--out", type=Path, default=Path("results/sedimentation_disks_2d"))
 args = parser.parse_args()
 comm = MPI.COMM_WORLD
@@ -53,14 +55,13 @@ height = args.rows * spacing + 12 * d    # and 12 d of clear fluid below the arr
 # One uniform mesh: the disks will go everywhere. The array fills the top of the box,
 # row by row, with a gap of a quarter diameter between neighbours (about a cell).
 #
-# The coupling is partitioned: the DEM moves the disks with the fluid force of the last
-# step, stabilised by a virtual mass. Its default, max(1, 1/r²) = 1 displaced fluid mass
-# at density ratio r = 1.01, holds one or two disks, but not this array: a row of disks a
-# cell apart under a lid is a piston whose added mass is many times its displaced fluid.
-# Measured with 6 rows (144 disks, 1.5 s): with virtual mass 1 and 4 the rows oscillate
-# against the lid with growing amplitude (speeds of 10-20 cm/s, the disks' centre of mass
-# rising: energy the lagged coupling puts in), with 16 the array falls steadily (speeds
-# below 1 cm/s, no contact). Hence `--virtual-mass 16` here.
+# The coupling is strong: each step is taken again, from its start, until the load the
+# fluid gives the disks at its end is the one they moved with (`coupling_iterations`, at
+# most 10 passes here; about three are needed). The partitioned step (1), which moves the
+# disks with the last step's load stabilised by a virtual mass, holds one or two disks but
+# not this array: a row of disks a cell apart under a lid is a piston whose added mass is
+# many times its displaced fluid, and the rows oscillate against the lid with growing
+# amplitude unless the virtual mass is raised to about 16 (docs/verification.md).
 
 # +
 domain = meshing.box(comm, (0.0, 0.0), (width, height), h=d / args.d_over_h)
@@ -75,7 +76,8 @@ particles = Particles.create(centres, d / 2, rho_p, dim=2)
 dem = DEM(particles, [Material(1e5, 0.3, restitution=0.5, friction=0.1)],
           walls=box_walls((0.0, 0.0), (width, height)), gravity=(0.0, -g),
           fluid_density=rho_f)
-sim = CoupledStep(solver, dem, forcing, virtual_mass=args.virtual_mass)
+sim = CoupledStep(solver, dem, forcing, virtual_mass=args.virtual_mass,
+                  coupling_iterations=args.coupling_iterations)
 if comm.rank == 0:
     print(f"{len(centres)} disks, {solver.num_dofs} dofs, DEM dt {dem.dt:.2e} s")
 # -
@@ -147,6 +149,8 @@ if comm.rank == 0:
                    / (submerged_weight * solver.t)),
                "wall_load_over_submerged_weight_at_end": {"liquid": float(history[-1, 9]),
                                                           "contacts": float(history[-1, 10])},
+               "passes_per_step": sim.passes / solver.step_count,
+               "unconverged_steps": sim.unconverged_steps,
                "time_shares": shares, "seconds_per_step": per_step}
     np.savetxt(args.out / "history.csv", history, delimiter=",",
                header="t,max_overlap_over_radius,max_speed,x_mean,y_mean,liquid_momentum_y,"
@@ -170,7 +174,9 @@ if comm.rank == 0:
     fig.savefig(args.out / "sedimentation_disks_2d.png", dpi=120)
     print(f"largest overlap {summary['max_overlap_over_radius']:.3f} r, largest speed "
           f"{summary['max_speed_cm_s']:.3g} cm/s; time shares "
-          + ", ".join(f"{k} {v:.0%}" for k, v in shares.items()))
+          + ", ".join(f"{k} {v:.0%}" for k, v in shares.items())
+          + f"; {summary['passes_per_step']:.2f} passes per step, "
+          f"{summary['unconverged_steps']} steps unconverged")
     print(f"output: {args.out}/ (velocity.bp, particles.pvd, history.csv, "
           "sedimentation_disks_2d.png)")
 # -
