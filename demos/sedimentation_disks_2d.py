@@ -15,7 +15,7 @@
 # between fluid, forcing and DEM.
 # `demos/scenes/sedimentation_disks_2d.toml` is the same case as a scene.
 #
-# `python demos/sedimentation_disks_2d.py` (504 disks, 1 s: about four minutes on one core),
+# `python demos/sedimentation_disks_2d.py` (504 disks, 1 s: about three minutes on one core),
 # `--rows 4 --t-end 0.1` to try.
 
 # +
