@@ -151,6 +151,7 @@ if comm.rank == 0:
                                                           "contacts": float(history[-1, 10])},
                "passes_per_step": sim.passes / solver.step_count,
                "unconverged_steps": sim.unconverged_steps,
+               "largest_unconverged_residual": sim.unconverged_residual,
                "time_shares": shares, "seconds_per_step": per_step}
     np.savetxt(args.out / "history.csv", history, delimiter=",",
                header="t,max_overlap_over_radius,max_speed,x_mean,y_mean,liquid_momentum_y,"
@@ -176,7 +177,8 @@ if comm.rank == 0:
           f"{summary['max_speed_cm_s']:.3g} cm/s; time shares "
           + ", ".join(f"{k} {v:.0%}" for k, v in shares.items())
           + f"; {summary['passes_per_step']:.2f} passes per step, "
-          f"{summary['unconverged_steps']} steps unconverged")
+          f"{summary['unconverged_steps']} steps unconverged (residual up to "
+          f"{summary['largest_unconverged_residual']:.1e})")
     print(f"output: {args.out}/ (velocity.bp, particles.pvd, history.csv, "
           "sedimentation_disks_2d.png)")
 # -

@@ -145,9 +145,11 @@ class CoupledStep:
         self.coupling_iterations = int(coupling_iterations)
         self.coupling_tolerance = float(coupling_tolerance)
         #: fluid passes taken (several per strongly coupled step), steps that stopped at
-        #: ``coupling_iterations`` unconverged, and the last strongly coupled pass's load
-        #: residual (relative: :meth:`_converged_step`)
+        #: ``coupling_iterations`` unconverged, the last strongly coupled pass's load
+        #: residual (relative: :meth:`_converged_step`) and the largest an unconverged step
+        #: stopped with
         self.passes, self.unconverged_steps, self.residual = 0, 0, 0.0
+        self.unconverged_residual = 0.0
         self._lubrication = (lubrication_range, lubrication_min_gap)
         self._attach(solver, forcing)
         self.times = StepTimes()
@@ -380,6 +382,7 @@ class CoupledStep:
                 break
             if k == self.coupling_iterations - 1:
                 self.unconverged_steps += 1
+                self.unconverged_residual = max(self.unconverged_residual, self.residual)
                 break
             move = relax * residual
             if last is not None:  # Aitken: the secant along the last two moves

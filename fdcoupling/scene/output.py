@@ -192,7 +192,8 @@ class RunOutput:
                 steps = max(sim.coupled.times.steps, 1)
                 summary["strong_coupling"] = {
                     "passes_per_step": sim.coupled.passes / steps,
-                    "unconverged_steps": sim.coupled.unconverged_steps}
+                    "unconverged_steps": sim.coupled.unconverged_steps,
+                    "largest_unconverged_residual": sim.coupled.unconverged_residual}
         if sim.following is not None:
             steps, after = (float(np.median(w)) if w else None for w in sim.step_walls)
             simulated = sim.time - (self.restart_time or 0.0)

@@ -233,6 +233,13 @@ def test_a_strongly_coupled_step_moves_the_particle_with_the_load_at_its_end():
     assert mismatch_partitioned[1:].max() > 50 * strong.coupling_tolerance
     with pytest.raises((InputError, SimulationError)):
         _light_disk(comm, virtual_mass=0.0)
+    # two passes are too few here: the steps that stop unconverged are counted, with the
+    # largest residual they stopped with (the particle moved with the last pass's load)
+    short, _, mismatch_short = _light_disk(comm, coupling_iterations=2)
+    assert short.passes == 2 * 20
+    assert short.unconverged_steps == np.count_nonzero(
+        mismatch_short > short.coupling_tolerance) > 0
+    assert short.unconverged_residual >= mismatch_short.max() * (1 - 1e-9)
 
 
 def test_strong_coupling_s_bad_settings_are_refused():

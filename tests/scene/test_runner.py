@@ -357,6 +357,7 @@ def test_a_strongly_coupled_scene_says_so_and_counts_its_passes(shared_tmp):
     summary, rows = runs[6]
     assert "strong_coupling" not in runs[1][0]
     assert summary["strong_coupling"]["unconverged_steps"] == 0
+    assert summary["strong_coupling"]["largest_unconverged_residual"] == 0.0
     assert 1.5 <= summary["strong_coupling"]["passes_per_step"] <= 6
     vy, vy_partitioned = rows[-1, 6], runs[1][1][-1, 6]
     assert vy < 0 and np.isclose(vy, vy_partitioned, rtol=0.05)
