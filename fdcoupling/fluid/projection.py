@@ -54,6 +54,7 @@ from fdcoupling.fluid.options import (
     VANS_MODELS,
     SolverOptions,
 )
+from fdcoupling.fluid.spd import solve
 from fdcoupling.fluid.transfer import interpolate_onto
 from fdcoupling.meshing import TaggedMesh, cell_sizes
 
@@ -684,7 +685,7 @@ class ProjectionSolver:
 
     def _solve_one(self, ksp: PETSc.KSP, b: PETSc.Vec, x: PETSc.Vec, name: str) -> bool:
         """One linear solve (its iterations counted); True where LU had to do it."""
-        ksp.solve(b, x)
+        solve(ksp, b, x)  # x may have been written through numpy (fluid.spd)
         reason = ksp.getConvergedReason()
         direct = (reason == PETSc.KSP.ConvergedReason.DIVERGED_MAX_IT
                   and ksp.getType() != "preonly")
@@ -708,7 +709,7 @@ class ProjectionSolver:
         direct.setType("preonly")
         direct.getPC().setType("lu")
         direct.getPC().setFactorSolverType("mumps")
-        direct.solve(b, x)
+        solve(direct, b, x)
         reason = direct.getConvergedReason()
         direct.destroy()
         return reason

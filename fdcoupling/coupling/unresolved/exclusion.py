@@ -25,8 +25,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
+from fdcoupling._dolfinx import MPI, dolfinx, ufl
 from fdcoupling.errors import InputError
+from fdcoupling.fluid.spd import solve, spd_solver
 
 __all__ = ["Exclusion"]
 
@@ -62,12 +63,7 @@ class Exclusion:
         u = ufl.TrialFunction(space)
         self._M = _petsc.assemble_matrix(dolfinx.fem.form(u * v * ufl.dx))
         self._M.assemble()
-        self._solve = PETSc.KSP().create(self.comm)
-        self._solve.setOperators(self._M)
-        self._solve.setType("preonly")
-        self._solve.getPC().setType("cholesky")
-        self._solve.getPC().setFactorSolverType("mumps")
-        self._solve.setOptionsPrefix("fdc_cg_exclusion_")
+        self._solve = spd_solver(self.comm, self._M, "fdc_cg_exclusion_")
         self._work = dolfinx.fem.Function(space)
         self._load = self._M.createVecLeft()
         self.inside = np.full(len(coords), -1, dtype=np.int64)
@@ -136,7 +132,7 @@ class Exclusion:
             inside = self.inside[: self.num_owned] >= 0
             b[inside] = self.weight[: self.num_owned][inside] * shell[
                 self.inside[: self.num_owned][inside]]
-            self._solve.solve(load, work.x.petsc_vec)
+            solve(self._solve, load, work.x.petsc_vec)
             work.x.scatter_forward()
             out[:, c] = work.x.array
         return out.reshape(np.shape(values))

@@ -9,7 +9,8 @@ The mass is lumped so that positive quantities stay positive (the consistent mas
 inverse of a point load oscillates, and a solid fraction would go negative where the
 bandwidth is near the cell size): M_L + dtau K is an M-matrix on meshes without obtuse
 dihedral angles. Since the rows of K sum to zero, every step keeps int rho dx = 1^T M_L rho:
-the quantity is conserved to the round-off of the direct solves. The bandwidth has the
+the quantity is conserved to the round-off of the solves (MUMPS on one rank,
+CG to 1e-12 on several: fdcoupling.fluid.spd). The bandwidth has the
 meaning of the Gaussian kernel's (its variance b^2 / 2 per direction is the pseudo-time's
 2 T); three steps with b = 6 d_p are what the authors recommend. The adjoint (fluid to
 particles) diffuses the field the same way, its first step from the consistent mass
@@ -25,20 +26,11 @@ import numpy as np
 from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
 from fdcoupling.coupling.unresolved.coarse_graining import OwnedCells, component_loads
 from fdcoupling.errors import InputError
+from fdcoupling.fluid.spd import solve, spd_solver
 
 __all__ = ["METHOD", "Diffusion"]
 
 _petsc = dolfinx.fem.petsc
-
-
-def _direct(comm, A, prefix: str) -> PETSc.KSP:
-    ksp = PETSc.KSP().create(comm)
-    ksp.setOperators(A)
-    ksp.setType("preonly")
-    ksp.getPC().setType("cholesky")
-    ksp.getPC().setFactorSolverType("mumps")
-    ksp.setOptionsPrefix(prefix)
-    return ksp
 
 
 class Diffusion:
@@ -67,8 +59,8 @@ class Diffusion:
             dtau * ufl.inner(ufl.grad(u), ufl.grad(v)) * ufl.dx))
         self.A.assemble()
         self.A.setDiagonal(self.lumped.x.petsc_vec, addv=PETSc.InsertMode.ADD)
-        self._solve_m = _direct(mesh.comm, self.M, "fdc_cg_mass_")
-        self._solve_a = _direct(mesh.comm, self.A, "fdc_cg_diffusion_")
+        self._solve_m = spd_solver(mesh.comm, self.M, "fdc_cg_mass_")
+        self._solve_a = spd_solver(mesh.comm, self.A, "fdc_cg_diffusion_")
         self._rho = dolfinx.fem.Function(V)
         self._work = dolfinx.fem.Function(V)
         self._rhs = self.M.createVecLeft()
@@ -100,7 +92,7 @@ class Diffusion:
                 self.M.mult(func.x.petsc_vec, self._rhs)
             else:
                 self._rhs.pointwiseMult(func.x.petsc_vec, self.lumped.x.petsc_vec)
-            self._solve_a.solve(self._rhs, func.x.petsc_vec)
+            solve(self._solve_a, self._rhs, func.x.petsc_vec)
             func.x.scatter_forward()
 
     def deposit(self, centres: np.ndarray, quantities: np.ndarray,
@@ -165,7 +157,7 @@ class Diffusion:
                     local.set(0.0)
                 _petsc.assemble_vector(load, form)
                 load.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
-                self._solve_m.solve(load, result.x.petsc_vec)
+                solve(self._solve_m, load, result.x.petsc_vec)
                 result.x.scatter_forward()
                 out[:, k] = result.x.array
             return out if shape else out[:, 0]
