@@ -341,19 +341,21 @@ def test_a_dem_only_run_answers_sigterm_within_a_fraction_of_a_second_and_ignore
 
 
 @pytest.mark.mpi
-def test_a_strongly_coupled_scene_says_so_and_counts_its_passes(shared_tmp):
+@pytest.mark.parametrize("forcing", ["penalty", "direct"])
+def test_a_strongly_coupled_scene_says_so_and_counts_its_passes(forcing, shared_tmp):
     """numerics.coupling_iterations > 1: check names the strong coupling, the summary gives
     the passes per step, and the disk falls as in the partitioned run (the same fall,
-    within the partitioned step's lag of a few per cent)."""
+    within the partitioned step's lag of a few per cent), with either forcing."""
     runs = {}
     for iterations in (1, 6):
-        doc = scene(numerics__t_end=0.1, numerics__coupling_iterations=iterations)
+        doc = scene(numerics__t_end=0.1, numerics__coupling_iterations=iterations,
+                    numerics__forcing=forcing)
         doc["output"] = {"fields_every": 0.0, "checkpoint_every": 0.0}
-        sim = Simulation(Scene.from_dict(doc), out=shared_tmp / f"strong{iterations}",
-                         quiet=True)
+        out = shared_tmp / f"strong_{forcing}{iterations}"
+        sim = Simulation(Scene.from_dict(doc), out=out, quiet=True)
         named = "strongly coupled (up to 6 passes per step" in "\n".join(sim.plan().lines())
         assert named == (iterations > 1)
-        runs[iterations] = (sim.run(), tracks(shared_tmp / f"strong{iterations}"))
+        runs[iterations] = (sim.run(), tracks(out))
     summary, rows = runs[6]
     assert "strong_coupling" not in runs[1][0]
     assert summary["strong_coupling"]["unconverged_steps"] == 0
