@@ -9,10 +9,10 @@ The mass is lumped so that positive quantities stay positive (the consistent mas
 inverse of a point load oscillates, and a solid fraction would go negative where the
 bandwidth is near the cell size): M_L + dtau K is an M-matrix on meshes without obtuse
 dihedral angles. Since the rows of K sum to zero, every step keeps int rho dx = 1^T M_L rho:
-the quantity is conserved to the round-off of the solves (MUMPS on one rank,
-CG to 1e-12 on several: fdcoupling.fluid.spd). The bandwidth has the
-meaning of the Gaussian kernel's (its variance b^2 / 2 per direction is the pseudo-time's
-2 T); three steps with b = 6 d_p are what the authors recommend. The adjoint (fluid to
+the quantity is conserved to the round-off of the solves (MUMPS on one rank, CG to 1e-12
+on several: fdcoupling.fluid.spd). The bandwidth has the meaning of the Gaussian kernel's
+(its variance b^2 / 2 per direction is the pseudo-time's 2 T); three steps with b = 6 d_p
+are what the authors recommend. The adjoint (fluid to
 particles) diffuses the field the same way, its first step from the consistent mass
 (int rho u dx is what it is the adjoint for), and evaluates it at the centres.
 """
