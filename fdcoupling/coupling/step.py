@@ -245,7 +245,7 @@ class CoupledStep:
         floor = np.where(np.isfinite(floor) & (floor > 0), floor, radius)
         return np.maximum(1.0, radius / np.maximum(gap, floor))
 
-    def _stabilised(self):
+    def _stabilised(self, added: tuple | None = None):
         """External force and torque for the DEM that realise the stabilised update
 
             (m + m_v + dt D) (U^{n+1} - U^n) / dt = F^n + W + m_v a^{n-1} + D dU^{n-1}
@@ -264,7 +264,7 @@ class CoupledStep:
         steady motion.
 
         Records the velocities these forces alone give by the end of the advance (the next
-        call's dU).
+        call's dU). ``added``: :meth:`_added_inertia` where the caller has it already.
         """
         p, rows, dt = self.dem.particles, self.rows, self.solver.dt
         # copies: the step writes the new held force into the registry in place
@@ -272,7 +272,7 @@ class CoupledStep:
         if self.virtual_mass == 0 and self.implicit_drag == 0:
             return held_force, held_torque
         m, inertia = p.mass[rows, None], p.inertia[rows, None]
-        vm, rate, spin_rate = self._added_inertia()
+        vm, rate, spin_rate = added if added is not None else self._added_inertia()
         # zero before the first step and for particles added since: released unaccelerated
         a_prev, alpha_prev = self._a_prev[rows], self._alpha_prev[rows]
         short = np.nan_to_num(self._v_held[rows] - p.v[rows])
@@ -353,10 +353,10 @@ class CoupledStep:
         with self.times.timing("dem"):
             start = dem.state_dict()
             before = self.bodies()
-            force, torque = self._stabilised()
+            vm, rate, spin_rate = added = self._added_inertia()  # the gaps, once per step
+            force, torque = self._stabilised(added)
         flow = solver.snapshot()
         n, steps = len(force), self.times.steps
-        vm, rate, spin_rate = self._added_inertia()
         relax = np.concatenate([np.broadcast_to(1.0 / (1.0 + vm + rate), force.shape),
                                 np.broadcast_to(1.0 / (1.0 + vm + spin_rate), torque.shape)])
         weight = dem.m_eff[rows, None] * dem.gravity[None, :]
