@@ -152,6 +152,8 @@ if comm.rank == 0:
                "passes_per_step": sim.passes / solver.step_count,
                "unconverged_steps": sim.unconverged_steps,
                "largest_unconverged_residual": sim.unconverged_residual,
+               # each step's first pass: the partitioned step's load lag (docs/accuracy.md)
+               "coupling_lag": sim.lag(),
                "time_shares": shares, "seconds_per_step": per_step}
     np.savetxt(args.out / "history.csv", history, delimiter=",",
                header="t,max_overlap_over_radius,max_speed,x_mean,y_mean,liquid_momentum_y,"
@@ -178,7 +180,8 @@ if comm.rank == 0:
           + ", ".join(f"{k} {v:.0%}" for k, v in shares.items())
           + f"; {summary['passes_per_step']:.2f} passes per step, "
           f"{summary['unconverged_steps']} steps unconverged (residual up to "
-          f"{summary['largest_unconverged_residual']:.1e})")
+          f"{summary['largest_unconverged_residual']:.1e}); first passes' load lag: median "
+          "{median:.2g}, largest {largest:.2g}".format(**summary["coupling_lag"]))
     print(f"output: {args.out}/ (velocity.bp, particles.pvd, history.csv, "
           "sedimentation_disks_2d.png)")
 # -

@@ -192,6 +192,7 @@ if comm.rank == 0:
             / (submerged_weight * solver.t)),
         "wall_load_over_submerged_weight_at_end": {"liquid": float(history[-1, 8]),
                                                    "contacts": float(history[-1, 9])},
+        "coupling_lag": sim.lag(),  # the partitioned step's load lag (docs/accuracy.md)
         "time_shares": shares,
         "seconds_per_step": {k: getattr(sim.times, k) / solver.step_count for k in shares},
         "wall_seconds": time.perf_counter() - start, "ranks": comm.size,

@@ -169,6 +169,8 @@ def _scene(args, comm) -> int:
             _say(comm, "time per step: " + ", ".join(
                 f"{part} {share:.1%}" for part, share in summary["time_shares"].items())
                  + " (forcing: locating, indicator, forces and torques)")
+        if "advice" in summary.get("coupling_lag", {}):
+            _say(comm, "advice: " + summary["coupling_lag"]["advice"])
     return sim.exit_code
 
 

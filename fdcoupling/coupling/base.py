@@ -25,6 +25,7 @@ __all__ = [
     "IMPLICIT_DRAG",
     "INDICATOR",
     "INDICATORS",
+    "LAG_ADVICE",
     "LUBRICATION_MIN_GAP",
     "LUBRICATION_RANGE",
     "DENSITY_RATIOS",
@@ -75,6 +76,12 @@ COUPLING_ITERATIONS = 1
 #: a strongly coupled step has converged when the load the fluid gives differs from the one
 #: the particles moved with by this much of the load and the submerged weight
 COUPLING_TOLERANCE = 1e-3
+#: a partitioned run whose particles moved, in the median step, with a load this far off the
+#: one the fluid gave at the step's end (relative, as the tolerance) is worth taking
+#: strongly coupled: measured, the single sphere lags 0.006 and the DKT pair 0.09, dense
+#: near-neutral disks that oscillate 0.31-0.75 (docs/accuracy.md, "The partitioned step's
+#: lag")
+LAG_ADVICE = 0.2
 #: the particles' registered velocity and angular velocity the held forces alone would have
 #: given by the end of the last DEM advance (NaN before one): what contacts took off them is
 #: the next update's (the implicit drag acts on the change a particle had)

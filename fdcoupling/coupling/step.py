@@ -150,6 +150,9 @@ class CoupledStep:
         #: stopped with
         self.passes, self.unconverged_steps, self.residual = 0, 0, 0.0
         self.unconverged_residual = 0.0
+        #: each step's first pass's load residual since the start (or the restart): how far
+        #: off the fluid's load at the step's end the partitioned step moved the particles
+        self.lags: list[float] = []
         self._lubrication = (lubrication_range, lubrication_min_gap)
         self._attach(solver, forcing)
         self.times = StepTimes()
@@ -336,7 +339,6 @@ class CoupledStep:
             force, torque = self._stabilised()
             self.dem.advance(self.solver.dt, force, torque)                # 1. DEM
         self.fluid_step(before, force, torque)
-        self.passes += 1
 
     def _converged_step(self) -> None:
         """The step taken again until the load the fluid gives at its end is the one the
@@ -360,7 +362,6 @@ class CoupledStep:
         relax = np.concatenate([np.broadcast_to(1.0 / (1.0 + vm + rate), force.shape),
                                 np.broadcast_to(1.0 / (1.0 + vm + spin_rate), torque.shape)])
         weight = dem.m_eff[rows, None] * dem.gravity[None, :]
-        largest = float(p.radius[rows].max()) if n else 0.0  # the torques' lever
         load, factor, last = np.concatenate([force, torque]), 1.0, None
         for k in range(self.coupling_iterations):
             if k:
@@ -369,15 +370,8 @@ class CoupledStep:
                 solver.rewind(flow)
             with self.times.timing("dem"):
                 dem.advance(dt, load[:n], load[n:])
-            self.fluid_step(before, load[:n], load[n:])
-            self.passes += 1
-            given = np.concatenate([self.hydro_force[rows], self.hydro_torque[rows]])
-            residual = given - load
-            scale = np.linalg.norm(given[:n]) + np.linalg.norm(weight)
-            self.residual = max(
-                np.linalg.norm(residual[:n]) / max(scale, 1e-300),
-                np.linalg.norm(residual[n:]) / max(np.linalg.norm(given[n:]) + largest * scale,
-                                                   1e-300))
+            self.fluid_step(before, load[:n], load[n:], first=not k)
+            residual = np.concatenate([self.hydro_force[rows], self.hydro_torque[rows]]) - load
             if self.residual <= self.coupling_tolerance:
                 break
             if k == self.coupling_iterations - 1:
@@ -397,9 +391,11 @@ class CoupledStep:
         self._v_held[rows] = before.v + dt * (load[:n] + weight) / p.mass[rows, None]
         self._omega_held[rows] = before.omega + dt * load[n:] / p.inertia[rows, None]
 
-    def fluid_step(self, before: RigidBodies, force: np.ndarray, torque: np.ndarray) -> None:
+    def fluid_step(self, before: RigidBodies, force: np.ndarray, torque: np.ndarray, *,
+                   first: bool = True) -> None:
         """2-7 after the DEM advanced with the external ``force`` and ``torque`` of
-        :meth:`_stabilised` from the state ``before``."""
+        :meth:`_stabilised` from the state ``before``; then the load residual of this pass
+        (:attr:`residual`), kept in :attr:`lags` for a step's ``first`` pass."""
         p, dt, solver, forcing, timing = (self.dem.particles, self.solver.dt, self.solver,
                                           self.forcing, self.times.timing)
         rows = self.rows
@@ -429,3 +425,29 @@ class CoupledStep:
             self.hydro_force[:, 2] = 0.0
             self.hydro_torque[:, :2] = 0.0
         self.times.steps += 1
+        self.passes += 1
+        self.residual = self._load_residual(force, torque)
+        if first:
+            self.lags.append(self.residual)
+
+    def _load_residual(self, force: np.ndarray, torque: np.ndarray) -> float:
+        """How far the fluid's load at the step's end is from the ``force`` and ``torque``
+        the particles moved with: the force's difference relative to the fluid's force plus
+        the submerged weight (in 2-norms over the particles), the torque's relative to the
+        fluid's torque plus that scale times the largest radius (the lever)."""
+        p, rows = self.dem.particles, self.rows
+        if not len(force):
+            return 0.0
+        given_force, given_torque = self.hydro_force[rows], self.hydro_torque[rows]
+        weight = self.dem.m_eff[rows, None] * self.dem.gravity[None, :]
+        scale = np.linalg.norm(given_force) + np.linalg.norm(weight)
+        lever = float(p.radius[rows].max())
+        return max(float(np.linalg.norm(given_force - force)) / max(scale, 1e-300),
+                   float(np.linalg.norm(given_torque - torque))
+                   / max(float(np.linalg.norm(given_torque)) + lever * scale, 1e-300))
+
+    def lag(self) -> dict[str, float]:
+        """The median and the largest of :attr:`lags`, and how many steps they cover."""
+        lags = np.asarray(self.lags)
+        return {"median": float(np.median(lags)) if len(lags) else 0.0,
+                "largest": float(lags.max()) if len(lags) else 0.0, "steps": len(lags)}

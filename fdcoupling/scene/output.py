@@ -14,6 +14,7 @@ import time
 
 import numpy as np
 
+from fdcoupling.coupling.base import LAG_ADVICE
 from fdcoupling.scene.sizes import peak_memory_mb
 
 __all__ = ["RunOutput"]
@@ -194,6 +195,16 @@ class RunOutput:
                     "passes_per_step": sim.coupled.passes / steps,
                     "unconverged_steps": sim.coupled.unconverged_steps,
                     "largest_unconverged_residual": sim.coupled.unconverged_residual}
+            if getattr(sim.coupled, "lags", None):  # the resolved step's
+                summary["coupling_lag"] = lag = sim.coupled.lag()
+                if sim.coupled.coupling_iterations == 1 and lag["median"] > LAG_ADVICE:
+                    lag["advice"] = (
+                        f"the particles moved with loads off the fluid's at the step's end by "
+                        f"{lag['median']:.2g} of the load in the median step (largest "
+                        f"{lag['largest']:.2g}), above {LAG_ADVICE:g}: the partitioned step "
+                        "lags as it does in dense packings near density ratio 1, which then "
+                        "oscillate; numerics.coupling_iterations = 10 takes each step again "
+                        "until the two agree (docs/accuracy.md, \"The partitioned step's lag\")")
         if sim.following is not None:
             steps, after = (float(np.median(w)) if w else None for w in sim.step_walls)
             simulated = sim.time - (self.restart_time or 0.0)

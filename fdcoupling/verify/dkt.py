@@ -139,6 +139,8 @@ def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> Cas
                            else float("nan"), mode="info", unit="s"),
         "min_gap_over_d": Metric(result["min_gap_over_d"], mode="info"),
         "d_over_h": Metric(d_over_h, mode="info"),
+        "coupling_lag": Metric(summary.get("coupling_lag", {}).get("median", float("nan")),
+                               mode="info"),
         "core_seconds": Metric(summary["core_s"], mode="info", unit="s"),
     }
     if out is not None and comm.rank == 0:

@@ -119,6 +119,8 @@ def settling_disk_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = No
                                  else 0.32, mode="abs"),
         "fall_over_d": Metric(float(y[0] - y[window].min()), mode="info"),
         "d_over_h": Metric(d_over_h, mode="info"),
+        "coupling_lag": Metric(summary.get("coupling_lag", {}).get("median", float("nan")),
+                               mode="info"),
         "core_seconds": Metric(summary["core_s"], mode="info", unit="s"),
     }
     if out is not None and comm.rank == 0:

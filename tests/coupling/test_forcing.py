@@ -195,17 +195,21 @@ def _light_disk(comm, **coupling):
     """A disk of density ratio 0.5 rising from rest for 0.2 s: its added mass (about one
     displaced liquid mass, twice its own) outweighs it. Each step: the velocity change
     against the load the fluid gave at the step's end, relative to that load and the
-    submerged weight (the strong coupling's residual)."""
-    mismatch, last_v = [], [np.zeros(3)]
+    submerged weight, and the spin's change against the torque, relative to the torque and
+    that scale times the radius (the strong coupling's residual)."""
+    mismatch, last = [], [np.zeros(3), np.zeros(3)]
 
     def compare(sim):
         p, dt = sim.dem.particles, sim.solver.dt
         weight = sim.dem.m_eff[0] * sim.dem.gravity
-        moved = p.mass[0] * (p.v[0] - last_v[0]) / dt  # no contacts: m dU/dt = load + W
-        given = sim.hydro_force[0] + weight
-        mismatch.append(np.linalg.norm(moved - given) / (np.linalg.norm(sim.hydro_force[0])
-                                                         + np.linalg.norm(weight)))
-        last_v[0] = p.v[0].copy()
+        moved = p.mass[0] * (p.v[0] - last[0]) / dt  # no contacts: m dU/dt = load + W
+        turned = p.inertia[0] * (p.omega[0] - last[1]) / dt
+        scale = np.linalg.norm(sim.hydro_force[0]) + np.linalg.norm(weight)
+        mismatch.append(max(
+            np.linalg.norm(moved - sim.hydro_force[0] - weight) / scale,
+            np.linalg.norm(turned - sim.hydro_torque[0])
+            / (np.linalg.norm(sim.hydro_torque[0]) + p.radius[0] * scale)))
+        last[:] = p.v[0].copy(), p.omega[0].copy()
 
     sim, vy = _settling(comm, t_end=0.2, density=0.5, each_step=compare, **coupling)
     return sim, vy, np.array(mismatch)
@@ -228,9 +232,12 @@ def test_a_strongly_coupled_step_moves_the_particle_with_the_load_at_its_end():
     assert np.all(mismatch_bare <= bare.coupling_tolerance * (1 + 1e-9))
     np.testing.assert_allclose(vy_bare, vy, rtol=0, atol=2e-3 * np.abs(vy).max())
     assert np.all(np.diff(vy) > 0)  # rises ever faster in the first 0.2 s
-    # the partitioned step: its load lags (stabilised), or it blows up (bare)
-    _, vy_partitioned, mismatch_partitioned = _light_disk(comm)
+    # the partitioned step: its load lags (stabilised), or it blows up (bare); the lag it
+    # records from the loads is the mismatch measured here from the velocities
+    partitioned, vy_partitioned, mismatch_partitioned = _light_disk(comm)
     assert mismatch_partitioned[1:].max() > 50 * strong.coupling_tolerance
+    np.testing.assert_allclose(partitioned.lags, mismatch_partitioned, rtol=1e-6, atol=1e-12)
+    assert len(strong.lags) == 20 and np.median(strong.lags) > 10 * strong.coupling_tolerance
     with pytest.raises((InputError, SimulationError)):
         _light_disk(comm, virtual_mass=0.0)
     # two passes are too few here: the steps that stop unconverged are counted, with the

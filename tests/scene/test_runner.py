@@ -342,11 +342,17 @@ def test_a_dem_only_run_answers_sigterm_within_a_fraction_of_a_second_and_ignore
 
 @pytest.mark.mpi
 @pytest.mark.parametrize("forcing", ["penalty", "direct"])
-def test_a_strongly_coupled_scene_says_so_and_counts_its_passes(forcing, shared_tmp):
+def test_a_strongly_coupled_scene_says_so_and_counts_its_passes(forcing, shared_tmp,
+                                                               monkeypatch):
     """numerics.coupling_iterations > 1: check names the strong coupling, the summary gives
     the passes per step, and the disk falls as in the partitioned run (the same fall,
-    within the partitioned step's lag of a few per cent), with either forcing."""
-    runs = {}
+    within the partitioned step's lag of a few per cent), with either forcing. Both report
+    the lag of each step's first pass, the partitioned step itself; only the partitioned
+    run advises strong coupling where its median lag is above LAG_ADVICE (lowered here)."""
+    from fdcoupling.scene import output
+
+    monkeypatch.setattr(output, "LAG_ADVICE", 0.0)
+    runs, lags = {}, {}
     for iterations in (1, 6):
         doc = scene(numerics__t_end=0.1, numerics__coupling_iterations=iterations,
                     numerics__forcing=forcing)
@@ -356,8 +362,15 @@ def test_a_strongly_coupled_scene_says_so_and_counts_its_passes(forcing, shared_
         named = "strongly coupled (up to 6 passes per step" in "\n".join(sim.plan().lines())
         assert named == (iterations > 1)
         runs[iterations] = (sim.run(), tracks(out))
+        lags[iterations] = sim.coupled.lags
     summary, rows = runs[6]
     assert "strong_coupling" not in runs[1][0]
+    # the strongly coupled step's first pass is the partitioned step
+    assert lags[6][0] == lags[1][0] and len(lags[6]) == len(lags[1]) == summary["steps"]
+    partitioned = runs[1][0]["coupling_lag"]
+    assert partitioned["steps"] == summary["steps"] and "advice" in partitioned
+    assert 0 < partitioned["median"] <= partitioned["largest"] == max(lags[1])
+    assert "advice" not in summary["coupling_lag"]
     assert summary["strong_coupling"]["unconverged_steps"] == 0
     assert summary["strong_coupling"]["largest_unconverged_residual"] == 0.0
     assert 1.5 <= summary["strong_coupling"]["passes_per_step"] <= 6
