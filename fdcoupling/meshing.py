@@ -26,6 +26,7 @@ __all__ = [
     "finest_cell_size",
     "Refinement",
     "TaggedMesh",
+    "ball",
     "box",
     "estimate_cells",
     "dfg_channel_2d",
@@ -458,20 +459,43 @@ def disk(
     order: int = 1,
 ) -> TaggedMesh:
     """A 2D disk of ``radius``. Boundary name: ``wall``."""
+    return _round(comm, 2, radius, h, (*center, 0.0)[:3], refinements, order)
+
+
+def ball(
+    comm: MPI.Comm,
+    radius: float,
+    h: float,
+    *,
+    center: Sequence[float] = (0.0, 0.0, 0.0),
+    refinements: Sequence[Refinement] = (),
+    order: int = 1,
+) -> TaggedMesh:
+    """A 3D ball of ``radius``. Boundary name: ``wall``."""
+    return _round(comm, 3, radius, h, center, refinements, order)
+
+
+def _round(comm, dim, radius, h, center, refinements, order) -> TaggedMesh:
+    """A disk (``dim`` 2) or a ball (3), its boundary tagged ``wall``."""
+    name = "disk" if dim == 2 else "ball"
     failure: list[str] = []  # what went wrong on the rank that meshes
-    with _gmsh_model(comm, "disk") as model:
+    with _gmsh_model(comm, name) as model:
         if model is not None:
             with _root_errors(failure):
-                model.occ.addDisk(center[0], center[1], 0.0, radius, radius)
+                if dim == 2:
+                    model.occ.addDisk(center[0], center[1], 0.0, radius, radius)
+                else:
+                    model.occ.addSphere(*center, radius)
                 model.occ.synchronize()
-                curves = [t for _, t in model.getEntities(1)]
-                model.addPhysicalGroup(1, curves, 1, name="wall")
-                model.addPhysicalGroup(2, [t for _, t in model.getEntities(2)], 1, name="fluid")
+                faces = [t for _, t in model.getEntities(dim - 1)]
+                model.addPhysicalGroup(dim - 1, faces, 1, name="wall")
+                model.addPhysicalGroup(dim, [t for _, t in model.getEntities(dim)], 1,
+                                       name="fluid")
                 _size_field(model, h, refinements)
-                model.mesh.generate(2)
+                model.mesh.generate(dim)
                 model.mesh.setOrder(order)
         _agree(comm, failure)
-        return _to_mesh(comm, model, 2, "disk")
+        return _to_mesh(comm, model, dim, name)
 
 
 def tube(

@@ -170,6 +170,23 @@ def test_local_refinement_without_balls_is_the_mesh_itself():
     assert meshing.refine_locally(base, []) is base
 
 
+@pytest.mark.mpi
+def test_a_ball_is_tagged_wall_and_fills_its_sphere():
+    """The 3D counterpart of the disk: its volume and its wall's area those of the sphere to
+    the polyhedral approximation's few per cent, every boundary facet tagged wall."""
+    comm = MPI.COMM_WORLD
+    ball = meshing.ball(comm, 0.5, 0.1, center=(1.0, 0.0, 0.0))
+    assert ball.mesh.geometry.dim == 3 and ball.boundary_names == ["wall"]
+    assert 0.95 < _area(ball) / (4 / 3 * np.pi * 0.5**3) < 1.0
+    assert 0.95 < _area(ball, "wall") / (4 * np.pi * 0.5**2) < 1.0
+    radius = np.linalg.norm(ball.mesh.geometry.x - [1.0, 0.0, 0.0], axis=1)
+    assert comm.allreduce(radius.max(), op=MPI.MAX) < 0.5 + 1e-9
+    mesh = ball.mesh
+    mesh.topology.create_connectivity(2, 3)
+    exterior = dolfinx.mesh.exterior_facet_indices(mesh.topology)
+    assert comm.allreduce(len(np.setdiff1d(exterior, ball.facet_tags.indices))) == 0
+
+
 def test_local_refinement_of_a_disk_keeps_its_polygon_and_its_wall_tag():
     """A curved boundary: the bisected facets lie on the base mesh's polygon (its length is
     the base's, not the circle's) and all carry the wall's tag."""

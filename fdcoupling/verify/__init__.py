@@ -39,6 +39,9 @@ CASES: dict[str, Entry] = {
                             "and torque"),
     "stokes-drag-3d": Entry("fdcoupling.verify.stokes_drag:stokes_drag_3d",
                             "resolved sphere in a box carrying the exact Stokes flow: drag"),
+    "added-mass": Entry("fdcoupling.verify.added_mass:added_mass",
+                        "disk or sphere released from rest in a closed round container: "
+                        "its added mass against potential flow's (exact)"),
     "ten-cate": Entry("fdcoupling.verify.ten_cate:ten_cate",
                       "sphere settling in a box, case E1 (ten Cate et al. 2002): u_max"),
     "settling-disk-2d": Entry("fdcoupling.verify.settling_disk:settling_disk_2d",

@@ -67,6 +67,17 @@ def test_stokes_drag_3d(capsys):
     _check(record, "stokes-drag-3d", ["drag_dh4", "drag_dh8"])
 
 
+@pytest.mark.mpi
+def test_added_mass(capsys, shared_tmp):
+    """The direct forcing's added mass within 5 % of potential flow's, the penalty's within
+    its measured excess; the convergence plot is written."""
+    code, record, _ = run_cli(["verify", "added-mass", "--json", "--out", str(shared_tmp)],
+                              capsys)
+    assert code == 0
+    _check(record, "added-mass", ["c_a_penalty_2d_dh16", "c_a_direct_2d_dh16"])
+    assert MPI.COMM_WORLD.rank != 0 or (shared_tmp / "added_mass.png").is_file()
+
+
 @pytest.mark.slow
 def test_ten_cate(capsys, shared_tmp):
     code, record, _ = run_cli(["verify", "ten-cate", "--json", "--out", str(shared_tmp)], capsys)
