@@ -30,6 +30,7 @@ from scipy.spatial import cKDTree
 from fdcoupling import meshing
 from fdcoupling._dolfinx import dolfinx, ufl
 from fdcoupling.coupling import CoupledStep, PenaltyForcing
+from fdcoupling.coupling.base import COUPLING_TOLERANCE
 from fdcoupling.dem import DEM, Material, Particles, box_walls
 from fdcoupling.fluid import NoSlip, ProjectionSolver
 from fdcoupling.io import FieldWriter, ParticleWriter
@@ -41,6 +42,8 @@ parser.add_argument("--t-end", type=float, default=1.0)
 parser.add_argument("--dt", type=float, default=0.01)
 parser.add_argument("--coupling-iterations", type=int, default=10,
                     help="most passes per step while the disks' load converges (1: partitioned)")
+parser.add_argument("--coupling-tolerance", type=float, default=COUPLING_TOLERANCE,
+                    help="a step has converged when its load changes by less than this")
 parser.add_argument("--virtual-mass", type=float, default=None,
                     help="added-mass stabilisation in rho_f V (default: the coupling's, 1 here)")
 parser.add_argument("--out", type=Path, default=Path("results/sedimentation_disks_2d"))
@@ -77,7 +80,8 @@ dem = DEM(particles, [Material(1e5, 0.3, restitution=0.5, friction=0.1)],
           walls=box_walls((0.0, 0.0), (width, height)), gravity=(0.0, -g),
           fluid_density=rho_f)
 sim = CoupledStep(solver, dem, forcing, virtual_mass=args.virtual_mass,
-                  coupling_iterations=args.coupling_iterations)
+                  coupling_iterations=args.coupling_iterations,
+                  coupling_tolerance=args.coupling_tolerance)
 if comm.rank == 0:
     print(f"{len(centres)} disks, {solver.num_dofs} dofs, DEM dt {dem.dt:.2e} s")
 # -
