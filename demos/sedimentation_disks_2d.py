@@ -43,7 +43,8 @@ parser.add_argument("--dt", type=float, default=0.01)
 parser.add_argument("--coupling-iterations", type=int, default=10,
                     help="most passes per step while the disks' load converges (1: partitioned)")
 parser.add_argument("--coupling-tolerance", type=float, default=COUPLING_TOLERANCE,
-                    help="a step has converged when its load changes by less than this")
+                    help="a step has converged when the fluid's load at its end is this "
+                    "close (relative) to the one the disks moved with")
 parser.add_argument("--virtual-mass", type=float, default=None,
                     help="added-mass stabilisation in rho_f V (default: the coupling's, 1 here)")
 parser.add_argument("--out", type=Path, default=Path("results/sedimentation_disks_2d"))

@@ -36,7 +36,7 @@ __all__ = ["added_mass", "added_mass_run", "exact_added_mass"]
 #: particle and container radius, liquid density, gravity (nondimensional)
 RADIUS, CONTAINER, RHO, G = 0.25, 1.0, 1.0, 1.0
 #: small enough that the boundary layer does not count over the run: sqrt(nu t) / a = 0.008
-#: at its end (1e-5 gave the same C_a to 0.3 %)
+#: at its end (1e-5 gave the same C_a to 0.8 %)
 VISCOSITY = 1e-4
 #: the time step and the steps: the first four ring (the pressure starts from zero; the
 #: same per step at half the step), the mean is taken over the second half
@@ -110,7 +110,7 @@ _RUNS = {
 
 def added_mass(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> CaseResult:
     """Each run's effective C_a against potential flow's."""
-    metrics, dofs = {}, 0
+    metrics, dofs, core_seconds = {}, 0, 0.0
     notes: dict[str, list] = {"run": [], "c_a": [], "exact": [], "passes_per_step": []}
     curves = []
     for (dim, d_over_h, forcing, ratio), tolerance in _RUNS[level]:
@@ -119,12 +119,13 @@ def added_mass(comm: MPI.Comm, level: str = "quick", out: Path | None = None) ->
         name = (f"c_a_{forcing}_{dim}d_dh{d_over_h}"
                 + ("" if ratio == 2.0 else f"_r{ratio:g}".replace(".", "p")))
         metrics[name] = Metric(run["c_a"], exact, tolerance)
-        dofs = max(dofs, run["dofs"])
+        dofs, core_seconds = max(dofs, run["dofs"]), core_seconds + run["core_seconds"]
         notes["run"].append(name)
         notes["c_a"].append(run["c_a"])
         notes["exact"].append(exact)
         notes["passes_per_step"].append(run["passes_per_step"])
         curves.append((dim, d_over_h, forcing, ratio, run["c_a"] / exact - 1.0))
+    metrics["core_seconds"] = Metric(core_seconds, mode="info", unit="s")
     if out is not None and comm.rank == 0:
         _plot(Path(out), curves)
     return CaseResult(metrics, dofs, notes)
