@@ -42,6 +42,12 @@ def _parser() -> argparse.ArgumentParser:
                             "density-ratio: 1, 2, 10 at the quick level)")
         if name == "verify":
             s.add_argument("--all", action="store_true", help="run every case")
+            s.add_argument("--coupling-iterations", type=int, default=None, metavar="N",
+                           help="take each resolved step strongly coupled, up to N passes "
+                                "(ten-cate, dkt-2d, dkt-2d-adaptive; default 1: partitioned)")
+            s.add_argument("--coupling-tolerance", type=float, default=None, metavar="TOL",
+                           help="where a strongly coupled step has converged (the same "
+                                "cases; default: the coupling's)")
         else:
             s.add_argument("--duration", type=float, default=None, metavar="T",
                            help="simulated seconds, shorter than the level's (the cases "
@@ -193,16 +199,18 @@ def _run_case(comm, registry: dict, name: str, args) -> dict:
         if "case" not in inspect.signature(func).parameters:
             raise _usage(f"{name} has no sub-cases (--case)")
         kwargs["case"] = args.case
-    for option in ("duration", "threads", "particles", "engine", "start"):
+    for option in ("duration", "threads", "particles", "engine", "start",
+                   "coupling_iterations", "coupling_tolerance"):
         value = getattr(args, option, None)
         if value is None:
             continue
         import inspect
 
+        flag = "--" + option.replace("_", "-")
         if option not in inspect.signature(func).parameters:
-            raise _usage(f"{name} has no --{option}")
+            raise _usage(f"{name} has no {flag}")
         if option not in ("engine", "start") and not value > 0:
-            raise _usage(f"--{option} must be positive, got {value}")
+            raise _usage(f"{flag} must be positive, got {value}")
         kwargs[option] = value
     result = func(comm, level=args.level, out=out, **kwargs)
     wall = comm.allreduce(time.perf_counter() - start, op=_max_op())

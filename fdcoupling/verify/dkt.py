@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from fdcoupling._dolfinx import MPI
+from fdcoupling.coupling.base import COUPLING_ITERATIONS, COUPLING_TOLERANCE
 from fdcoupling.verify.report import CaseResult, Metric
 
 __all__ = ["adaptive_scene", "analyse", "dkt_2d", "dkt_scene", "plot_tracks", "run_scene"]
@@ -25,8 +26,11 @@ __all__ = ["adaptive_scene", "analyse", "dkt_2d", "dkt_scene", "plot_tracks", "r
 D = 0.2
 
 
-def dkt_scene(d_over_h: float = 8.0, t_end: float = 0.6) -> dict:
-    """The DKT scene (the layout of ``demos/scenes/dkt_2d.toml``)."""
+def dkt_scene(d_over_h: float = 8.0, t_end: float = 0.6, *,
+              coupling_iterations: int = COUPLING_ITERATIONS,
+              coupling_tolerance: float = COUPLING_TOLERANCE) -> dict:
+    """The DKT scene (the layout of ``demos/scenes/dkt_2d.toml``), strongly coupled where
+    ``coupling_iterations`` > 1."""
     h = D / d_over_h
     return {
         "gravity": [0.0, -981.0],
@@ -42,7 +46,8 @@ def dkt_scene(d_over_h: float = 8.0, t_end: float = 0.6) -> dict:
         # the runner's defaults (virtual mass 1, implicit drag 1); until the inner fluid's
         # momentum change was taken on fixed points the pair needed virtual mass 2 and an
         # explicit update
-        "numerics": {"t_end": t_end},
+        "numerics": {"t_end": t_end, "coupling_iterations": coupling_iterations,
+                     "coupling_tolerance": coupling_tolerance},
         "output": {"fields_every": 0.02, "checkpoint_every": 0.0},
     }
 
@@ -115,16 +120,26 @@ def run_scene(comm: MPI.Comm, doc: dict, name: str) -> tuple[np.ndarray, dict, s
     return comm.bcast(track, root=0), summary, failure
 
 
+def _passes(summary: dict) -> float:
+    """Fluid passes per step: 1 partitioned."""
+    return summary.get("strong_coupling", {}).get("passes_per_step", 1.0)
+
+
 def _quiet_output(doc: dict) -> dict:
     doc["output"] = {"fields_every": 0.0, "particles_every": 0.0, "checkpoint_every": 0.0,
                      "plots": False}
     return doc
 
 
-def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> CaseResult:
-    """Drafting, kissing and tumbling happen in that order; their times are reported."""
+def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
+           coupling_iterations: int = COUPLING_ITERATIONS,
+           coupling_tolerance: float = COUPLING_TOLERANCE) -> CaseResult:
+    """Drafting, kissing and tumbling happen in that order; their times are reported
+    (``coupling_iterations`` > 1: each step strongly coupled)."""
     d_over_h, t_end = _LEVELS[level]
-    track, summary, failure = run_scene(comm, _quiet_output(dkt_scene(d_over_h, t_end)), "dkt-2d")
+    doc = dkt_scene(d_over_h, t_end, coupling_iterations=coupling_iterations,
+                    coupling_tolerance=coupling_tolerance)
+    track, summary, failure = run_scene(comm, _quiet_output(doc), "dkt-2d")
     result = analyse(track)
     order = (result["drafting"] and result["t_kiss"] is not None
              and result["t_tumble"] is not None and result["t_kiss"] < result["t_tumble"])
@@ -141,6 +156,7 @@ def dkt_2d(comm: MPI.Comm, level: str = "quick", out: Path | None = None) -> Cas
         "d_over_h": Metric(d_over_h, mode="info"),
         "coupling_lag": Metric(summary.get("coupling_lag", {}).get("median", float("nan")),
                                mode="info"),
+        "passes_per_step": Metric(_passes(summary), mode="info"),
         "core_seconds": Metric(summary["core_s"], mode="info", unit="s"),
     }
     if out is not None and comm.rank == 0:
@@ -165,10 +181,10 @@ _BASE_FACTOR = 4.0
 _ADAPTIVE_TOLERANCE = {"quick": (2.0, None), "full": (1.0, 1.0)}
 
 
-def adaptive_scene(d_over_h: float, t_end: float, dt: float | None) -> dict:
+def adaptive_scene(d_over_h: float, t_end: float, dt: float | None, **coupling) -> dict:
     """The DKT scene on a coarse base mesh refined around the disks as they move (``dt``
-    None: the runner's CFL step)."""
-    doc = _quiet_output(dkt_scene(d_over_h, t_end))
+    None: the runner's CFL step; ``coupling``: :func:`dkt_scene`'s)."""
+    doc = _quiet_output(dkt_scene(d_over_h, t_end, **coupling))
     domain = doc["domain"]
     del domain["refine_path"]
     domain["h"] = _BASE_FACTOR * D / d_over_h
@@ -178,15 +194,20 @@ def adaptive_scene(d_over_h: float, t_end: float, dt: float | None) -> dict:
     return doc
 
 
-def dkt_2d_adaptive(comm: MPI.Comm, level: str = "quick",
-                    out: Path | None = None) -> CaseResult:
+def dkt_2d_adaptive(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
+                    coupling_iterations: int = COUPLING_ITERATIONS,
+                    coupling_tolerance: float = COUPLING_TOLERANCE) -> CaseResult:
     """The DKT on the static path-refined mesh and with dynamic refinement at the same d/h
     and time step: the full level's kiss and tumble times must agree within a time step
     (the quick level's kiss within six); the dofs and core-seconds of both are reported."""
     d_over_h, t_end = _ADAPTIVE_LEVELS[level]
-    runs = {"static": run_scene(comm, _quiet_output(dkt_scene(d_over_h, t_end)), "dkt-2d-static")}
+    coupling = {"coupling_iterations": coupling_iterations,
+                "coupling_tolerance": coupling_tolerance}
+    runs = {"static": run_scene(comm, _quiet_output(dkt_scene(d_over_h, t_end, **coupling)),
+                                "dkt-2d-static")}
     dt = runs["static"][1]["dt"]  # its CFL step, given to the dynamic run
-    runs["dynamic"] = run_scene(comm, adaptive_scene(d_over_h, t_end, dt), "dkt-2d-dynamic")
+    runs["dynamic"] = run_scene(comm, adaptive_scene(d_over_h, t_end, dt, **coupling),
+                                "dkt-2d-dynamic")
     results = {k: analyse(track) for k, (track, _, _) in runs.items()}
     metrics = {}
     for key, steps in zip(("t_kiss", "t_tumble"), _ADAPTIVE_TOLERANCE[level], strict=True):
@@ -206,6 +227,7 @@ def dkt_2d_adaptive(comm: MPI.Comm, level: str = "quick",
                                            unit="s")
         metrics[f"dofs_{k}"] = Metric(float(summary["dofs"]), mode="info")
         metrics[f"core_seconds_{k}"] = Metric(summary["core_s"], mode="info", unit="s")
+        metrics[f"passes_per_step_{k}"] = Metric(_passes(summary), mode="info")
     metrics["remeshes"] = Metric(float(runs["dynamic"][1]["remeshes"]), mode="info")
     metrics["remesh_seconds"] = Metric(runs["dynamic"][1]["remesh_s"], mode="info", unit="s")
     metrics["d_over_h"] = Metric(d_over_h, mode="info")

@@ -16,7 +16,12 @@ import numpy as np
 from fdcoupling import meshing
 from fdcoupling._dolfinx import MPI
 from fdcoupling.coupling import CoupledStep, FollowingMesh, PenaltyForcing
-from fdcoupling.coupling.base import INDICATOR, LUBRICATION_RANGE
+from fdcoupling.coupling.base import (
+    COUPLING_ITERATIONS,
+    COUPLING_TOLERANCE,
+    INDICATOR,
+    LUBRICATION_RANGE,
+)
 from fdcoupling.coupling.resolved.adapt import REMESH, REMESH_METHODS
 from fdcoupling.data import load_table
 from fdcoupling.dem import DEM, Material, Particles, box_walls
@@ -62,7 +67,9 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
                     t_end: float = 1.5, path_bottom: float = 0.05, penalty: float = 1e3,
                     indicator: str = INDICATOR, dem_dt: float = DEM_STEP_FRACTION,
                     lubrication_range: float = LUBRICATION_RANGE, progress=None,
-                    follow: dict | None = None, remesh: str = REMESH, domain=None):
+                    follow: dict | None = None, remesh: str = REMESH, domain=None,
+                    coupling_iterations: int = COUPLING_ITERATIONS,
+                    coupling_tolerance: float = COUPLING_TOLERANCE):
     """Run the settling sphere; returns (times, velocities (downward), simulation).
 
     ``dem_dt``: the DEM step in units of the sphere's Rayleigh time (0: free flight, one
@@ -75,7 +82,8 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
     D / ``far_cells_per_d``, ``remesh``: ``"bisect"`` (that base bisected) or ``"gmsh"``
     (the box meshed anew by gmsh with the zone's size field; ``"auto"`` too, the box being
     generated); ``domain``: a mesh of the box to use instead of the refined path (never
-    re-made)."""
+    re-made); ``coupling_iterations``, ``coupling_tolerance``: those of
+    :class:`~fdcoupling.coupling.CoupledStep` (strong coupling)."""
     fluid = cases()[case]
     h = D / d_over_h
     start = [[BOX[0] / 2, BOX[1] / 2, Z0]]
@@ -111,7 +119,9 @@ def settling_sphere(comm: MPI.Comm, case: str = "E1", *, d_over_h: float = 6.0,
     dem = DEM(particles, [material], walls=box_walls((0.0, 0.0, 0.0), BOX),
               gravity=(0.0, 0.0, -G), fluid_density=fluid["rho_f_kg_m3"],
               dt=(dem_dt or DEM_STEP_FRACTION) * rayleigh, free_flight=dem_dt == 0)
-    sim = CoupledStep(solver, dem, forcing, lubrication_range=lubrication_range)
+    sim = CoupledStep(solver, dem, forcing, lubrication_range=lubrication_range,
+                      coupling_iterations=coupling_iterations,
+                      coupling_tolerance=coupling_tolerance)
     sim.following = following
     del forcing, solver, domain  # sim holds them: a remesh replaces them and frees these
     times, vel, gap = [0.0], [0.0], [(Z0 - D / 2) / D]
@@ -143,8 +153,10 @@ _T_END_FULL = {"E3": 1.0}
 
 
 def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
-             case: str = "E1") -> CaseResult:
-    """u_max within 3 % of the experiment (full level; the quick level within 3.7 %)."""
+             case: str = "E1", coupling_iterations: int = COUPLING_ITERATIONS,
+             coupling_tolerance: float = COUPLING_TOLERANCE) -> CaseResult:
+    """u_max within 3 % of the experiment (full level; the quick level within 3.7 %);
+    ``coupling_iterations`` > 1: each step strongly coupled."""
     if case not in cases():
         raise InputError(f"ten-cate: --case must be one of {sorted(cases())}, got {case!r}")
     d_over_h, far, dt, t_end, bottom = _LEVELS[level]
@@ -152,7 +164,9 @@ def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
         t_end = _T_END_FULL.get(case, t_end)
     start = time.perf_counter()
     times, vel, sim = settling_sphere(comm, case, d_over_h=d_over_h, far_cells_per_d=far,
-                                      dt=dt, t_end=t_end, path_bottom=bottom)
+                                      dt=dt, t_end=t_end, path_bottom=bottom,
+                                      coupling_iterations=coupling_iterations,
+                                      coupling_tolerance=coupling_tolerance)
     wall = comm.allreduce(time.perf_counter() - start, op=MPI.MAX)
     ref = cases()[case]["u_max_exp_m_s"]
     u_max = float(vel.max())
@@ -166,6 +180,7 @@ def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
     metrics["gap_min_over_d"] = Metric(float(sim.gap_over_d.min()), mode="info")
     # the partitioned step's median load lag (docs/accuracy.md, "The partitioned step's lag")
     metrics["coupling_lag"] = Metric(sim.lag()["median"], mode="info")
+    metrics["passes_per_step"] = Metric(sim.passes / max(sim.times.steps, 1), mode="info")
     if out is not None and comm.rank == 0:
         plot_velocity(Path(out), case, times, vel)
         plot_gap(Path(out), case, times, sim.gap_over_d)

@@ -151,6 +151,22 @@ def test_ten_cate_case_option_is_checked(capsys):
     assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "no sub-cases" in err)
 
 
+def test_ten_cate_strongly_coupled_from_the_command_line(capsys):
+    """--coupling-iterations takes the case's steps strongly coupled (more than one pass
+    per step, u_max within the level's tolerance); a case without resolved particles, or
+    a count below one, is refused."""
+    code, record, _ = run_cli(["verify", "ten-cate", "--json", "--coupling-iterations", "10",
+                               "--coupling-tolerance", "0.01"], capsys)
+    assert code == 0
+    _check(record, "ten-cate", ["u_max"])
+    if MPI.COMM_WORLD.rank == 0:
+        assert record["metrics"]["passes_per_step"]["value"] > 1.2
+    code, _, err = run_cli(["verify", "cavity", "--coupling-iterations", "3"], capsys)
+    assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "no --coupling-iterations" in err)
+    code, _, err = run_cli(["verify", "ten-cate", "--coupling-iterations", "0"], capsys)
+    assert code == 2 and (MPI.COMM_WORLD.rank != 0 or "must be positive" in err)
+
+
 @pytest.mark.mpi
 def test_coarse_graining(capsys, shared_tmp):
     code, record, _ = run_cli(["verify", "coarse-graining", "--json", "--out", str(shared_tmp)],
