@@ -378,6 +378,25 @@ def test_a_strongly_coupled_scene_says_so_and_counts_its_passes(forcing, shared_
     assert vy < 0 and np.isclose(vy, vy_partitioned, rtol=0.05)
 
 
+def test_a_lagging_partitioned_run_ends_with_the_advice(tmp_path, capsys, monkeypatch):
+    """The command line prints the summary's advice when the median lag is above
+    LAG_ADVICE (lowered to zero here, raised out of reach for the second run)."""
+    from fdcoupling.cli import main
+    from fdcoupling.scene import output
+
+    doc = scene(numerics__t_end=0.05)
+    doc["output"] = {"fields_every": 0.0, "checkpoint_every": 0.0}
+    path = _write_toml(doc, tmp_path / "disk.toml")
+    printed = {}
+    for threshold in (0.0, float("inf")):
+        monkeypatch.setattr(output, "LAG_ADVICE", threshold)
+        assert main(["run", str(path), "--out", str(tmp_path / f"out{threshold}")]) == 0
+        printed[threshold] = capsys.readouterr().out
+    assert "advice: the particles moved with loads off the fluid's" in printed[0.0]
+    assert "numerics.coupling_iterations = 10" in printed[0.0]
+    assert "advice:" not in printed[float("inf")]
+
+
 @serial_only
 def test_two_ranks_give_the_serial_trajectory(tmp_path):
     """Coupled scene under mpiexec -n 2 against the serial run: 1e-8 relative.
