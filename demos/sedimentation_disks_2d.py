@@ -154,7 +154,7 @@ if comm.rank == 0:
                    / (submerged_weight * solver.t)),
                "wall_load_over_submerged_weight_at_end": {"liquid": float(history[-1, 9]),
                                                           "contacts": float(history[-1, 10])},
-               "passes_per_step": sim.passes / solver.step_count,
+               "passes_per_step": sim.passes_per_step,
                "unconverged_steps": sim.unconverged_steps,
                "largest_unconverged_residual": sim.unconverged_residual,
                # each step's first pass: the partitioned step's load lag (docs/accuracy.md)

@@ -446,6 +446,11 @@ class CoupledStep:
                    float(np.linalg.norm(given_torque - torque))
                    / max(float(np.linalg.norm(given_torque)) + lever * scale, 1e-300))
 
+    @property
+    def passes_per_step(self) -> float:
+        """Fluid passes per step taken (1 partitioned)."""
+        return self.passes / max(self.times.steps, 1)
+
     def lag(self) -> dict[str, float]:
         """The median and the largest of :attr:`lags`, and how many steps they cover."""
         lags = np.asarray(self.lags)

@@ -190,9 +190,8 @@ class RunOutput:
         if sim.coupled is not None:
             summary["time_shares"] = sim.coupled.times.shares()
             if getattr(sim.coupled, "coupling_iterations", 1) > 1:  # strongly coupled
-                steps = max(sim.coupled.times.steps, 1)
                 summary["strong_coupling"] = {
-                    "passes_per_step": sim.coupled.passes / steps,
+                    "passes_per_step": sim.coupled.passes_per_step,
                     "unconverged_steps": sim.coupled.unconverged_steps,
                     "largest_unconverged_residual": sim.coupled.unconverged_residual}
             if getattr(sim.coupled, "lags", None):  # the resolved step's

@@ -56,8 +56,8 @@ def exact_added_mass(dim: int, radius: float = RADIUS, container: float = CONTAI
 
 def added_mass_run(comm: MPI.Comm, dim: int, d_over_h: float, *, forcing: str = "penalty",
                    ratio: float = 2.0, coupling_iterations: int = 20) -> dict:
-    """Release the particle once; its effective C_a, how its acceleration compares with
-    potential flow's step by step, dofs, passes per step and core-seconds."""
+    """Release the particle once; its effective C_a, dofs, passes per step and
+    core-seconds."""
     start = time.perf_counter()
     h = 2 * RADIUS / d_over_h
     if dim == 2:  # uniform: the dipole's far field counts at these resolutions
@@ -85,8 +85,8 @@ def added_mass_run(comm: MPI.Comm, dim: int, d_over_h: float, *, forcing: str = 
     exact = (ratio - 1.0) * -G / (ratio + c_a)
     history = np.diff(velocity) / DT / exact
     mean = float(history[STEPS // 2:].mean())
-    return {"c_a": (ratio + c_a) / mean - ratio, "acceleration_over_exact": history.tolist(),
-            "dofs": solver.num_dofs, "passes_per_step": sim.passes / STEPS,
+    return {"c_a": (ratio + c_a) / mean - ratio, "dofs": solver.num_dofs,
+            "passes_per_step": sim.passes_per_step,
             "core_seconds": comm.allreduce(time.perf_counter() - start, op=MPI.MAX) * comm.size}
 
 

@@ -180,7 +180,7 @@ def ten_cate(comm: MPI.Comm, level: str = "quick", out: Path | None = None,
     metrics["gap_min_over_d"] = Metric(float(sim.gap_over_d.min()), mode="info")
     # the partitioned step's median load lag (docs/accuracy.md, "The partitioned step's lag")
     metrics["coupling_lag"] = Metric(sim.lag()["median"], mode="info")
-    metrics["passes_per_step"] = Metric(sim.passes / max(sim.times.steps, 1), mode="info")
+    metrics["passes_per_step"] = Metric(sim.passes_per_step, mode="info")
     if out is not None and comm.rank == 0:
         plot_velocity(Path(out), case, times, vel)
         plot_gap(Path(out), case, times, sim.gap_over_d)

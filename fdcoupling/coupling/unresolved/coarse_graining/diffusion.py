@@ -12,9 +12,9 @@ dihedral angles. Since the rows of K sum to zero, every step keeps int rho dx = 
 the quantity is conserved to the round-off of the solves (MUMPS on one rank, CG to 1e-12
 on several: fdcoupling.fluid.spd). The bandwidth has the meaning of the Gaussian kernel's
 (its variance b^2 / 2 per direction is the pseudo-time's 2 T); three steps with b = 6 d_p
-are what the authors recommend. The adjoint (fluid to
-particles) diffuses the field the same way, its first step from the consistent mass
-(int rho u dx is what it is the adjoint for), and evaluates it at the centres.
+are what the authors recommend. The adjoint (fluid to particles) diffuses the field the
+same way, its first step from the consistent mass (int rho u dx is what it is the adjoint
+for), and evaluates it at the centres.
 """
 
 from __future__ import annotations
