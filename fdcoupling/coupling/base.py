@@ -29,6 +29,7 @@ __all__ = [
     "LUBRICATION_MIN_GAP",
     "LUBRICATION_RANGE",
     "DENSITY_RATIOS",
+    "DISTRIBUTED_COARSE_GRAININGS",
     "MAX_DIAMETER_PER_CELL",
     "MIN_CELLS_PER_DIAMETER",
     "MIN_FLUID_FRACTION",
@@ -103,6 +104,10 @@ MODE = "resolved"
 COARSE_GRAININGS = ("centroid", "divided-volume", "kernel", "diffusion")
 #: the ones with a bandwidth (the others are as fine as the cells)
 SMOOTH_COARSE_GRAININGS = ("kernel", "diffusion")
+#: the coarse grainings that take distributed particles: a particle's kernel starts in its
+#: own cell (the centroid's cell, the diffusion's point source), so its cell's rank alone
+#: deposits and reads it
+DISTRIBUTED_COARSE_GRAININGS = ("centroid", "diffusion")
 COARSE_GRAINING = "diffusion"
 BANDWIDTH_DIAMETERS = 6.0
 DRAG = "di-felice"

@@ -33,7 +33,12 @@ Y* and G* are the pair's (:func:`equivalent_material`).
 Not available here (refused with a message): disks (2D), the linear normal law, the
 cohesion, repulsion and lubrication laws, triangulated and moving walls, external torques.
 The particles' arrays are gathered onto every rank after each advance (as the built-in
-engine holds them): the coupling reads them as it reads the built-in engine's.
+engine holds them): the coupling reads them as it reads the built-in engine's. With
+``gather=False`` a rank updates only the particles LAMMPS gives it (:attr:`LammpsDEM.
+owned_rows`; the coupling's distributed phase fields take those,
+:class:`~fdcoupling.coupling.unresolved.fields.PhaseFields`), the registry's fields follow
+each particle that changes rank, and :meth:`LammpsDEM.gather` brings every particle's
+state to every rank when a whole view is wanted (output, checkpoints).
 """
 
 from __future__ import annotations
@@ -54,11 +59,13 @@ from fdcoupling.dem.timestep import check_inserted, choose_step, particle_raylei
 from fdcoupling.dem.walls import Walls
 from fdcoupling.errors import InputError
 
-__all__ = ["ROLLING_OVERLAP", "LammpsDEM", "check_mappable", "equivalent_material",
+__all__ = ["GATHER", "ROLLING_OVERLAP", "LammpsDEM", "check_mappable", "equivalent_material",
            "lammps_available"]
 
 #: the rolling spring's stiffness is the Mindlin one at this overlap, relative to R*
 ROLLING_OVERLAP = 1e-3
+#: gather every particle onto every rank after each run (the built-in engine's view)
+GATHER = True
 _AXES = "xyz"
 _INSTALL = 'the LAMMPS engine needs LAMMPS: pip install "fdcoupling[lammps]"'
 
@@ -120,6 +127,9 @@ class LammpsDEM:
             every rank of the world).
         particles: the particle state; its arrays are updated after every run.
         materials: material types, indexed by ``particles.material`` and the walls.
+        gather: update every particle on every rank after each run; False: only the
+            particles this rank owns (:attr:`owned_rows`), the others' rows left as they
+            were until :meth:`gather`.
     """
 
     def __init__(self, comm, particles: Particles, materials: Sequence[Material], *,
@@ -128,7 +138,7 @@ class LammpsDEM:
                  dt: float | None = None, allow_large_dt: bool = False,
                  skin: float | None = None, fluid_density: float | None = None,
                  restitution: np.ndarray | None = None,
-                 friction: np.ndarray | None = None) -> None:
+                 friction: np.ndarray | None = None, gather: bool = GATHER) -> None:
         p = self.particles = particles
         self.walls = walls if walls is not None else Walls()
         check_mappable(p.dim, models, self.walls)
@@ -160,6 +170,10 @@ class LammpsDEM:
         self._lmp = None
         self._timestep = None  # the step LAMMPS was last set up with
         self._wall_fixes: list[_WallFix] = []
+        self.gathers = bool(gather)
+        #: the rows of the particles whose state this rank keeps up to date (every row
+        #: where the engine gathers); None until LAMMPS has placed them
+        self.owned_rows: np.ndarray | None = None
         # LAMMPS talks on a communicator of its own: it does not duplicate the one it is
         # given (a message in flight on ``comm`` reached its exchange of particles, tested)
         self._lammps_comm = comm.Dup()
@@ -170,6 +184,7 @@ class LammpsDEM:
         """Start LAMMPS with the particles (or the state of a ``restart`` file) and the
         laws, and evaluate the forces of the start."""
         self._close_lammps()
+        self.owned_rows = None  # every row is this rank's to start from
         self._lmp = lmp = self._lammps.lammps(comm=self._lammps_comm, cmdargs=[
             "-log", "none", "-screen", "none", "-nocite"])
         # the ranks' parts are columns along gravity: a settled bed spreads over all of them
@@ -365,10 +380,48 @@ class LammpsDEM:
         return np.ctypeslib.as_array(data, shape=(len(self.particles) * 3,)).reshape(-1, 3)
 
     def _gather(self) -> None:
-        """Every particle's x, v and omega from its owner, on every rank."""
-        p = self.particles
-        p.x[...], p.v[...], p.omega[...] = (self._gathered(k) for k in ("x", "v", "omega"))
+        """After a run: every particle's x, v and omega from its owner, on every rank; or,
+        not gathering, the owned particles' and the registry of those that came from
+        another rank."""
+        if self.gathers:
+            p = self.particles
+            p.x[...], p.v[...], p.omega[...] = (self._gathered(k) for k in ("x", "v", "omega"))
+            self.owned_rows = np.arange(len(p))
+        else:
+            self._update_owned()
         self._count_contacts()
+
+    def _update_owned(self) -> None:
+        p, rows = self.particles, self._local_rows()
+        for name in ("x", "v", "omega"):
+            getattr(p, name)[rows] = self._owned(name)
+        if self.owned_rows is not None:  # the registry of a particle goes where it went
+            lost = np.setdiff1d(self.owned_rows, rows)
+            gained = np.setdiff1d(rows, self.owned_rows)
+            names = list(p.fields)
+            moved = self.comm.allgather(
+                (lost, [p[k][lost] for k in names], self.external_force[lost]))
+            for where, values, external in moved:
+                take = np.isin(where, gained)
+                if not take.any():
+                    continue
+                for name, value in zip(names, values, strict=True):
+                    p[name][where[take]] = value[take]
+                self.external_force[where[take]] = external[take]
+        self.owned_rows = np.sort(rows)
+
+    def gather(self) -> None:
+        """Every particle's state and registry from the rank that owns it, on every rank
+        (collective; a no-op where the engine gathers after each run)."""
+        if self.gathers:
+            return
+        p, rows = self.particles, self.owned_rows
+        for name in ("x", "v", "omega", *p.fields):
+            array = getattr(p, name) if name in ("x", "v", "omega") else p[name]
+            for where, values in self.comm.allgather((rows, array[rows])):
+                array[where] = values
+        for where, values in self.comm.allgather((rows, self.external_force[rows])):
+            self.external_force[where] = values
 
     def _count_contacts(self) -> None:
         lmp = self._lmp
@@ -506,6 +559,7 @@ class LammpsDEM:
         fluid steps), so a run restarted from any checkpoint continues as the run that
         wrote it did, to the bit, only if the writer re-reads too.
         """
+        self.gather()
         folder = tempfile.mkdtemp(prefix="fdc-lammps-") if self.comm.rank == 0 else None
         path = Path(self.comm.bcast(folder)) / "dem.restart"
         self._lmp.command(f"write_restart {path}")  # one file, written by rank 0

@@ -306,6 +306,10 @@ class DEM:
         if p.dim == 2:
             self.force[:, 2] = 0.0
 
+    def gather(self) -> None:
+        """Every particle's state on every rank: this engine keeps it so (the LAMMPS
+        engine's counterpart gathers it)."""
+
     # -- state (checkpoints) ------------------------------------------------------------
     def state_dict(self) -> dict[str, np.ndarray]:
         """The complete dynamic state: particles, forces, contact history, neighbour lists,

@@ -27,6 +27,7 @@ from fdcoupling.coupling.base import (
     MIN_FLUID_FRACTION,
     SMOOTH_COARSE_GRAININGS,
 )
+from fdcoupling.coupling.routing import Route
 from fdcoupling.coupling.unresolved.coarse_graining import make
 from fdcoupling.coupling.unresolved.exclusion import Exclusion
 from fdcoupling.errors import InputError
@@ -83,13 +84,18 @@ class PhaseFields:
         min_fluid_fraction: the fluid fraction the fluid sees is bounded below by this.
         model: the volume-averaged equations' form, ``"A"`` or ``"B"``
             (:class:`~fdcoupling.fluid.projection.VolumeAveraging`).
+        distributed: each rank gives :meth:`deposit` and :meth:`fluid_at` only the
+            particles it owns (a distributed DEM's); they go to the ranks whose cells hold
+            them and the answers come back (:class:`~fdcoupling.coupling.routing.Route`),
+            so no rank sees every particle. The centroid and diffusion methods take them
+            (:data:`~fdcoupling.coupling.base.DISTRIBUTED_COARSE_GRAININGS`).
     """
 
     def __init__(self, mesh, diameter: float, *, coarse_graining: str = COARSE_GRAINING,
                  bandwidth: float | None = None, steps: int | None = None,
                  fraction_rate: bool = FRACTION_RATE,
                  min_fluid_fraction: float = MIN_FLUID_FRACTION,
-                 model: str = VANS_MODEL) -> None:
+                 model: str = VANS_MODEL, distributed: bool = False) -> None:
         if model not in VANS_MODELS:
             raise InputError(f"coupling: the volume-averaging model must be one of "
                              f"{list(VANS_MODELS)}, got {model!r}")
@@ -109,7 +115,10 @@ class PhaseFields:
             if steps is not None and coarse_graining == "diffusion":
                 parameters["steps"] = steps
         self.bandwidth = parameters.get("bandwidth")
-        self.method = make(coarse_graining, mesh, **parameters)
+        self.method = make(coarse_graining, mesh, distributed, **parameters)
+        self.distributed = bool(distributed)
+        #: the last route (its centres, the route) of distributed particles
+        self._route: tuple[np.ndarray, Route] | None = None
         gdim = mesh.geometry.dim
         space = self.method.space
         family, degree = self.method.ELEMENT
@@ -188,9 +197,12 @@ class PhaseFields:
         (smoothing it once more would thin a bed's edges further)."""
         if self._read is None:
             raise InputError("coupling: attach the fluid solver first")
-        radii = self._radii if len(self._radii) == len(centres) else None
-        values = self.method.interpolate(centres, self._read(), radii)
-        solid = self.method.evaluate(centres, self.solid.x.array, radii)
+        route, here = self._routed(centres)
+        radii = self._radii if len(self._radii) == len(here) else None
+        values = self.method.interpolate(here, self._read(), radii)
+        solid = self.method.evaluate(here, self.solid.x.array, radii)
+        if route is not None:
+            values, solid = route.backward(values), route.backward(solid)
         eps = np.clip(1.0 - solid, self.min_fluid_fraction, 1.0)
         gdim = self.mesh.geometry.dim
         extra = {name: values[:, gdim * (k + 1):gdim * (k + 2)]
@@ -204,8 +216,11 @@ class PhaseFields:
         ``drag`` (beta) and drag times ``velocity`` (beta v_s) in one pass; ``dt``: the time
         since the last deposit (for d eps / dt; None: the rate is zero)."""
         q = np.column_stack([volume, drag, drag[:, None] * velocity])
-        self._radii = np.cbrt(0.75 / np.pi * np.asarray(volume, dtype=float))
-        values = self.method.deposit(centres, q, self._radii)
+        route, here = self._routed(centres)
+        if route is not None:
+            q = route.forward(q)
+        self._radii = np.cbrt(0.75 / np.pi * q[:, 0])
+        values = self.method.deposit(here, q, self._radii)
         if self.exclusion is not None:
             values = self.exclusion.apply(values)
         self.solid.x.array[:] = values[:, 0]
@@ -229,6 +244,21 @@ class PhaseFields:
         if self.rate is not None:
             self.rate.x.array[:] = (0.0 if dt is None else
                                     (self.fraction.x.array - self._previous) / dt)
+
+    def _routed(self, centres: np.ndarray) -> tuple[Route | None, np.ndarray]:
+        """The route of distributed particles at ``centres`` (the last one while no
+        rank's particles move) and the centres the coarse graining takes here: the
+        arrived ones, or ``centres`` themselves where every rank has every particle (route
+        None)."""
+        if not self.distributed:
+            return None, centres
+        moved = self._route is None or not np.array_equal(self._route[0], centres)
+        if self.mesh.comm.allreduce(moved, op=MPI.LOR):  # a new route is made by all
+            route = Route(self.method.locate, centres)
+            self.method.locate.seed(route.points, route.cells)
+            self._route = (np.array(centres, dtype=float), route)
+        route = self._route[1]
+        return route, route.points
 
     def _solid_on_p1(self) -> np.ndarray:
         if self._continuous:

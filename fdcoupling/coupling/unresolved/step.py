@@ -75,6 +75,11 @@ class UnresolvedStep:
             ones, :class:`~fdcoupling.coupling.hybrid.HybridStep`); None: all. The DEM
             advance is then the hybrid step's.
 
+    With distributed fields (``PhaseFields(distributed=True)``) each rank treats the
+    particles a DEM that does not gather gives it
+    (:class:`~fdcoupling.dem.lammps_engine.LammpsDEM` with ``gather=False``,
+    its ``owned_rows``): no rank locates, deposits or reads every particle.
+
     The model (A or B) is the fields' (``fields.volume_averaging.model``), so that fluid
     and particles cannot disagree on it.
     """
@@ -107,6 +112,12 @@ class UnresolvedStep:
                              f"and viscous stress; its particles feel drag / eps instead: "
                              f"leave {', '.join(map(repr, doubled))} out of the forces (or "
                              "use model A)")
+        self.distributed = fields.distributed
+        if self.distributed and (dem is None or members is not None
+                                 or getattr(dem, "gathers", True)):
+            raise InputError("coupling: distributed phase fields need a DEM that keeps "
+                             "each particle on one rank (the LAMMPS engine with "
+                             "gather=False), for all of its particles")
         self.dem, self.drag = dem, drag
         self.members = members
         self.forces = particle_forces.make(forces)
@@ -136,12 +147,20 @@ class UnresolvedStep:
 
     @property
     def rows(self) -> slice | np.ndarray:
-        """The unresolved particles' rows of the particles' arrays."""
+        """The unresolved particles' rows of the particles' arrays (distributed: those
+        whose state this rank holds)."""
+        if self.distributed:
+            return self.dem.owned_rows
+        return slice(None) if self.members is None else self.members
+
+    @property
+    def _members(self) -> slice | np.ndarray:
+        """The rows of every unresolved particle (sizes and densities are on every rank)."""
         return slice(None) if self.members is None else self.members
 
     def grow(self) -> None:
         """Particles were added: refuse any that are too large for the cells."""
-        radius = self.particles.radius[self.rows]
+        radius = self.particles.radius[self._members]
         if not len(radius):
             return
         per_cell = 2.0 * float(radius.max()) / self.h_min
@@ -155,7 +174,7 @@ class UnresolvedStep:
     @property
     def relaxation_time(self) -> float:
         """The shortest particle relaxation time (s)."""
-        p, rows = self.particles, self.rows
+        p, rows = self.particles, self._members
         return relaxation_time(p.radius[rows], p.density[rows], self.solver.viscosity)
 
     # -- the parts ----------------------------------------------------------------------
@@ -231,12 +250,22 @@ class UnresolvedStep:
         timing, dt = self.times.timing, self.solver.dt
         if self.dem is not None:  # a fixed bed stays where it is
             with timing("dem"):
-                self.dem.advance(dt, self._semi_implicit())               # 1. DEM
+                self.dem.advance(dt, self._dem_force())                   # 1. DEM
         self.deposit(dt)                                                  # 2. fields
         with timing("fluid"):
             self.solver.step()                                            # 3. fluid
         self.read()                                                       # 4, 5.
         self.times.steps += 1
+
+    def _dem_force(self) -> np.ndarray:
+        """1's external force for every row of the DEM (distributed: this rank's rows
+        set, the others' zero and not read)."""
+        force = self._semi_implicit()
+        if not self.distributed:
+            return force
+        full = np.zeros((len(self.particles), 3))
+        full[self.rows] = force
+        return full
 
     def external_force(self) -> np.ndarray:
         """1's external force on the members (held force, buoyant weight, semi-implicit

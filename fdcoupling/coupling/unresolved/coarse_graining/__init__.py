@@ -8,8 +8,10 @@ method uses): ``deposit(centres, quantities)`` turns extensive particle quantiti
 into a density field rho with int rho dx = sum_i q_i (volume, momentum and force are
 conserved), and ``interpolate(field)`` is its adjoint, u_i = int W_i u dx with the same
 particle kernels W_i, so that sum_i q_i u_i = int rho u dx: what the fluid gives the
-particles, the particles give back (momentum is exchanged without loss). Particles are
-replicated on every rank; fields are distributed as the mesh is.
+particles, the particles give back (momentum is exchanged without loss). Fields are
+distributed as the mesh is; particles are either replicated on every rank or, for the
+methods of :data:`~fdcoupling.coupling.base.DISTRIBUTED_COARSE_GRAININGS`, given to the
+rank whose cell holds each (:class:`~fdcoupling.coupling.routing.Route`).
 
 - :mod:`.centroid`: the cell holding the centre (PCM): simple, but not smooth in space
   or time once cells are near the particle size;
@@ -27,7 +29,7 @@ import importlib
 import numpy as np
 
 from fdcoupling._dolfinx import MPI, dolfinx, ufl
-from fdcoupling.coupling.base import COARSE_GRAININGS
+from fdcoupling.coupling.base import COARSE_GRAININGS, DISTRIBUTED_COARSE_GRAININGS
 from fdcoupling.errors import InputError
 
 __all__ = ["METHODS", "OwnedCells", "component_loads", "make"]
@@ -36,13 +38,21 @@ __all__ = ["METHODS", "OwnedCells", "component_loads", "make"]
 METHODS = {name: name.replace("-", "_") for name in COARSE_GRAININGS}
 
 
-def make(method: str, mesh, **parameters):
-    """The coarse graining ``method`` on ``mesh`` (its parameters by keyword)."""
+def make(method: str, mesh, distributed: bool = False, **parameters):
+    """The coarse graining ``method`` on ``mesh`` (its parameters by keyword);
+    ``distributed``: each rank gives it only the particles its cells hold
+    (:class:`OwnedCells`), which the methods whose particle kernels reach past the
+    particle's cell cannot take."""
     if method not in METHODS:
         raise InputError(f"coupling: unknown coarse graining {method!r}; known: "
                          f"{', '.join(sorted(METHODS))}")
-    module = importlib.import_module(f"{__name__}.{METHODS[method]}")
-    return module.METHOD(mesh, **parameters)
+    if distributed and method not in DISTRIBUTED_COARSE_GRAININGS:
+        raise InputError(f"coupling: the {method} coarse graining spreads a particle over "
+                         "cells of other ranks, so it needs every particle on every rank; "
+                         "with distributed particles use one of "
+                         f"{list(DISTRIBUTED_COARSE_GRAININGS)}")
+    cls = importlib.import_module(f"{__name__}.{METHODS[method]}").METHOD
+    return cls(mesh, distributed=distributed, **parameters)
 
 
 def component_loads(space, expression) -> list:
@@ -61,13 +71,20 @@ class OwnedCells:
     the last answer kept, since a step deposits and interpolates at the same centres. The
     cells of the last call are tried first (particles move less than a cell per step);
     the tree is asked only for the points that left theirs. Affine (straight-sided)
-    simplices."""
+    simplices.
+
+    ``distributed``: each rank is given only the points its cells hold (the rows a
+    :class:`~fdcoupling.coupling.routing.Route` brought, which :meth:`candidate_ranks`
+    and :meth:`find` serve), whose cells :meth:`seed` gives; nothing is then reduced over
+    the ranks, and a point must lie in an owned cell.
+    """
 
     #: a point this far outside a cell (in barycentric coordinates) still counts as in it
     TOLERANCE = 1e-10
 
-    def __init__(self, mesh) -> None:
+    def __init__(self, mesh, distributed: bool = False) -> None:
         self.mesh = mesh
+        self.distributed = bool(distributed)
         tdim, gdim = mesh.topology.dim, mesh.geometry.dim
         owned = np.arange(mesh.topology.index_map(tdim).size_local, dtype=np.int32)
         self.tree = dolfinx.geometry.bb_tree(mesh, tdim, entities=owned) if len(owned) else None
@@ -76,6 +93,10 @@ class OwnedCells:
         edges = np.transpose(vertices[:, 1:] - vertices[:, :1], (0, 2, 1))
         self._inverse = np.linalg.inv(edges) if len(owned) else np.zeros((0, gdim, gdim))
         self._last: tuple[np.ndarray, np.ndarray] | None = None
+        #: the global tree of the ranks' bounding boxes (None: not built; False: every
+        #: rank is a candidate), and the answer of the last :meth:`find`
+        self._ranks = None
+        self._found = np.zeros(0, dtype=np.int32)
         #: the owned cell of each point of the last call found here (-1: none), the next
         #: call's first guess
         self._here = np.zeros(0, dtype=np.int32)
@@ -86,6 +107,31 @@ class OwnedCells:
         rest = np.einsum("cij,cj->ci", self._inverse[cells],
                          points[:, :gdim] - self._origin[cells])
         return np.minimum(rest.min(axis=1), 1.0 - rest.sum(axis=1)) >= -self.TOLERANCE
+
+    def candidate_ranks(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(point, rank) of every rank whose owned cells' bounding box holds a point
+        (collective the first time: DOLFINx's global tree of the ranks' boxes)."""
+        comm = self.mesh.comm
+        if self._ranks is None:
+            if comm.allreduce(self.tree is None, op=MPI.LOR):  # a rank without cells
+                self._ranks = False
+            else:
+                self._ranks = self.tree.create_global_tree(comm)
+        points = np.ascontiguousarray(points, dtype=np.float64)
+        if self._ranks is False:
+            return (np.repeat(np.arange(len(points)), comm.size),
+                    np.tile(np.arange(comm.size), len(points)))
+        hits = dolfinx.geometry.compute_collisions_points(self._ranks, points)
+        return (np.repeat(np.arange(len(points)), np.diff(hits.offsets)),
+                hits.array.astype(np.int64))
+
+    def find(self, points: np.ndarray) -> np.ndarray:
+        """The owned cell holding each point here (-1: none), the last call's answers
+        tried first where it asked as many points (a route asks for the same particles in
+        the same order while none changes rank)."""
+        guess = self._found if len(self._found) == len(points) else None
+        self._found = self._find(np.ascontiguousarray(points, dtype=float), guess)
+        return self._found
 
     def _find(self, points: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
         """The owned cell holding each point here (-1: none); ``guess``: a cell per point
@@ -118,6 +164,14 @@ class OwnedCells:
         mesh = self.mesh
         guess = self._here if len(self._here) == len(points) else None
         cells = self._here = self._find(points, guess)
+        if self.distributed:
+            lost = np.flatnonzero(cells < 0)
+            if len(lost) and not outside_ok:
+                raise InputError(f"coupling: particle {int(lost[0])} at "
+                                 f"{points[lost[0]].tolist()} is in no cell of rank "
+                                 f"{mesh.comm.rank}, where it was sent")
+            self._last = (points.copy(), cells)
+            return cells
         rank = np.where(cells >= 0, mesh.comm.rank, mesh.comm.size).astype(np.int64)
         first = np.empty_like(rank)
         mesh.comm.Allreduce(rank, first, op=MPI.MIN)
@@ -128,3 +182,17 @@ class OwnedCells:
         result = np.where(first == mesh.comm.rank, cells, -1)
         self._last = (points.copy(), result)
         return result
+
+    def seed(self, points: np.ndarray, cells: np.ndarray) -> None:
+        """The owned cells of ``points`` known already (a route's): the next call at these
+        points answers them without a search (distributed only)."""
+        points = np.ascontiguousarray(points, dtype=float)
+        self._here = np.asarray(cells, dtype=np.int32)
+        self._last = (points.copy(), self._here)
+
+    def combine(self, rows: np.ndarray) -> None:
+        """Per-point ``rows`` each rank filled for the points it took, summed in place over
+        the ranks where every rank is given every point (replicated); distributed, each
+        rank's rows are its own points' already."""
+        if not self.distributed:
+            self.mesh.comm.Allreduce(MPI.IN_PLACE, rows, op=MPI.SUM)

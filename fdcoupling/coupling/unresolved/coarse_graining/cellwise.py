@@ -24,7 +24,7 @@ class Cellwise:
     #: the fields' element
     ELEMENT = ("DG", 0)
 
-    def __init__(self, mesh) -> None:
+    def __init__(self, mesh, distributed: bool = False) -> None:
         self.mesh = mesh
         self.space = dolfinx.fem.functionspace(mesh, self.ELEMENT)
         v = ufl.TestFunction(self.space)
@@ -35,7 +35,7 @@ class Cellwise:
         self.dof_of_cell = self.space.dofmap.list[: self.num_owned, 0].astype(np.int64)
         self.cell_volume = volume[self.dof_of_cell]
         self.dof_volume = volume[: self.space.dofmap.index_map.size_local].copy()
-        self._locate = OwnedCells(mesh)
+        self.locate = OwnedCells(mesh, distributed)
 
     def weights(self, centres: np.ndarray, radii: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -52,7 +52,7 @@ class Cellwise:
         """The density of ``quantities`` (n or n x k) as DG0 dof values (owned, then ghosts),
         (ndofs,) or (ndofs, k)."""
         q = np.asarray(quantities, dtype=float)
-        flat = q.reshape(len(q), -1)
+        flat = q.reshape(len(q), int(np.prod(q.shape[1:])))  # also for no particles
         particle, cell, w = self.weights(centres, radii)
         out = np.zeros((self.num_dofs, flat.shape[1]))
         np.add.at(out, self.dof_of_cell[cell], w[:, None] * flat[particle])
@@ -68,13 +68,13 @@ class Cellwise:
     def interpolate(self, centres: np.ndarray, values: np.ndarray,
                     radii: np.ndarray | None = None) -> np.ndarray:
         """The adjoint of :meth:`deposit`: u_i = sum_c W_ic u_c for DG0 dof values
-        ``values`` ((ndofs,) or (ndofs, k)), on every rank."""
+        ``values`` ((ndofs,) or (ndofs, k)), on every rank (distributed: on the cells' rank)."""
         u = np.asarray(values, dtype=float)
         flat = u.reshape(len(u), -1)
         particle, cell, w = self.weights(centres, radii)
         out = np.zeros((len(centres), flat.shape[1]))
         np.add.at(out, particle, w[:, None] * flat[self.dof_of_cell[cell]])
-        self.mesh.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
+        self.locate.combine(out)
         return out.reshape((len(centres),) + u.shape[1:])
 
     def projection(self, expression) -> typing.Callable[[], np.ndarray]:
@@ -102,14 +102,14 @@ class Cellwise:
     def evaluate(self, centres: np.ndarray, values: np.ndarray,
                  radii: np.ndarray | None = None) -> np.ndarray:
         """The field ``values`` ((ndofs,) or (ndofs, k)) at the centres: the value of the
-        cell holding each (on every rank)."""
+        cell holding each (on every rank, as :meth:`interpolate`)."""
         u = np.asarray(values, dtype=float)
         flat = u.reshape(len(u), -1)
-        cells = self._locate(centres)
+        cells = self.locate(centres)
         mine = np.flatnonzero(cells >= 0)
         out = np.zeros((len(centres), flat.shape[1]))
         out[mine] = flat[self.dof_of_cell[cells[mine]]]
-        self.mesh.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
+        self.locate.combine(out)
         return out.reshape((len(centres),) + u.shape[1:])
 
     def integral(self, values: np.ndarray) -> np.ndarray:

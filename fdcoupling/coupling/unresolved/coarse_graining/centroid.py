@@ -16,7 +16,7 @@ class Centroid(Cellwise):
     """PCM on the cells of ``mesh``."""
 
     def weights(self, centres, radii=None):
-        cells = self._locate(centres)
+        cells = self.locate(centres)
         mine = np.flatnonzero(cells >= 0)
         return mine, cells[mine].astype(np.int64), np.ones(len(mine))
 

@@ -39,7 +39,8 @@ class Diffusion:
     #: the fields' element
     ELEMENT = ("Lagrange", 1)
 
-    def __init__(self, mesh, bandwidth: float, steps: int = 3) -> None:
+    def __init__(self, mesh, bandwidth: float, steps: int = 3,
+                 distributed: bool = False) -> None:
         if not bandwidth > 0 or int(steps) < 1:
             raise InputError("coupling: diffusion coarse graining needs a positive bandwidth "
                              f"and at least one step, got b = {bandwidth}, steps = {steps}")
@@ -66,7 +67,7 @@ class Diffusion:
         self._rhs = self.M.createVecLeft()
         self._integral = dolfinx.fem.form(self._rho * ufl.dx)
         self._coords = V.tabulate_dof_coordinates()[:, : mesh.geometry.dim]
-        self._locate = OwnedCells(mesh)
+        self.locate = OwnedCells(mesh, distributed)
 
     def field(self) -> dolfinx.fem.Function:
         return dolfinx.fem.Function(self.space)
@@ -74,7 +75,7 @@ class Diffusion:
     def _basis(self, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(particle, dofs (m x d+1), P1 basis values there) of the particles this rank
         owns: the barycentric coordinates of the centre in its cell."""
-        cells = self._locate(centres)
+        cells = self.locate(centres)
         mine = np.flatnonzero(cells >= 0)
         dofs = self.space.dofmap.list[cells[mine]]
         gdim = self.mesh.geometry.dim
@@ -100,7 +101,7 @@ class Diffusion:
         """The density of ``quantities`` (n or n x k) as P1 dof values (owned, then ghosts),
         (ndofs,) or (ndofs, k)."""
         q = np.asarray(quantities, dtype=float)
-        flat = q.reshape(len(q), -1)
+        flat = q.reshape(len(q), int(np.prod(q.shape[1:])))  # also for no particles
         mine, dofs, phi = self._basis(centres)
         out = []
         for k in range(flat.shape[1]):
@@ -126,7 +127,7 @@ class Diffusion:
             self._work.x.array[:] = flat[:, k]
             self._smooth(self._work, consistent_first=True)
             out[mine, k] = np.sum(phi * self._work.x.array[dofs], axis=1)
-        self.mesh.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
+        self.locate.combine(out)
         return out.reshape((len(centres),) + u.shape[1:])
 
     def evaluate(self, centres: np.ndarray, values: np.ndarray,
@@ -138,7 +139,7 @@ class Diffusion:
         mine, dofs, phi = self._basis(centres)
         out = np.zeros((len(centres), flat.shape[1]))
         out[mine] = np.einsum("pj,pjk->pk", phi, flat[dofs])
-        self.mesh.comm.Allreduce(MPI.IN_PLACE, out, op=MPI.SUM)
+        self.locate.combine(out)
         return out.reshape((len(centres),) + u.shape[1:])
 
     def projection(self, expression) -> typing.Callable[[], np.ndarray]:

@@ -47,7 +47,7 @@ class DividedVolume(Cellwise):
                   * SAMPLES[None, :, :gdim]).reshape(-1, gdim)
         if gdim < 3:
             points = np.column_stack([points, np.zeros(len(points))])
-        cells = self._locate(points, outside_ok=True)
+        cells = self.locate(points, outside_ok=True)
         mine = np.flatnonzero(cells >= 0)
         particle = mine // k
         found = np.bincount(particle, minlength=n).astype(float)

@@ -23,10 +23,10 @@ CUTOFF = 3.0
 class GaussianKernel(Cellwise):
     """A Gaussian kernel of ``bandwidth`` b on the cells of ``mesh``."""
 
-    def __init__(self, mesh, bandwidth: float) -> None:
+    def __init__(self, mesh, bandwidth: float, distributed: bool = False) -> None:
         if not bandwidth > 0:
             raise InputError(f"coupling: the kernel bandwidth must be positive, got {bandwidth}")
-        super().__init__(mesh)
+        super().__init__(mesh, distributed)
         self.bandwidth = float(bandwidth)
         tdim, gdim = mesh.topology.dim, mesh.geometry.dim
         cells = np.arange(self.num_owned, dtype=np.int32)
