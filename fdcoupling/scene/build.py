@@ -162,7 +162,8 @@ def build_fluid(scene, comm, domain, dim: int, dt: float, velocity_scale: float,
                              bandwidth=coupling["bandwidth"],
                              fraction_rate=coupling["fraction_rate"],
                              min_fluid_fraction=coupling["min_fluid_fraction"],
-                             model=coupling["model"])
+                             model=coupling["model"],
+                             distributed=unresolved and not numerics["dem_gather"])
         averaging = fields.volume_averaging
     if scene.has_particles and not unresolved and numerics["forcing"] == "penalty":
         forcing = PenaltyForcing(domain.mesh, indicator=numerics["indicator"],
@@ -202,7 +203,8 @@ def build_dem(comm, scene, particles, dim: int, dt_dem: float):
                   allow_large_dt=numerics["force_dt"], skin=numerics["dem_skin"],
                   fluid_density=fluid_density)
     if numerics["dem_engine"] == "lammps":
-        return make_dem(comm, "lammps", particles, scene.materials(), **common)
+        return make_dem(comm, "lammps", particles, scene.materials(), **common,
+                        gather=numerics["dem_gather"])
     return make_dem(comm, "builtin", particles, scene.materials(), **common,
                     interactions=Interactions(**data["interactions"]),
                     free_flight=numerics["free_flight"], threads=numerics["dem_threads"],

@@ -37,7 +37,9 @@ class RunOutput:
         particles = spec["particles_every"]
         self.particles_every = self.fields_every if particles is None else particles
         tracks = spec["tracks_every"]
-        if not tracks and sim.solver is None:  # DEM only: a row per output, not per step
+        if not tracks and (sim.solver is None or sim.particles_distributed):
+            # DEM only, or particles gathered only to be written: a row per output, not per
+            # step
             tracks = self.particles_every or t_end / 100
         self.tracks_every = tracks
         self.plots = spec["plots"]
@@ -120,6 +122,8 @@ class RunOutput:
             return  # the restart time is already in the files
         if self.fields is not None and due_fields:
             self.fields.write(t)
+        if sim.particles is not None and (due_particles or due_tracks):
+            sim.gather_particles()
         if self.comm.rank != 0 or sim.particles is None:
             return
         p = sim.particles

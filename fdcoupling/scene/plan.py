@@ -15,6 +15,7 @@ from mpi4py import MPI
 
 from fdcoupling.coupling.base import (
     DENSITY_RATIOS,
+    DISTRIBUTED_COARSE_GRAININGS,
     PARTICLE_FORCES,
     PENALTY,
     SMOOTH_COARSE_GRAININGS,
@@ -329,8 +330,11 @@ def _dem_lines(scene, n: int, dim: int) -> list[tuple[str, str]]:
            + (f" + {', '.join(on)}" if on else "; no cohesion, rolling or repulsion (not "
               "asked for)"))
     if numerics["dem_engine"] == "lammps":
+        where = ("; every rank keeps and couples only its own, gathered to be written "
+                 "(numerics.dem_gather = false)" if not numerics["dem_gather"] else
+                 ", gathered onto every rank after each fluid step (numerics.dem_gather)")
         return [("DEM", law), ("DEM engine", "LAMMPS (pair_style granular, fix wall/gran): "
-                 "the particles spread over the ranks (numerics.dem_engine)")]
+                 f"the particles spread over the ranks (numerics.dem_engine){where}")]
     try:
         threads = check_threads(numerics["dem_threads"])
     except InputError as err:
@@ -378,6 +382,13 @@ def _check_lammps(scene, plan, dim: int) -> None:
         check_mappable(dim, Models(**scene.data["models"]), scene.walls(dim))
     except InputError as err:
         _fail(scene, key, str(err).removeprefix("dem: "))
+    method = scene.data["coupling"]["coarse_graining"]
+    if (not scene.data["numerics"]["dem_gather"] and plan.mode == "unresolved"
+            and method not in DISTRIBUTED_COARSE_GRAININGS):
+        allowed = " or ".join(DISTRIBUTED_COARSE_GRAININGS)
+        _fail(scene, "numerics.dem_gather", f"false needs a coarse graining that deposits a "
+              f"particle from its own cell ({allowed}); the {method} one reaches the cells "
+              "of other ranks (coupling.coarse_graining)")
 
 
 def _forcing_line(scene, virtual_mass: float | None, hybrid: bool = False) -> str:
@@ -494,6 +505,10 @@ def make_plan(scene, comm, out: Path) -> Plan:
             _check_held(scene, plan)
         if numerics["dem_engine"] == "lammps" and not plan.fixed.all():
             _check_lammps(scene, plan, dim)
+        elif not numerics["dem_gather"]:
+            _fail(scene, "numerics.dem_gather", "is the LAMMPS engine's: the built-in engine "
+                  "keeps every particle on every rank (numerics.dem_engine = \"lammps\", or "
+                  "leave it out)")
         # the unresolved particles' largest diameter (poured groups included)
         d_small = (2.0 * float(p.radius[~plan.resolved].max())
                    if hybrid and not plan.resolved.all() else scene.largest_diameter())

@@ -18,6 +18,7 @@ from fdcoupling.coupling.unresolved.drag import CLOSURES
 from fdcoupling.coupling.unresolved.forces import FORCES
 from fdcoupling.dem.contact.kernels import Models
 from fdcoupling.dem.engine import DEFAULT_ENGINE, ENGINES
+from fdcoupling.dem.lammps_engine import GATHER
 from fdcoupling.dem.materials import Material
 from fdcoupling.dem.system import (
     FREE_FLIGHT,
@@ -356,6 +357,11 @@ SCHEMA = Section({
                           "(every particle on every rank) or LAMMPS (the particles spread "
                           "over the ranks; DEM-only and unresolved scenes; pip install "
                           "\"fdcoupling[lammps]\")", choices=ENGINES),
+        "dem_gather": Key("bool", GATHER, doc="LAMMPS engine: every particle gathered onto "
+                          "every rank after each fluid step; false: each rank keeps the "
+                          "particles LAMMPS gives it and the coupling takes them to the "
+                          "ranks of their cells (unresolved, centroid or diffusion coarse "
+                          "graining), gathered only to be written"),
     }, "time steps and method choices", optional=False),
     "output": Section({
         "folder": Key("str", None, doc="output folder (default results/<name>; --out wins)"),
@@ -363,7 +369,8 @@ SCHEMA = Section({
                             low=0.0),
         "particles_every": Key("float", None, "s",
                                "particle VTU interval (default as fields)", low=0.0),
-        "tracks_every": Key("float", 0.0, "s", "track CSV interval (0: every step)", low=0.0),
+        "tracks_every": Key("float", 0.0, "s", "track CSV interval (0: every step; DEM-only "
+                            "runs and numerics.dem_gather = false: as particles)", low=0.0),
         "checkpoint_every": Key("float", None, "s",
                                 "checkpoint interval (default t_end / 10; 0: off)", low=0.0),
         "plots": Key("bool", True, doc="PNG plots of particle velocity and position"),

@@ -231,6 +231,7 @@ class Simulation:
             self.status = "completed"
             if every_ck:
                 self.checkpoint(output.checkpoint_folder, self.time)
+        self.gather_particles()  # the summary's final positions and velocities
         return output.finish(wall, self.status, error, signum)
 
     def _continue_command(self) -> str:
@@ -257,6 +258,7 @@ class Simulation:
             due = min(group["count"], int(np.floor(group["rate"] * self.time + 1e-9)) + 1)
             if due <= pour[1]:
                 continue
+            self.gather_particles()  # new ones keep clear of every particle
             p = self.particles
             pos = pour_positions(group, pour[1], due - pour[1], p.x, p.radius)
             if not len(pos):
@@ -339,6 +341,18 @@ class Simulation:
             steps = max(1, int(np.ceil((target - self.dem.time) / dt - 1e-9)))
             self.dem.run(min(steps, max(DEM_PIECE_STEPS,
                                         DEM_PIECE // max(1, len(self.particles)))))
+
+    @property
+    def particles_distributed(self) -> bool:
+        """Whether each rank keeps only the particles it owns (the LAMMPS engine with
+        ``numerics.dem_gather = false``): a whole view needs :meth:`gather_particles`."""
+        return self.dem is not None and not getattr(self.dem, "gathers", True)
+
+    def gather_particles(self) -> None:
+        """Every particle's state on every rank, before a whole view is read (output,
+        summary, pouring; collective)."""
+        if self.dem is not None:
+            self.dem.gather()
 
     def extra_fields(self) -> list:
         """Fields written beside velocity and pressure: unresolved and hybrid, the fluid

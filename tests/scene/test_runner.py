@@ -137,7 +137,8 @@ def test_restart_gives_the_uninterrupted_trajectory(doc, shared_tmp):
 
 @pytest.mark.mpi
 @NEEDS_LAMMPS
-def test_a_poured_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
+@pytest.mark.parametrize("gather", [True, False], ids=["gathered", "kept"])
+def test_a_poured_scene_on_lammps_restarts_where_it_stopped(gather, shared_tmp):
     """Particles poured into a pile, with contacts, half of them before the checkpoint:
     LAMMPS' restart file carries the atoms and the contact and wall histories, the
     checkpoint the forces of the last step (LAMMPS took them with half-step velocities) and
@@ -145,8 +146,9 @@ def test_a_poured_scene_on_lammps_restarts_where_it_stopped(shared_tmp):
     the run that wrote the checkpoint (here at t_end / 2 in both) goes on from the file as
     the restart does: the same to the bit. Before the engine named the pair style again
     after reading the file, 12 of 212 re-reads stopped here (LAMMPS left the pair's global
-    cut-off unset: "box size << cutoff"), and on two ranks it hung."""
-    doc = scene(POUR, numerics__dem_engine="lammps")
+    cut-off unset: "box size << cutoff"), and on two ranks it hung. The same with the
+    particles kept on their ranks (gathered to be written and poured)."""
+    doc = scene(POUR, numerics__dem_engine="lammps", numerics__dem_gather=gather)
     t_end = doc["numerics"]["t_end"]
     whole, first = shared_tmp / "whole", shared_tmp / "part"
     Simulation(Scene.from_dict(doc), out=whole, quiet=True).run()

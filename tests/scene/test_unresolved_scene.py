@@ -158,6 +158,36 @@ def test_the_lammps_engine_runs_the_unresolved_scene_as_the_builtin_one_and_rest
 
 
 @NEEDS_LAMMPS
+@pytest.mark.mpi
+def test_lammps_particles_kept_on_their_ranks_run_as_gathered_ones_and_restart(shared_tmp):
+    """numerics.dem_gather = false: each rank couples only its own particles, the tracks
+    are written at the particles' interval, and the run and its restart end where the
+    gathering run does."""
+    kept = scene(LAMMPS_SETTLING, numerics__dem_gather=False)
+    runs = {}
+    for name, doc in (("gathered", LAMMPS_SETTLING), ("kept", kept)):
+        sim = Simulation(Scene.from_dict(doc), out=shared_tmp / name, quiet=True)
+        lines = "\n".join(sim.plan().lines())
+        assert ("keeps and couples only its own" in lines) == (name == "kept")
+        summary = sim.run()
+        runs[name] = (np.loadtxt(shared_tmp / name / "tracks.csv", delimiter=",",
+                                 skiprows=1), summary)
+    (gathered, everywhere), (kept_rows, summary) = runs["gathered"], runs["kept"]
+    times = np.unique(kept_rows[:, 0])
+    assert len(times) < len(np.unique(gathered[:, 0]))  # not every step
+    assert times[-1] == pytest.approx(0.1)
+    assert np.allclose(kept_rows[-27:], gathered[-27:], rtol=1e-9, atol=1e-12)
+    assert np.allclose(summary["results"]["final_position"],
+                       everywhere["results"]["final_position"], rtol=1e-9, atol=1e-12)
+    half = shared_tmp / "kept_half"
+    Simulation(Scene.from_dict(scene(kept, numerics__t_end=0.05)), out=half,
+               quiet=True).run()
+    Simulation(Scene.from_dict(kept), out=half, restart=half, quiet=True).run()
+    restarted = np.loadtxt(half / "tracks.csv", delimiter=",", skiprows=1)
+    assert np.allclose(restarted[-27:], gathered[-27:], rtol=1e-6, atol=1e-9)
+
+
+@NEEDS_LAMMPS
 @pytest.mark.parametrize(("changes", "message"), [
     ({"coupling": {"mode": "resolved"}}, "runs DEM-only and unresolved scenes"),
     ({"models": {"van_der_waals": True}}, "does not map van_der_waals"),
@@ -165,6 +195,11 @@ def test_the_lammps_engine_runs_the_unresolved_scene_as_the_builtin_one_and_rest
      "one thread per rank"),
     ({"numerics": {**LAMMPS_SETTLING["numerics"], "dem_sort_interval": 0}},
      "LAMMPS sorts its atoms itself"),
+    ({"numerics": {**LAMMPS_SETTLING["numerics"], "dem_gather": False},
+      "coupling": {"mode": "unresolved", "coarse_graining": "kernel"}},
+     "gather.: false needs a coarse graining that deposits a particle from its own cell"),
+    ({"numerics": {**LAMMPS_SETTLING["numerics"], "dem_gather": False,
+                   "dem_engine": "builtin"}}, "is the LAMMPS engine's"),
 ])
 def test_what_the_lammps_engine_cannot_run_is_refused(changes, message, shared_tmp):
     doc = {**LAMMPS_SETTLING, **changes}
