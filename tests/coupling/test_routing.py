@@ -128,8 +128,8 @@ def test_methods_that_reach_other_ranks_refuse_distributed_particles(method):
 def test_a_distributed_lammps_bed_runs_as_the_gathered_one():
     """Spheres thrown sideways through water in a closed box, coupled on a LAMMPS engine
     that gathers every particle on every rank and on one that keeps each on its owner
-    (many change rank on the way): the same motion to round-off, and the coupling's
-    per-particle state followed them."""
+    (three change rank on the way on two ranks): the same motion to round-off, and the
+    coupling's per-particle state followed them (without it, this fails)."""
     comm = MPI.COMM_WORLD
     rng = np.random.default_rng(11)
     n = 40
