@@ -11,9 +11,10 @@ moves per-particle rows there (:meth:`Route.forward`) and the answers back
 only the particles it owns or whose cells it could hold.
 
 DOLFINx's own :func:`dolfinx.geometry.determine_point_ownership` answers the same
-question, but took 44 µs per point here (10⁴ points on one rank; its distance test for
-every candidate cell), 13 times the barycentric search of
-:class:`~fdcoupling.coupling.unresolved.coarse_graining.OwnedCells` that this route uses.
+question, but took 44 µs per point here (10⁴ points on one rank, beside a two-rank run;
+its distance test for every candidate cell), 13 times the barycentric search of
+:class:`~fdcoupling.coupling.unresolved.coarse_graining.OwnedCells` that this route uses,
+measured together.
 """
 
 from __future__ import annotations
