@@ -5,8 +5,9 @@ A distributed DEM (LAMMPS' spatial decomposition) and the fluid mesh (DOLFINx's 
 partition) split the domain differently: a particle's DEM owner need not hold the cell
 its centre lies in. :class:`Route` asks the ranks whose part of the mesh could hold a
 particle (the bounding boxes of their cells, DOLFINx's global bounding-box tree) which
-cell does, and keeps the lowest rank that has one, as the replicated search does. It then
-moves per-particle rows there (:meth:`Route.forward`) and the answers back
+cell does, and keeps the lowest rank that has one, as the replicated search does; from the
+next step on, each particle is first looked for where its cell was. It then moves
+per-particle rows there (:meth:`Route.forward`) and the answers back
 (:meth:`Route.backward`). Neither side keeps every particle: a rank sends and receives
 only the particles it owns or whose cells it could hold.
 
@@ -34,45 +35,85 @@ class Route:
         locator: the owned cells' search on the fluid mesh
             (:class:`~fdcoupling.coupling.unresolved.coarse_graining.OwnedCells`).
         points: the centres of the particles this rank owns (n x 3).
+        previous: the route of these particles (the same rows, in the same order) at the
+            last step, or None. Each particle is then first sent to the rank its cell was
+            on and walked there from that cell (a particle moves less than a cell per
+            step); only those it misses are searched from scratch. Any route whose rows
+            are of as many particles serves: a wrong first guess costs that search, not
+            the answer, since a cell is taken only where it holds the point.
 
     A point in no cell is refused on every rank, with its coordinates. The rows arrive
     grouped by the rank that sent them, each group in the sender's order; :attr:`points`
-    and :attr:`cells` are those of the arrived rows.
+    and :attr:`cells` are those of the arrived rows. From scratch the lowest rank that
+    holds a point takes it, as the replicated search does; from a previous route the rank
+    that took it keeps it while its cells hold it (within the search's tolerance, on a
+    facet between two ranks' cells, both do).
     """
 
-    def __init__(self, locator, points: np.ndarray) -> None:
+    def __init__(self, locator, points: np.ndarray, previous: Route | None = None) -> None:
         self.comm = comm = locator.mesh.comm
         points = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
-        n, size = len(points), comm.size
-        # each point to every rank whose cells' bounding box holds it
-        point, rank = locator.candidate_ranks(points)
+        n = len(points)
+        #: per point of this rank, the rank whose cell holds it and that cell there
+        self.rank_of = np.full(n, -1, dtype=np.int64)
+        self.cell_of = np.full(n, -1, dtype=np.int64)
+        if previous is not None:
+            self._walk(locator, points, previous)
+        lost = np.flatnonzero(self.cell_of < 0)
+        if comm.allreduce(len(lost)):
+            self._search(locator, points, lost)
+        # the rows in the order they are sent: grouped by the cells' rank, each group in
+        # this rank's order
+        self._order = np.lexsort((np.arange(n), self.rank_of))
+        self._sent = np.bincount(self.rank_of, minlength=comm.size).astype(np.int64)
+        self._received = np.empty_like(self._sent)
+        comm.Alltoall(self._sent, self._received)
+        arrived = self.forward(np.column_stack([points, self.cell_of]))
+        #: the arrived rows' cells (local, owned) and centres
+        self.cells = np.rint(arrived[:, 3]).astype(np.int32)
+        self.points = np.ascontiguousarray(arrived[:, :3])
+
+    def _walk(self, locator, points: np.ndarray, previous: Route) -> None:
+        """Each point sent to the rank its cell was on at ``previous`` and walked there
+        from that cell (collective; a rank with other rows than then sends none)."""
+        usable = len(previous.rank_of) == len(points)
+        senders = np.array(self.comm.allgather(usable))
+        sent = previous._sent if usable else np.zeros_like(previous._sent)
+        received = np.where(senders, previous._received, 0)
+        source = np.repeat(np.arange(self.comm.size), previous._received)
+        rows = points[previous._order] if usable else np.zeros((0, 3))
+        cells = locator.walk(self._exchange(rows, sent, received),
+                             previous.cells[senders[source]])
+        back = np.rint(self._exchange(cells.astype(float), received, sent))
+        if usable:
+            self.cell_of[previous._order] = back
+            self.rank_of[self.cell_of >= 0] = previous.rank_of[self.cell_of >= 0]
+
+    def _search(self, locator, points: np.ndarray, lost: np.ndarray) -> None:
+        """The ranks and cells of the ``lost`` points from scratch: each is asked of every
+        rank whose cells' bounding box holds it, and the lowest whose cell does keeps it
+        (collective)."""
+        comm, size = self.comm, self.comm.size
+        point, rank = locator.candidate_ranks(points[lost])
         order = np.lexsort((point, rank))
         point, rank = point[order], rank[order]
         asked_count = np.bincount(rank, minlength=size).astype(np.int64)
         asking_count = np.empty_like(asked_count)
         comm.Alltoall(asked_count, asking_count)
-        asked = self._exchange(points[point], asked_count, asking_count)
-        cells = locator.find(asked)
-        found = self._exchange((cells >= 0).astype(float), asking_count, asked_count) > 0
-        # the lowest rank whose cell holds it, as the replicated search keeps
-        owner = np.full(n, size, dtype=np.int64)
+        cells = locator.find(self._exchange(points[lost][point], asked_count, asking_count))
+        answer = np.rint(self._exchange(cells.astype(float), asking_count, asked_count))
+        found = answer >= 0
+        owner = np.full(len(lost), size, dtype=np.int64)
         np.minimum.at(owner, point[found], rank[found])
-        lost = np.flatnonzero(owner == size)
-        if comm.allreduce(len(lost)):  # refused on every rank, not only where it is
-            first = [q for q in comm.allgather(points[lost[0]].tolist() if len(lost)
-                                               else None) if q is not None][0]
-            raise InputError(f"coupling: a particle at {first} lies outside the fluid mesh "
-                             f"({comm.allreduce(len(lost))} such)")
+        nowhere = np.flatnonzero(owner == size)
+        if comm.allreduce(len(nowhere)):  # refused on every rank, not only where it is
+            first = [q for q in comm.allgather(points[lost[nowhere[0]]].tolist()
+                                               if len(nowhere) else None) if q is not None]
+            raise InputError(f"coupling: a particle at {first[0]} lies outside the fluid "
+                             f"mesh ({comm.allreduce(len(nowhere))} such)")
         chosen = found & (rank == owner[point])
-        kept = self._exchange(chosen.astype(float), asked_count, asking_count) > 0
-        #: this rank's rows in the order they are sent (grouped by the cells' rank)
-        self._order = point[chosen]
-        self._sent = np.bincount(rank[chosen], minlength=size).astype(np.int64)
-        source = np.repeat(np.arange(size), asking_count)
-        self._received = np.bincount(source[kept], minlength=size).astype(np.int64)
-        #: the arrived rows' cells (local, owned) and centres
-        self.cells = cells[kept].astype(np.int32)
-        self.points = asked[kept]
+        self.rank_of[lost[point[chosen]]] = rank[chosen]
+        self.cell_of[lost[point[chosen]]] = answer[chosen]
 
     def __len__(self) -> int:
         """The number of arrived rows (the particles in this rank's cells)."""

@@ -3,12 +3,15 @@
 fields (mass matrices, a short diffusion step added to one), and a solve that is safe
 into a DOLFINx vector written through numpy.
 
-On one rank MUMPS' Cholesky factorisation, computed once, is the cheapest. On several,
-MUMPS' dynamic scheduling of its fronts over the ranks depends on their timing, so two
-runs of the same case round differently; a restarted run then does not repeat the
-uninterrupted one, and a chaotic particle system amplifies the difference. CG with Jacobi
-preconditioning is deterministic there (its sums are the same in every run) and converges
-in a few tens of iterations on these well conditioned matrices.
+CG with Jacobi preconditioning solves them on any number of ranks: it converges in a few
+tens of iterations on these well conditioned matrices, and its sums are the same in every
+run. A factorisation is no cheaper: on one rank MUMPS' Cholesky factor of a 3D mesh's
+matrix has much fill, and its two triangular solves per right-hand side made a diffusion
+coarse graining's step (142 569 tetrahedra, 10⁴ particles) 5 times slower than CG
+(docs/performance.md). On several ranks MUMPS' dynamic scheduling of its fronts over the
+ranks depends on their timing, so two runs of the same case round differently; a restarted
+run then does not repeat the uninterrupted one, and a chaotic particle system amplifies the
+difference.
 
 PETSc caches a vector's norms until PETSc itself changes the vector; a write through
 ``Function.x.array`` does not tell it. Once a vector is known to be zero (a solve gave
@@ -24,26 +27,21 @@ from fdcoupling._dolfinx import PETSc
 
 __all__ = ["SPD_RTOL", "solve", "spd_solver"]
 
-#: relative residual of the CG solves on several ranks: far below what a coarse-grained
-#: field resolves, so that the conservation of a deposit holds to round-off
+#: relative residual of the CG solves: far below what a coarse-grained field resolves, so
+#: that the conservation of a deposit holds to round-off
 SPD_RTOL = 1e-12
 
 
 def spd_solver(comm, matrix: PETSc.Mat, prefix: str) -> PETSc.KSP:
     """A KSP for the symmetric positive definite, well conditioned ``matrix`` (module
-    docstring): Cholesky by MUMPS on one rank, CG + Jacobi to :data:`SPD_RTOL` on several.
-    ``prefix`` lets PETSc options override either."""
+    docstring): CG + Jacobi to :data:`SPD_RTOL`. ``prefix`` lets PETSc options override
+    it."""
     ksp = PETSc.KSP().create(comm)
     ksp.setOperators(matrix)
-    if comm.size == 1:
-        ksp.setType("preonly")
-        ksp.getPC().setType("cholesky")
-        ksp.getPC().setFactorSolverType("mumps")
-    else:
-        ksp.setType("cg")
-        ksp.getPC().setType("jacobi")
-        ksp.setTolerances(rtol=SPD_RTOL)
-        ksp.setErrorIfNotConverged(True)
+    ksp.setType("cg")
+    ksp.getPC().setType("jacobi")
+    ksp.setTolerances(rtol=SPD_RTOL)
+    ksp.setErrorIfNotConverged(True)
     ksp.setOptionsPrefix(prefix)
     ksp.setFromOptions()
     return ksp

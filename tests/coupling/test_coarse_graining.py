@@ -52,6 +52,24 @@ def test_deposit_conserves_and_interpolation_is_its_adjoint(name, options):
         _integral(domain.mesh, f * u), rel=1e-12)
 
 
+@pytest.mark.mpi
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_diffusion_method_reads_a_linear_field_exactly_at_the_centres(dim):
+    # its point source is the P1 basis at the centre: wrong weights or a wrong vertex
+    # order would still sum to one (and conserve), but not reproduce x
+    domain = meshing.box(MPI.COMM_WORLD, (0,) * dim, (1,) * dim, n=(5,) * dim)
+    cg = make("diffusion", domain.mesh, bandwidth=B)
+    x, _ = _particles(60)
+    if dim == 3:
+        x[:, 2] = np.random.default_rng(2).uniform(0.01, 0.99, len(x))
+    u = cg.field()
+    u.interpolate(lambda p: 1.0 + 2.0 * p[0] - 3.0 * p[1] + 0.5 * p[2])
+    read = cg.evaluate(x, u.x.array)
+    assert np.allclose(read, 1.0 + 2.0 * x[:, 0] - 3.0 * x[:, 1] + 0.5 * x[:, 2],
+                       rtol=0, atol=1e-12)
+    assert np.array_equal(cg.evaluate(x, u.x.array), read)  # from the kept basis
+
+
 @pytest.mark.parametrize("name", ["kernel", "diffusion"])
 def test_the_smooth_methods_spread_with_the_variance_of_their_bandwidth(name):
     # one particle far from the walls: variance b^2 / 2 per direction, the Gaussian
@@ -94,18 +112,41 @@ def test_bad_coarse_graining_is_refused():
 
 
 @pytest.mark.mpi
-def test_points_that_moved_are_found_from_their_last_cells_as_from_scratch():
-    domain = meshing.box(MPI.COMM_WORLD, (0, 0, 0), (1, 1, 1), n=(6, 6, 6))
+@pytest.mark.parametrize("dim", [2, 3])
+def test_points_that_moved_are_found_from_their_last_cells_as_from_scratch(dim):
+    domain = meshing.box(MPI.COMM_WORLD, (0,) * dim, (1,) * dim, n=(6,) * dim)
     rng = np.random.default_rng(4)
-    x = rng.uniform(0.02, 0.98, (500, 3))
+    x = np.zeros((500, 3))
+    x[:, :dim] = rng.uniform(0.02, 0.98, (500, dim))
     cells = OwnedCells(domain.mesh)
     cells(x)
     # most stay in their cell, some cross into a neighbour (h = 0.17), a few go far
-    moved = np.clip(x + rng.normal(0.0, 0.03, x.shape), 0.0, 1.0)
-    moved[:20] = rng.uniform(0.0, 1.0, (20, 3))
+    moved = x.copy()
+    moved[:, :dim] = np.clip(x[:, :dim] + rng.normal(0.0, 0.03, (500, dim)), 0.0, 1.0)
+    moved[:20, :dim] = rng.uniform(0.0, 1.0, (20, dim))
     assert np.array_equal(cells(moved), OwnedCells(domain.mesh)(moved))
     found = cells(moved)
     assert MPI.COMM_WORLD.allreduce(int(np.count_nonzero(found >= 0)), op=MPI.SUM) == 500
+
+
+@pytest.mark.mpi
+@pytest.mark.parametrize("dim", [2, 3])
+def test_the_walk_steps_into_the_cell_beyond_the_facet_it_faces(dim):
+    # the table the walk follows: beyond the facet of cell c opposite its vertex k lies an
+    # owned cell with every vertex of c but k (or none: a wall, another rank's cell)
+    from fdcoupling.coupling.unresolved.coarse_graining import _across_facets
+    mesh = meshing.box(MPI.COMM_WORLD, (0,) * dim, (1,) * dim, n=(5,) * dim).mesh
+    owned = mesh.topology.index_map(dim).size_local
+    across = _across_facets(mesh, owned)
+    nodes = mesh.geometry.dofmaps[0][:owned]
+    c, k = np.nonzero(across >= 0)
+    beyond = nodes[across[c, k]]
+    for vertex in range(dim + 1):
+        shared = (nodes[c, vertex][:, None] == beyond).any(axis=1)
+        assert np.array_equal(shared, vertex != k)
+    if mesh.comm.size == 1:  # every facet but the walls' leads somewhere
+        walls = dolfinx.mesh.exterior_facet_indices(mesh.topology)
+        assert np.count_nonzero(across < 0) == len(walls) > 0
 
 
 def test_divided_volume_spreads_a_particle_larger_than_the_cells():

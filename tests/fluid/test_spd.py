@@ -18,14 +18,14 @@ def _mass(comm):
 
 
 @pytest.mark.mpi
-def test_a_mass_matrix_is_factorised_on_one_rank_and_iterated_on_several():
-    """On several ranks CG + Jacobi (MUMPS' dynamic scheduling rounds differently from run
-    to run there), on one MUMPS' Cholesky; both give the field whose mass-weighted load
-    they are given, and the same bits when asked again."""
+def test_a_mass_matrix_is_solved_by_cg_to_its_field_and_the_same_bits_again():
+    """CG + Jacobi on any number of ranks (MUMPS' dynamic scheduling rounds differently
+    from run to run on several, its factor is slower on one): it gives the field whose
+    mass-weighted load it is given, and the same bits when asked again."""
     comm = MPI.COMM_WORLD
     space, mass = _mass(comm)
     ksp = spd_solver(comm, mass, "test_spd_")
-    assert ksp.getType() == ("preonly" if comm.size == 1 else "cg")
+    assert (ksp.getType(), ksp.getPC().getType()) == ("cg", "jacobi")
     field = dolfinx.fem.Function(space)
     field.interpolate(lambda x: 1.0 + x[0] * x[1] + np.sin(3 * x[1]))
     load, solved = mass.createVecLeft(), dolfinx.fem.Function(space)
@@ -46,9 +46,7 @@ def test_a_vector_written_through_numpy_after_a_zero_solve_is_solved_into_correc
     through numpy since must not become the Krylov method's unstated first guess."""
     comm = MPI.COMM_WORLD
     space, mass = _mass(comm)
-    ksp = spd_solver(comm, mass, "test_spd_stale_")
-    ksp.setType("cg")  # on one rank too: the Krylov method is what the stale guess misleads
-    ksp.getPC().setType("jacobi")
+    ksp = spd_solver(comm, mass, "test_spd_stale_")  # CG: what the stale guess misleads
     n = space.dofmap.index_map.size_local
     load, target = mass.createVecLeft(), dolfinx.fem.Function(space)
     load.set(1.0)

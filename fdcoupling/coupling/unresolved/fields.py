@@ -254,7 +254,8 @@ class PhaseFields:
             return None, centres
         moved = self._route is None or not np.array_equal(self._route[0], centres)
         if self.mesh.comm.allreduce(moved, op=MPI.LOR):  # a new route is made by all
-            route = Route(self.method.locate, centres)
+            route = Route(self.method.locate, centres,
+                          None if self._route is None else self._route[1])
             self.method.locate.seed(route.points, route.cells)
             self._route = (np.array(centres, dtype=float), route)
         route = self._route[1]

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import importlib
 
+import numba
 import numpy as np
 
 from fdcoupling._dolfinx import MPI, dolfinx, ufl
@@ -53,6 +54,109 @@ def make(method: str, mesh, distributed: bool = False, **parameters):
                          f"{list(DISTRIBUTED_COARSE_GRAININGS)}")
     cls = importlib.import_module(f"{__name__}.{METHODS[method]}").METHOD
     return cls(mesh, distributed=distributed, **parameters)
+
+
+#: the most cells a walk from a point's last cell visits before the tree is asked (a
+#: particle moves less than a cell per step, so it is found within a cell or two)
+WALK_CELLS = 4
+
+
+@numba.njit(cache=True)
+def _coordinate(inverse: np.ndarray, origin: np.ndarray, point: np.ndarray, a: int) -> float:
+    """The barycentric coordinate of ``point`` for vertex a + 1 of the simplex of inverse
+    affine map ``inverse`` and first vertex ``origin``."""
+    coordinate = 0.0
+    for b in range(origin.shape[0]):
+        coordinate += inverse[a, b] * (point[b] - origin[b])
+    return coordinate
+
+
+@numba.njit(cache=True)
+def _lowest(inverse: np.ndarray, origin: np.ndarray, point: np.ndarray) -> tuple:
+    """The smallest barycentric coordinate of ``point`` in the simplex and its vertex (0:
+    the origin)."""
+    lowest, vertex, total = np.inf, 0, 0.0
+    for a in range(origin.shape[0]):
+        coordinate = _coordinate(inverse, origin, point, a)
+        total += coordinate
+        if coordinate < lowest:
+            lowest, vertex = coordinate, a + 1
+    if 1.0 - total < lowest:
+        lowest, vertex = 1.0 - total, 0
+    return lowest, vertex
+
+
+@numba.njit(cache=True)
+def _walk(start, points, across, inverse, origin, tolerance, steps):
+    """Per point, the cell holding it found by walking from ``start`` (-1: no start)
+    through the facet facing away from it, ``across[c, k]`` being the cell beyond the facet
+    of c opposite its vertex k; -1 where the walk leaves the cells or takes more than
+    ``steps`` cells."""
+    found = np.full(len(start), -1, dtype=np.int32)
+    for i in range(len(start)):
+        c = start[i]
+        for _ in range(steps):
+            if c < 0:
+                break
+            lowest, vertex = _lowest(inverse[c], origin[c], points[i])
+            if lowest >= -tolerance:
+                found[i] = c
+                break
+            c = across[c, vertex]
+    return found
+
+
+@numba.njit(cache=True)
+def _barycentric(cells, points, inverse, origin):
+    """The barycentric coordinates (m x gdim + 1) of each point in its cell, the first
+    vertex's first."""
+    gdim = origin.shape[1]
+    out = np.empty((len(cells), gdim + 1))
+    for i in range(len(cells)):
+        c = cells[i]
+        for a in range(gdim):
+            out[i, a + 1] = _coordinate(inverse[c], origin[c], points[i], a)
+        out[i, 0] = 1.0 - out[i, 1:].sum()
+    return out
+
+
+@numba.njit(cache=True)
+def _first_holding(offsets, candidates, points, inverse, origin, tolerance):
+    """Per point, the first of its candidate cells (``candidates[offsets[i]:offsets[i +
+    1]]``) that holds it, -1 where none does."""
+    found = np.full(len(offsets) - 1, -1, dtype=np.int32)
+    for i in range(len(found)):
+        for k in range(offsets[i], offsets[i + 1]):
+            c = candidates[k]
+            if _lowest(inverse[c], origin[c], points[i])[0] >= -tolerance:
+                found[i] = c
+                break
+    return found
+
+
+def _across_facets(mesh, cells: int) -> np.ndarray:
+    """(cells, tdim + 1): the owned cell beyond the facet of each owned cell opposite its
+    k-th geometry vertex (-1: a boundary or another rank's cell); collective (facets)."""
+    topology, tdim = mesh.topology, mesh.topology.dim
+    topology.create_connectivity(tdim - 1, tdim)
+    topology.create_connectivity(tdim, tdim - 1)
+    own = np.arange(cells, dtype=np.int32)
+    facets = topology.connectivity(tdim, tdim - 1).array.reshape(-1, tdim + 1)[:cells]
+    # which vertex of the cell each facet lacks, in geometry nodes
+    nodes = dolfinx.mesh.entities_to_geometry(mesh, tdim, own)[:, :tdim + 1]
+    facet_nodes = dolfinx.mesh.entities_to_geometry(mesh, tdim - 1, facets.ravel())
+    facet_nodes = facet_nodes[:, :tdim].reshape(cells, tdim + 1, tdim)
+    held = (nodes[:, :, None, None] == facet_nodes[:, None, :, :]).any(axis=3)
+    opposite = np.argmin(held, axis=1)  # (cells, facets): the vertex facet j lacks
+    f2c = topology.connectivity(tdim - 1, tdim)
+    start, count = f2c.offsets[facets], np.diff(f2c.offsets)[facets]
+    first = f2c.array[start]
+    second = np.where(count > 1, f2c.array[np.minimum(start + 1, len(f2c.array) - 1)], -1)
+    beyond = np.where(first == own[:, None], second, first)
+    beyond[beyond >= cells] = -1  # ghosts are another rank's
+    across = np.full((cells, tdim + 1), -1, dtype=np.int32)
+    np.put_along_axis(across, opposite, beyond.astype(np.int32), axis=1)
+    return across
 
 
 def component_loads(space, expression) -> list:
@@ -89,24 +193,24 @@ class OwnedCells:
         owned = np.arange(mesh.topology.index_map(tdim).size_local, dtype=np.int32)
         self.tree = dolfinx.geometry.bb_tree(mesh, tdim, entities=owned) if len(owned) else None
         vertices = mesh.geometry.x[mesh.geometry.dofmaps[0][owned]][:, :, :gdim]
-        self._origin = vertices[:, 0]
+        self._origin = np.ascontiguousarray(vertices[:, 0])
         edges = np.transpose(vertices[:, 1:] - vertices[:, :1], (0, 2, 1))
         self._inverse = np.linalg.inv(edges) if len(owned) else np.zeros((0, gdim, gdim))
+        self._across = _across_facets(mesh, len(owned))
         self._last: tuple[np.ndarray, np.ndarray] | None = None
         #: the global tree of the ranks' bounding boxes (None: not built; False: every
-        #: rank is a candidate), and the answer of the last :meth:`find`
+        #: rank is a candidate)
         self._ranks = None
-        self._found = np.zeros(0, dtype=np.int32)
         #: the owned cell of each point of the last call found here (-1: none), the next
         #: call's first guess
         self._here = np.zeros(0, dtype=np.int32)
 
-    def _inside(self, cells: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """Whether each point lies in the owned cell given for it (barycentric test)."""
-        gdim = self._origin.shape[1]
-        rest = np.einsum("cij,cj->ci", self._inverse[cells],
-                         points[:, :gdim] - self._origin[cells])
-        return np.minimum(rest.min(axis=1), 1.0 - rest.sum(axis=1)) >= -self.TOLERANCE
+    def barycentric(self, cells: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """The barycentric coordinates (m x gdim + 1) of each point in the owned cell
+        given for it, in the order of the cell's geometry nodes (that of its P1 dofs)."""
+        return _barycentric(np.asarray(cells, dtype=np.int32),
+                            np.ascontiguousarray(points, dtype=float), self._inverse,
+                            self._origin)
 
     def candidate_ranks(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(point, rank) of every rank whose owned cells' bounding box holds a point
@@ -126,32 +230,31 @@ class OwnedCells:
                 hits.array.astype(np.int64))
 
     def find(self, points: np.ndarray) -> np.ndarray:
-        """The owned cell holding each point here (-1: none), the last call's answers
-        tried first where it asked as many points (a route asks for the same particles in
-        the same order while none changes rank)."""
-        guess = self._found if len(self._found) == len(points) else None
-        self._found = self._find(np.ascontiguousarray(points, dtype=float), guess)
-        return self._found
+        """The owned cell holding each point here (-1: none), searched from scratch."""
+        return self._find(np.ascontiguousarray(points, dtype=float))
+
+    def walk(self, points: np.ndarray, start: np.ndarray) -> np.ndarray:
+        """The owned cell holding each point found by a walk of at most
+        :data:`WALK_CELLS` cells from ``start`` (-1: not found so, or no start)."""
+        return _walk(np.asarray(start, dtype=np.int32),
+                     np.ascontiguousarray(points, dtype=float), self._across, self._inverse,
+                     self._origin, self.TOLERANCE, WALK_CELLS)
 
     def _find(self, points: np.ndarray, guess: np.ndarray | None = None) -> np.ndarray:
         """The owned cell holding each point here (-1: none); ``guess``: a cell per point
-        to try first (a particle mostly stays in its cell from one step to the next), the
-        tree for the points it does not hold."""
+        to walk from (a particle mostly stays in its cell or a neighbour from one step to
+        the next), the tree for the points the walk does not find (compiled: numpy's
+        barycentric test was half the particles' work, the tree most of the rest)."""
         cells = np.full(len(points), -1, dtype=np.int32)
         if self.tree is None or not len(points):
             return cells
         todo = np.arange(len(points))
         if guess is not None:
-            tried = np.flatnonzero(guess >= 0)
-            hit = tried[self._inside(guess[tried], points[tried])]
-            cells[hit] = guess[hit]
+            cells = self.walk(points, guess)
             todo = np.flatnonzero(cells < 0)
         candidates = dolfinx.geometry.compute_collisions_points(self.tree, points[todo])
-        point = np.repeat(np.arange(len(todo)), np.diff(candidates.offsets))
-        cell = candidates.array
-        inside = self._inside(cell, points[todo][point])
-        first = np.unique(point[inside], return_index=True)
-        cells[todo[first[0]]] = cell[inside][first[1]]
+        cells[todo] = _first_holding(candidates.offsets, candidates.array, points[todo],
+                                     self._inverse, self._origin, self.TOLERANCE)
         return cells
 
     def __call__(self, points: np.ndarray, outside_ok: bool = False) -> np.ndarray:

@@ -9,6 +9,7 @@ import typing
 import numpy as np
 
 from fdcoupling._dolfinx import MPI, dolfinx, ufl
+from fdcoupling.coupling.base import scatter_add
 from fdcoupling.coupling.unresolved.coarse_graining import OwnedCells, component_loads
 
 __all__ = ["Cellwise"]
@@ -36,6 +37,7 @@ class Cellwise:
         self.cell_volume = volume[self.dof_of_cell]
         self.dof_volume = volume[: self.space.dofmap.index_map.size_local].copy()
         self.locate = OwnedCells(mesh, distributed)
+        self._ghosts = self.field()  # where a deposit's ghost values come from
 
     def weights(self, centres: np.ndarray, radii: np.ndarray | None = None
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -55,10 +57,10 @@ class Cellwise:
         flat = q.reshape(len(q), int(np.prod(q.shape[1:])))  # also for no particles
         particle, cell, w = self.weights(centres, radii)
         out = np.zeros((self.num_dofs, flat.shape[1]))
-        np.add.at(out, self.dof_of_cell[cell], w[:, None] * flat[particle])
+        scatter_add(out, self.dof_of_cell[cell], w[:, None] * flat[particle])
         owned = len(self.dof_volume)
         out[:owned] /= self.dof_volume[:, None]
-        func = self.field()
+        func = self._ghosts
         for k in range(flat.shape[1]):  # ghost cells take their owners' values
             func.x.array[:] = out[:, k]
             func.x.scatter_forward()
@@ -73,7 +75,7 @@ class Cellwise:
         flat = u.reshape(len(u), -1)
         particle, cell, w = self.weights(centres, radii)
         out = np.zeros((len(centres), flat.shape[1]))
-        np.add.at(out, particle, w[:, None] * flat[self.dof_of_cell[cell]])
+        scatter_add(out, particle, w[:, None] * flat[self.dof_of_cell[cell]])
         self.locate.combine(out)
         return out.reshape((len(centres),) + u.shape[1:])
 

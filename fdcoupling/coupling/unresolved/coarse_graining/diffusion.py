@@ -8,13 +8,13 @@ implicit (backward Euler) steps of d rho / d tau = lap rho with no-flux walls,
 The mass is lumped so that positive quantities stay positive (the consistent mass's
 inverse of a point load oscillates, and a solid fraction would go negative where the
 bandwidth is near the cell size): M_L + dtau K is an M-matrix on meshes without obtuse
-dihedral angles. Since the rows of K sum to zero, every step keeps int rho dx = 1^T M_L rho:
-the quantity is conserved to the round-off of the solves (MUMPS on one rank, CG to 1e-12
-on several: fdcoupling.fluid.spd). The bandwidth has the meaning of the Gaussian kernel's
-(its variance b^2 / 2 per direction is the pseudo-time's 2 T); three steps with b = 6 d_p
-are what the authors recommend. The adjoint (fluid to particles) diffuses the field the
-same way, its first step from the consistent mass (int rho u dx is what it is the adjoint
-for), and evaluates it at the centres.
+dihedral angles. Since the rows of K sum to zero, every step keeps int rho dx = 1^T M_L
+rho: the quantity is conserved to the round-off of the solves (CG to 1e-12:
+fdcoupling.fluid.spd). The bandwidth has the meaning of the Gaussian kernel's (its
+variance b^2 / 2 per direction is the pseudo-time's 2 T); three steps with b = 6 d_p are
+what the authors recommend. The adjoint (fluid to particles) diffuses the field the same
+way, its first step from the consistent mass (int rho u dx is what it is the adjoint for),
+and evaluates it at the centres.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ import typing
 import numpy as np
 
 from fdcoupling._dolfinx import MPI, PETSc, dolfinx, ufl
+from fdcoupling.coupling.base import scatter_add
 from fdcoupling.coupling.unresolved.coarse_graining import OwnedCells, component_loads
 from fdcoupling.errors import InputError
 from fdcoupling.fluid.spd import solve, spd_solver
@@ -66,24 +67,25 @@ class Diffusion:
         self._work = dolfinx.fem.Function(V)
         self._rhs = self.M.createVecLeft()
         self._integral = dolfinx.fem.form(self._rho * ufl.dx)
-        self._coords = V.tabulate_dof_coordinates()[:, : mesh.geometry.dim]
         self.locate = OwnedCells(mesh, distributed)
+        self._basis_at: tuple[np.ndarray, tuple] | None = None
 
     def field(self) -> dolfinx.fem.Function:
         return dolfinx.fem.Function(self.space)
 
     def _basis(self, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(particle, dofs (m x d+1), P1 basis values there) of the particles this rank
-        owns: the barycentric coordinates of the centre in its cell."""
+        owns: the barycentric coordinates of the centre in its cell (kept for the next
+        call at the same centres: a step deposits, interpolates and evaluates there)."""
+        centres = np.ascontiguousarray(centres, dtype=float)
+        if self._basis_at is not None and np.array_equal(self._basis_at[0], centres):
+            return self._basis_at[1]
         cells = self.locate(centres)
         mine = np.flatnonzero(cells >= 0)
-        dofs = self.space.dofmap.list[cells[mine]]
-        gdim = self.mesh.geometry.dim
-        vertices = self._coords[dofs]  # (m, d+1, d)
-        edges = np.transpose(vertices[:, 1:] - vertices[:, :1], (0, 2, 1))  # (m, d, d)
-        rest = np.linalg.solve(edges, (np.asarray(centres)[mine, :gdim]
-                                       - vertices[:, 0])[..., None])[..., 0]
-        return mine, dofs, np.column_stack([1.0 - rest.sum(axis=1), rest])
+        basis = (mine, self.space.dofmap.list[cells[mine]],
+                 self.locate.barycentric(cells[mine], centres[mine]))
+        self._basis_at = (centres.copy(), basis)
+        return basis
 
     def _smooth(self, func: dolfinx.fem.Function, consistent_first: bool = False) -> None:
         """``steps`` times: func <- (M_L + dtau K)^-1 M_L func (the first with the
@@ -107,7 +109,7 @@ class Diffusion:
         for k in range(flat.shape[1]):
             rho = self._rho
             rho.x.array[:] = 0.0
-            np.add.at(rho.x.array, dofs, phi * flat[mine, k][:, None])
+            scatter_add(rho.x.array, dofs, phi * flat[mine, k][:, None])
             rho.x.scatter_reverse(dolfinx.la.InsertMode.add)
             rho.x.array[:] /= self.lumped.x.array
             rho.x.scatter_forward()

@@ -10,6 +10,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from fdcoupling._dolfinx import MPI, dolfinx
+from fdcoupling.coupling.base import scatter_add
 from fdcoupling.coupling.resolved.locate import ball_members
 from fdcoupling.coupling.unresolved.coarse_graining.cellwise import Cellwise
 from fdcoupling.errors import InputError
@@ -44,7 +45,7 @@ class GaussianKernel(Cellwise):
         r2 = np.sum((self.midpoints[cell] - centres[particle]) ** 2, axis=1)
         w = np.exp(-r2 / self.bandwidth**2) * self.cell_volume[cell]
         total = np.zeros(n)
-        np.add.at(total, particle, w)
+        scatter_add(total, particle, w)
         self.mesh.comm.Allreduce(MPI.IN_PLACE, total, op=MPI.SUM)
         if np.any(total <= 0):
             i = int(np.argmax(total <= 0))
