@@ -15,7 +15,7 @@ DOLFINx's own :func:`dolfinx.geometry.determine_point_ownership` answers the sam
 question, but took 44 µs per point here (10⁴ points on one rank, beside a two-rank run;
 its distance test for every candidate cell), 13 times the barycentric search of
 :class:`~fdcoupling.coupling.unresolved.coarse_graining.OwnedCells` that this route uses,
-measured together.
+measured together while that was numpy's (it is compiled since).
 """
 
 from __future__ import annotations
@@ -57,11 +57,15 @@ class Route:
         #: per point of this rank, the rank whose cell holds it and that cell there
         self.rank_of = np.full(n, -1, dtype=np.int64)
         self.cell_of = np.full(n, -1, dtype=np.int64)
-        if previous is not None:
-            self._walk(locator, points, previous)
+        walked = None if previous is None else self._walk(locator, points, previous)
         lost = np.flatnonzero(self.cell_of < 0)
         if comm.allreduce(len(lost)):
             self._search(locator, points, lost)
+        elif walked is not None:  # every particle still on its rank: the same rows arrive
+            self._order, self._sent, self._received = (previous._order, previous._sent,
+                                                       previous._received)
+            self.points, self.cells = walked
+            return
         # the rows in the order they are sent: grouped by the cells' rank, each group in
         # this rank's order
         self._order = np.lexsort((np.arange(n), self.rank_of))
@@ -73,21 +77,25 @@ class Route:
         self.cells = np.rint(arrived[:, 3]).astype(np.int32)
         self.points = np.ascontiguousarray(arrived[:, :3])
 
-    def _walk(self, locator, points: np.ndarray, previous: Route) -> None:
+    def _walk(self, locator, points: np.ndarray, previous: Route
+              ) -> tuple[np.ndarray, np.ndarray] | None:
         """Each point sent to the rank its cell was on at ``previous`` and walked there
-        from that cell (collective; a rank with other rows than then sends none)."""
+        from that cell (collective; a rank with other rows than then sends none). Where
+        every rank sent its rows: the arrived points and the cells the walk found them in;
+        else None."""
         usable = len(previous.rank_of) == len(points)
         senders = np.array(self.comm.allgather(usable))
         sent = previous._sent if usable else np.zeros_like(previous._sent)
         received = np.where(senders, previous._received, 0)
         source = np.repeat(np.arange(self.comm.size), previous._received)
         rows = points[previous._order] if usable else np.zeros((0, 3))
-        cells = locator.walk(self._exchange(rows, sent, received),
-                             previous.cells[senders[source]])
+        arrived = self._exchange(rows, sent, received)
+        cells = locator.walk(arrived, previous.cells[senders[source]])
         back = np.rint(self._exchange(cells.astype(float), received, sent))
         if usable:
             self.cell_of[previous._order] = back
             self.rank_of[self.cell_of >= 0] = previous.rank_of[self.cell_of >= 0]
+        return (arrived, cells) if senders.all() else None
 
     def _search(self, locator, points: np.ndarray, lost: np.ndarray) -> None:
         """The ranks and cells of the ``lost`` points from scratch: each is asked of every

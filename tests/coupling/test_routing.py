@@ -65,8 +65,9 @@ def test_a_route_takes_each_particle_to_its_cells_rank_and_back():
 @pytest.mark.mpi
 def test_a_route_from_the_last_one_finds_what_a_route_from_scratch_finds():
     """Moved particles looked for where their cells were (most still are; some crossed
-    into another cell or another rank's), also from a route of other rows (wrong guesses)
-    and with one rank's rows changed: the same ranks and cells as a search from scratch."""
+    into another cell or another rank's), also from a route of other rows (wrong guesses),
+    with one rank's rows changed, and with none leaving its cell: the same ranks and cells
+    as a search from scratch."""
     comm = MPI.COMM_WORLD
     mesh = meshing.box(comm, (0, 0, 0), (L, L, L), n=(5, 5, 5)).mesh
     locator = OwnedCells(mesh, distributed=True)
@@ -77,8 +78,10 @@ def test_a_route_from_the_last_one_finds_what_a_route_from_scratch_finds():
     moved = np.clip(x + rng.normal(0.0, 0.05 * L, x.shape), 0.01 * L, 0.99 * L)
     shuffled = np.random.default_rng(comm.rank).permutation(len(mine))
     fewer = mine[:-1] if comm.rank == comm.size - 1 else mine
-    for rows, previous in [(mine, first), (mine[shuffled], first), (fewer, first)]:
-        scratch, again = Route(locator, moved[rows]), Route(locator, moved[rows], previous)
+    nudged = x + 1e-6 * L  # every particle stays in its cell: the last route's rows
+    for points, previous in [(moved[mine], first), (moved[mine][shuffled], first),
+                             (moved[fewer], first), (nudged[mine], first)]:
+        scratch, again = Route(locator, points), Route(locator, points, previous)
         assert np.array_equal(again.rank_of, scratch.rank_of)
         assert np.array_equal(again.cell_of, scratch.cell_of)
         assert np.array_equal(again.points, scratch.points)

@@ -170,17 +170,17 @@ def component_loads(space, expression) -> list:
 
 class OwnedCells:
     """Which owned cell holds each point, on the one rank that takes it (collective): a
-    bounding-box tree of the owned cells and each cell's inverse affine map, built once
-    (candidates from the tree, then barycentric coordinates of all of them at once), and
-    the last answer kept, since a step deposits and interpolates at the same centres. The
-    cells of the last call are tried first (particles move less than a cell per step);
-    the tree is asked only for the points that left theirs. Affine (straight-sided)
-    simplices.
+    bounding-box tree of the owned cells, each cell's inverse affine map and the cell
+    beyond each of its facets, built once, and the last answer kept, since a step
+    deposits and interpolates at the same centres. Each point is first walked from the
+    cell the last call found it in, across the facet of its most negative barycentric
+    coordinate (particles move less than a cell per step); the tree is asked only for the
+    points the walk misses. The loops are compiled. Affine (straight-sided) simplices.
 
     ``distributed``: each rank is given only the points its cells hold (the rows a
-    :class:`~fdcoupling.coupling.routing.Route` brought, which :meth:`candidate_ranks`
-    and :meth:`find` serve), whose cells :meth:`seed` gives; nothing is then reduced over
-    the ranks, and a point must lie in an owned cell.
+    :class:`~fdcoupling.coupling.routing.Route` brought, which :meth:`candidate_ranks`,
+    :meth:`walk` and :meth:`find` serve), whose cells :meth:`seed` gives; nothing is then
+    reduced over the ranks, and a point must lie in an owned cell.
     """
 
     #: a point this far outside a cell (in barycentric coordinates) still counts as in it
