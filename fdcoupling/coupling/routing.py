@@ -80,9 +80,9 @@ class Route:
     def _walk(self, locator, points: np.ndarray, previous: Route
               ) -> tuple[np.ndarray, np.ndarray] | None:
         """Each point sent to the rank its cell was on at ``previous`` and walked there
-        from that cell (collective; a rank with other rows than then sends none). Where
-        every rank sent its rows: the arrived points and the cells the walk found them in;
-        else None."""
+        from that cell (collective; a rank whose rows are not as many as then sends
+        none). Where every rank sent its rows: the arrived points and the cells the walk
+        found them in; else None."""
         usable = len(previous.rank_of) == len(points)
         senders = np.array(self.comm.allgather(usable))
         sent = previous._sent if usable else np.zeros_like(previous._sent)
