@@ -10,7 +10,7 @@ from mpi4py import MPI
 
 from fdcoupling import meshing
 from fdcoupling._dolfinx import dolfinx, ufl
-from fdcoupling.coupling.unresolved.coarse_graining import OwnedCells, make
+from fdcoupling.coupling.unresolved.coarse_graining import OwnedCells, _across_facets, make
 from fdcoupling.errors import InputError
 
 B = 0.15
@@ -134,7 +134,6 @@ def test_points_that_moved_are_found_from_their_last_cells_as_from_scratch(dim):
 def test_the_walk_steps_into_the_cell_beyond_the_facet_it_faces(dim):
     # the table the walk follows: beyond the facet of cell c opposite its vertex k lies an
     # owned cell with every vertex of c but k (or none: a wall, another rank's cell)
-    from fdcoupling.coupling.unresolved.coarse_graining import _across_facets
     mesh = meshing.box(MPI.COMM_WORLD, (0,) * dim, (1,) * dim, n=(5,) * dim).mesh
     owned = mesh.topology.index_map(dim).size_local
     across = _across_facets(mesh, owned)
