@@ -147,6 +147,9 @@ class DEM:
     #: free flight is only looked for up to this many particles (brute-force gaps)
     FREE_FLIGHT_MAX_PARTICLES = 32
 
+    #: every rank holds every particle's current state (the LAMMPS engine's may not)
+    gathers = True
+
     force = registered("force")
     torque = registered("torque")
     external_force = registered("external_force")

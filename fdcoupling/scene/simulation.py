@@ -346,7 +346,7 @@ class Simulation:
     def particles_distributed(self) -> bool:
         """Whether each rank keeps only the particles it owns (the LAMMPS engine with
         ``numerics.dem_gather = false``): a whole view needs :meth:`gather_particles`."""
-        return self.dem is not None and not getattr(self.dem, "gathers", True)
+        return self.dem is not None and not self.dem.gathers
 
     def gather_particles(self) -> None:
         """Every particle's state on every rank, before a whole view is read (output,

@@ -113,8 +113,7 @@ class UnresolvedStep:
                              f"leave {', '.join(map(repr, doubled))} out of the forces (or "
                              "use model A)")
         self.distributed = fields.distributed
-        if self.distributed and (dem is None or members is not None
-                                 or getattr(dem, "gathers", True)):
+        if self.distributed and (dem is None or members is not None or dem.gathers):
             raise InputError("coupling: distributed phase fields need a DEM that keeps "
                              "each particle on one rank (the LAMMPS engine with "
                              "gather=False), for all of its particles")
